@@ -1,0 +1,88 @@
+cmake_minimum_required(VERSION 3.25)
+project(bccray VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BCCRAY_WERROR "Treat compiler warnings as errors" OFF)
+option(BCCRAY_BUILD_TESTS "Build the test suite" ON)
+
+find_package(Vulkan REQUIRED)
+find_package(glm CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+# Bit-comparable CPU reference: no FMA contraction, no fast-math (REFERENCE.md section 3).
+add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
+  # `VkFooInfo info{VK_STRUCTURE_TYPE_FOO}` value-initialises the rest: the Vulkan idiom.
+  -Wno-missing-field-initializers)
+if(BCCRAY_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# --- shaders: compiled at build time, embedded as uint32 arrays (build tree only) ---
+set(BCCRAY_SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
+file(GLOB BCCRAY_SHARED_HEADERS CONFIGURE_DEPENDS ${BCCRAY_SHADER_DIR}/shared/*.h)
+set(BCCRAY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR})
+# Index = BCC_SCHEME_* in shaders/shared/params.h.
+set(BCCRAY_SCHEMES cc_trilinear bcc_sheared)
+set(BCCRAY_SPIRV_HEADERS)
+set(BCCRAY_SPIRV_INCLUDES "")
+set(BCCRAY_SPIRV_CASES "")
+set(index 0)
+foreach(scheme IN LISTS BCCRAY_SCHEMES)
+  set(out ${BCCRAY_GEN_DIR}/raycast_${scheme}.spv.h)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -DBCC_SCHEME=${index} -I${BCCRAY_SHADER_DIR}
+            --vn bccray_spirv_${scheme} -o ${out} ${BCCRAY_SHADER_DIR}/raycast.comp
+    DEPENDS ${BCCRAY_SHADER_DIR}/raycast.comp ${BCCRAY_SHARED_HEADERS}
+    COMMENT "glslang: raycast.comp (${scheme})"
+    VERBATIM)
+  list(APPEND BCCRAY_SPIRV_HEADERS ${out})
+  string(APPEND BCCRAY_SPIRV_INCLUDES "#include \"raycast_${scheme}.spv.h\"\n")
+  string(APPEND BCCRAY_SPIRV_CASES "    case ${index}: return bccray_spirv_${scheme};\n")
+  math(EXPR index "${index} + 1")
+endforeach()
+configure_file(host/spirv.cpp.in ${BCCRAY_GEN_DIR}/spirv.cpp @ONLY)
+
+# --- engine: device-independent core (no Vulkan) ---
+add_library(bccray_engine STATIC
+  engine/lattice.cpp
+  engine/volume.cpp
+  engine/transfer_function.cpp
+  engine/render_setup.cpp
+  engine/cpu_raycaster.cpp
+  engine/image.cpp)
+target_include_directories(bccray_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/engine ${BCCRAY_SHADER_DIR})
+target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
+find_package(Threads REQUIRED)
+target_link_libraries(bccray_engine PUBLIC Threads::Threads)
+
+# --- host: Vulkan backend ---
+add_library(bccray_host STATIC
+  host/vk_util.cpp
+  host/context.cpp
+  host/renderer.cpp
+  host/submit.cpp
+  host/vulkan_backend.cpp
+  ${BCCRAY_GEN_DIR}/spirv.cpp
+  ${BCCRAY_SPIRV_HEADERS})
+target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host PRIVATE ${BCCRAY_GEN_DIR})
+target_link_libraries(bccray_host PUBLIC bccray_engine Vulkan::Vulkan)
+
+# --- the bccray command ---
+add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/args.cpp)
+target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+if(BCCRAY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,112 @@
+#include "cpu_raycaster.hpp"
+
+#include <algorithm>
+#include <thread>
+
+namespace bccray::sh {
+
+// The shared headers are included into this class body: `P`, fetchVoxel() and fetchTF() are what
+// the GLSL side gets from its buffer bindings.
+class CpuKernel
+{
+public:
+    RenderParams P{};
+    const float* voxels = nullptr;
+    const vec4* tfTable = nullptr;
+    int scheme = 0;
+
+    float fetchVoxel(int index) const { return voxels[index]; }
+    vec4 fetchTF(int entry) const { return tfTable[entry]; }
+
+#include "shared/lattice.h"
+#include "shared/recon_cc.h"
+#include "shared/recon_bcc.h"
+
+    float reconstruct(vec3 q)
+    {
+        switch (scheme) {
+        case BCC_SCHEME_CC_TRILINEAR: return reconCCTrilinear(q);
+        case BCC_SCHEME_BCC_SHEARED: return reconBCCSheared(q, P.shear);
+        default: return 0.0f;
+        }
+    }
+
+    float sampleVolume(vec3 p) { return reconstruct(worldToLattice(p)); }
+
+#include "shared/raymarch.h"
+};
+
+} // namespace bccray::sh
+
+namespace bccray {
+
+namespace {
+
+sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme)
+{
+    sh::CpuKernel k;
+    k.P = frame.params;
+    k.voxels = vol.data.data();
+    k.tfTable = frame.tf.entries.data();
+    k.scheme = int(scheme);
+    return k;
+}
+
+} // namespace
+
+std::uint64_t RenderOutput::totalSamples() const
+{
+    std::uint64_t n = 0;
+    for (auto s : samples)
+        n += s;
+    return n;
+}
+
+RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads)
+{
+    RenderOutput out;
+    out.width = frame.params.image.x;
+    out.height = frame.params.image.y;
+    out.pixels.resize(std::size_t(out.width) * std::size_t(out.height));
+    out.samples.resize(out.pixels.size());
+    const int nt = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    // Interleaved rows balance the load: the volume's projection is rarely uniform.
+    for (int t = 0; t < nt; ++t) {
+        pool.emplace_back([&, t] {
+            sh::CpuKernel k = makeKernel(vol, frame, scheme);
+            for (int y = t; y < out.height; y += nt)
+                for (int x = 0; x < out.width; ++x) {
+                    const sh::CpuKernel::RayResult r = k.castRay(x, y);
+                    const std::size_t i = std::size_t(y) * std::size_t(out.width) + std::size_t(x);
+                    out.pixels[i] = r.color;
+                    out.samples[i] = r.samples;
+                }
+        });
+    }
+    for (auto& th : pool)
+        th.join();
+    return out;
+}
+
+std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme,
+                            const std::vector<glm::vec3>& worldPoints)
+{
+    sh::CpuKernel k = makeKernel(vol, frame, scheme);
+    std::vector<float> values(worldPoints.size());
+    for (std::size_t i = 0; i < worldPoints.size(); ++i)
+        values[i] = k.sampleVolume(worldPoints[i]);
+    return values;
+}
+
+float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear)
+{
+    sh::CpuKernel k;
+    k.P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
+    k.P.shear = glm::ivec4(shear.axis, shear.signB, shear.signC, 0);
+    k.voxels = vol.data.data();
+    k.scheme = int(scheme);
+    return k.reconstruct(q);
+}
+
+} // namespace bccray

@@ -1,0 +1,33 @@
+// cpu_raycaster.hpp - the CPU reference backend: the shared raymarch and schemes
+// (shaders/shared/) compiled as C++, one thread per image band.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "render_setup.hpp"
+
+namespace bccray {
+
+struct RenderOutput
+{
+    int width = 0;
+    int height = 0;
+    std::vector<glm::vec4> pixels;      // row 0 at the top; rgb over the background, a: opacity
+    std::vector<std::uint32_t> samples; // reconstructions evaluated per pixel
+
+    std::uint64_t totalSamples() const;
+};
+
+// Renders `frame` (from prepareFrame) with `scheme`; threads = 0 uses every core.
+RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads = 0);
+
+// Evaluates `scheme` at world positions (for tests and probing). The shear frame of `frame` applies.
+std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme,
+                            const std::vector<glm::vec3>& worldPoints);
+
+// The scheme evaluated at lattice coordinates q directly (CC voxels, or BCC half cube sides), so
+// tests can probe exact lattice points without a world-to-lattice rounding.
+float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear = {});
+
+} // namespace bccray

@@ -1,0 +1,154 @@
+#include "render_setup.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace bccray {
+
+namespace {
+
+constexpr struct
+{
+    Scheme scheme;
+    Grid grid;
+    std::string_view name;
+} kSchemes[] = {
+    {Scheme::CCTrilinear, Grid::CC, "trilinear"},
+    {Scheme::BCCSheared, Grid::BCC, "sheared"},
+};
+
+glm::vec4 v4(glm::dvec3 v, double w = 0.0)
+{
+    return glm::vec4(float(v.x), float(v.y), float(v.z), float(w));
+}
+
+bool finite3(glm::dvec3 v)
+{
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+} // namespace
+
+Grid schemeGrid(Scheme s)
+{
+    for (const auto& e : kSchemes)
+        if (e.scheme == s)
+            return e.grid;
+    return Grid::CC;
+}
+
+std::string_view interpName(Scheme s)
+{
+    for (const auto& e : kSchemes)
+        if (e.scheme == s)
+            return e.name;
+    return "?";
+}
+
+Result<Scheme> findScheme(Grid grid, std::string_view interp)
+{
+    std::string available;
+    for (const auto& e : kSchemes) {
+        if (e.grid != grid)
+            continue;
+        if (e.name == interp)
+            return e.scheme;
+        available += (available.empty() ? "" : ", ") + std::string(e.name);
+    }
+    return fail("interp '" + std::string(interp) + "' is not available on grid " +
+                std::string(gridName(grid)) + " (available: " + available + ")");
+}
+
+Scheme defaultScheme(Grid grid)
+{
+    return grid == Grid::CC ? Scheme::CCTrilinear : Scheme::BCCSheared;
+}
+
+Camera orbitCamera(const Volume& vol, const OrbitView& view)
+{
+    constexpr double deg = std::numbers::pi / 180.0;
+    const double az = view.azimuthDeg * deg, el = view.elevationDeg * deg;
+    const glm::dvec3 dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    Camera cam;
+    cam.center = vol.boxCenter();
+    cam.eye = cam.center + dir * (view.distance * vol.boundingRadius());
+    // Looking straight down or up, z cannot be "up": use the direction of azimuth + 90 degrees.
+    cam.up = std::abs(std::cos(el)) < 1e-9 ? glm::dvec3(-std::sin(az), std::cos(az), 0.0)
+                                           : glm::dvec3(0.0, 0.0, 1.0);
+    cam.fovDeg = view.fovDeg;
+    return cam;
+}
+
+ShearFrame shearFrameFor(glm::dvec3 d)
+{
+    const glm::dvec3 a = glm::abs(d);
+    ShearFrame f;
+    f.axis = (a.x >= a.y && a.x >= a.z) ? 0 : (a.y >= a.z ? 1 : 2);
+    const int b = (f.axis + 1) % 3, c = (f.axis + 2) % 3;
+    const double sA = d[f.axis] < 0.0 ? -1.0 : 1.0;
+    f.signB = d[b] * sA < 0.0 ? -1 : 1;
+    f.signC = d[c] * sA < 0.0 ? -1 : 1;
+    return f;
+}
+
+Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
+                           Scheme scheme)
+{
+    if (schemeGrid(scheme) != vol.lattice.grid)
+        return fail("scheme '" + std::string(interpName(scheme)) + "' needs a " +
+                    std::string(gridName(schemeGrid(scheme))) + " volume");
+    if (vol.data.size() != vol.lattice.sampleCount() || vol.data.empty())
+        return fail("volume data does not match its lattice");
+    if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384)
+        return fail("image size must be between 1x1 and 16384x16384");
+    if (!(std::isfinite(s.step) && s.step > 0.0))
+        return fail("step must be a positive number");
+    if (!(s.ert > 0.0) || !std::isfinite(s.ert))
+        return fail("ert must be a positive number (1 disables early ray termination)");
+    if (s.maxSteps < 1)
+        return fail("maximum step count must be positive");
+    for (int c = 0; c < 3; ++c)
+        if (!(s.background[c] >= 0.0 && s.background[c] <= 1.0))
+            return fail("background components must lie in [0, 1]");
+    const Camera& cam = s.camera;
+    if (!finite3(cam.eye) || !finite3(cam.center) || !finite3(cam.up))
+        return fail("camera position, centre and up must be finite");
+    if (!(cam.fovDeg > 0.0 && cam.fovDeg < 180.0))
+        return fail("field of view must lie strictly between 0 and 180 degrees");
+    const glm::dvec3 view = cam.center - cam.eye;
+    if (glm::length(view) == 0.0)
+        return fail("camera eye and centre coincide");
+    const glm::dvec3 f = glm::normalize(view);
+    const glm::dvec3 side = glm::cross(f, cam.up);
+    if (glm::length(side) < 1e-9 * glm::length(cam.up) || glm::length(cam.up) == 0.0)
+        return fail("camera up vector is parallel to the view direction");
+    const glm::dvec3 r = glm::normalize(side);
+    const glm::dvec3 u = glm::cross(r, f);
+    const double hh = std::tan(0.5 * cam.fovDeg * std::numbers::pi / 180.0);
+    const double hw = hh * double(s.width) / double(s.height);
+
+    const glm::dvec3 eq = vol.lattice.ccEquivalentSpacing();
+    Frame fr;
+    fr.stepWorld = s.step * std::min({eq.x, eq.y, eq.z});
+    fr.tf = tf.tabulate(s.step);
+    fr.shear = shearFrameFor(f);
+
+    sh::RenderParams& P = fr.params;
+    P.eye = v4(cam.eye);
+    P.rayOrigin = v4(f - hw * r + hh * u);
+    P.rayDx = v4((2.0 * hw / s.width) * r);
+    P.rayDy = v4((-2.0 * hh / s.height) * u);
+    P.boxMin = v4(vol.boxMin, fr.stepWorld);
+    P.boxMax = v4(vol.boxMax, s.ert >= 1.0 ? 2.0 : s.ert);
+    P.latticeOrigin = v4(vol.lattice.origin);
+    P.latticeScale = v4(vol.lattice.latticeScale());
+    P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
+    P.shear = glm::ivec4(fr.shear.axis, fr.shear.signB, fr.shear.signC, 0);
+    P.background = glm::vec4(glm::vec3(s.background), 1.0f);
+    P.tfDomain = glm::vec4(fr.tf.start, fr.tf.perUnit, float(fr.tf.entries.size()), 0.0f);
+    P.image = glm::ivec4(s.width, s.height, s.maxSteps, 0);
+    return fr;
+}
+
+} // namespace bccray

@@ -1,0 +1,113 @@
+#include "transfer_function.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace bccray {
+
+glm::dvec4 TransferFunction::evaluate(double value) const
+{
+    if (points.empty())
+        return glm::dvec4(0.0);
+    if (value <= points.front().value)
+        return points.front().rgba;
+    for (std::size_t i = 1; i < points.size(); ++i) {
+        const TfPoint& a = points[i - 1];
+        const TfPoint& b = points[i];
+        if (value < b.value) {
+            const double t = (value - a.value) / (b.value - a.value);
+            return a.rgba + t * (b.rgba - a.rgba);
+        }
+    }
+    return points.back().rgba;
+}
+
+TfTable TransferFunction::tabulate(double stepCC, int entries) const
+{
+    TfTable table;
+    const double lo = points.empty() ? 0.0 : points.front().value;
+    const double hi = points.empty() ? 1.0 : points.back().value;
+    const double width = hi > lo ? hi - lo : 1.0;
+    table.start = float(lo);
+    table.perUnit = float((entries - 1) / width);
+    table.entries.resize(std::size_t(entries));
+    for (int i = 0; i < entries; ++i) {
+        glm::dvec4 c = evaluate(lo + width * i / (entries - 1));
+        c.a = 1.0 - std::pow(1.0 - c.a, stepCC);
+        table.entries[std::size_t(i)] = glm::vec4(c);
+    }
+    return table;
+}
+
+Result<TransferFunction> TransferFunction::fromJson(const std::string& text)
+{
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+        return fail(std::string("transfer function is not valid JSON: ") + e.what());
+    }
+    if (!j.is_array() || j.empty())
+        return fail("transfer function must be a non-empty array [[value, r, g, b, a], ...]");
+    TransferFunction tf;
+    for (std::size_t i = 0; i < j.size(); ++i) {
+        const auto& p = j[i];
+        const std::string where = "transfer function point " + std::to_string(i);
+        if (!p.is_array() || p.size() != 5)
+            return fail(where + ": expected [value, r, g, b, a]");
+        TfPoint pt;
+        for (std::size_t c = 0; c < 5; ++c) {
+            if (!p[c].is_number())
+                return fail(where + ": element " + std::to_string(c) + " is not a number");
+            const double v = p[c].get<double>();
+            if (!std::isfinite(v))
+                return fail(where + ": element " + std::to_string(c) + " is not finite");
+            if (c == 0)
+                pt.value = v;
+            else if (v < 0.0 || v > 1.0)
+                return fail(where + ": colour and opacity must lie in [0, 1]");
+            else
+                pt.rgba[int(c) - 1] = v;
+        }
+        if (!tf.points.empty() && pt.value < tf.points.back().value)
+            return fail(where + ": values must be non-decreasing");
+        tf.points.push_back(pt);
+    }
+    return tf;
+}
+
+Result<TransferFunction> TransferFunction::load(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in)
+        return fail("cannot open transfer function '" + path + "'");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    auto tf = fromJson(ss.str());
+    if (!tf)
+        return fail(path + ": " + tf.error());
+    return tf;
+}
+
+TransferFunction TransferFunction::defaultPreset()
+{
+    auto tf = fromJson(R"([
+        [0.00, 0.00, 0.00, 0.00, 0.00],
+        [0.22, 0.15, 0.35, 0.95, 0.00],
+        [0.25, 0.15, 0.35, 0.95, 0.08],
+        [0.28, 0.15, 0.35, 0.95, 0.00],
+        [0.46, 1.00, 0.65, 0.20, 0.00],
+        [0.50, 1.00, 0.65, 0.20, 0.70],
+        [0.54, 1.00, 0.65, 0.20, 0.00],
+        [0.72, 0.90, 0.20, 0.25, 0.00],
+        [0.75, 0.90, 0.20, 0.25, 0.08],
+        [0.78, 0.90, 0.20, 0.25, 0.00],
+        [1.00, 0.00, 0.00, 0.00, 0.00]
+    ])");
+    return *tf;
+}
+
+} // namespace bccray

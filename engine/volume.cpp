@@ -1,0 +1,97 @@
+#include "volume.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <thread>
+
+namespace bccray {
+
+void Volume::updateRange()
+{
+    if (data.empty()) {
+        minValue = maxValue = 0.0f;
+        return;
+    }
+    auto [lo, hi] = std::minmax_element(data.begin(), data.end());
+    minValue = *lo;
+    maxValue = *hi;
+}
+
+double Volume::boundingRadius() const
+{
+    return 0.5 * glm::length(boxMax - boxMin);
+}
+
+glm::dvec3 Volume::boxCenter() const
+{
+    return 0.5 * (boxMin + boxMax);
+}
+
+double marschnerLobb(glm::dvec3 p)
+{
+    constexpr double alpha = 0.25, fM = 6.0, pi = std::numbers::pi;
+    const double r = std::sqrt(p.x * p.x + p.y * p.y);
+    const double rho = std::cos(2.0 * pi * fM * std::cos(pi * r / 2.0));
+    return (1.0 - std::sin(pi * p.z / 2.0) + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha));
+}
+
+Result<Lattice> syntheticLattice(Grid grid, int N, double bccScale)
+{
+    if (N < 2 || N > 2048)
+        return fail("resolution " + std::to_string(N) + " is out of range (2..2048)");
+    if (!(bccScale > 0.0))
+        return fail("BCC scale must be positive");
+    const double T = 2.0 / N;
+    const double pad = kSyntheticPadCC * T;
+    Lattice lat;
+    lat.grid = grid;
+    if (grid == Grid::CC) {
+        const int p = int(kSyntheticPadCC);
+        lat.spacing = glm::dvec3(T);
+        lat.origin = glm::dvec3(-1.0 - p * T);
+        lat.dims = glm::ivec3(N + 1 + 2 * p);
+        return lat;
+    }
+    const double a = std::sqrt(2.0) * T * bccScale;
+    // Whole cubes of padding keep -1 on the primary lattice; cubes to cover [-1, 1] plus padding.
+    const int p = int(std::ceil(pad / a - 1e-9));
+    const int cubes = int(std::ceil(2.0 / a - 1e-9)) + 2 * p;
+    lat.spacing = glm::dvec3(a);
+    lat.origin = glm::dvec3(-1.0 - p * a);
+    lat.dims = glm::ivec3(cubes + 1, cubes + 1, 2 * cubes + 1);
+    return lat;
+}
+
+Result<Volume> synthMarschnerLobb(Grid grid, int N, double bccScale)
+{
+    auto lat = syntheticLattice(grid, N, bccScale);
+    if (!lat)
+        return fail(lat.error());
+    Volume vol;
+    vol.lattice = *lat;
+    vol.boxMin = glm::dvec3(-1.0);
+    vol.boxMax = glm::dvec3(1.0);
+    vol.data.resize(vol.lattice.sampleCount());
+    const int nz = vol.lattice.dims.z;
+    const unsigned nt = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < nt; ++t) {
+        pool.emplace_back([&, t] {
+            for (int k = int(t); k < nz; k += int(nt))
+                for (int j = 0; j < vol.lattice.dims.y; ++j)
+                    for (int i = 0; i < vol.lattice.dims.x; ++i) {
+                        const glm::ivec3 idx(i, j, k);
+                        vol.data[vol.lattice.linearIndex(idx)] =
+                            float(marschnerLobb(vol.lattice.position(idx)));
+                    }
+        });
+    }
+    for (auto& th : pool)
+        th.join();
+    vol.updateRange();
+    return vol;
+}
+
+} // namespace bccray

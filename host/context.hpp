@@ -1,0 +1,66 @@
+// context.hpp - a headless Vulkan instance, device and compute queue owned by bccray, for the
+// `bccray` command and the tests. (An embedding application brings its own and uses Renderer.)
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "result.hpp"
+
+namespace bccray {
+
+struct ContextOptions
+{
+    bool validation = false;   // enable VK_LAYER_KHRONOS_validation and count its messages
+    std::string device;        // "" (best available), an index, or a name substring
+};
+
+class Context
+{
+public:
+    static Result<std::unique_ptr<Context>> create(const ContextOptions& opts);
+    ~Context();
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+
+    VkInstance instance() const { return instance_; }
+    VkPhysicalDevice physicalDevice() const { return phys_; }
+    VkDevice device() const { return device_; }
+    VkQueue queue() const { return queue_; }
+    std::uint32_t queueFamily() const { return queueFamily_; }
+    const VkPhysicalDeviceProperties& properties() const { return props_; }
+    std::string deviceName() const { return props_.deviceName; }
+    bool timestampsSupported() const { return timestampBits_ > 0; }
+
+    // Validation-layer messages of severity warning or error seen so far.
+    std::vector<std::string> validationMessages() const;
+
+    // Names a Vulkan object for debuggers and validation messages (no-op without debug utils).
+    void setName(VkObjectType type, std::uint64_t handle, const char* name) const;
+    PFN_vkSetDebugUtilsObjectNameEXT nameFunction() const { return setName_; }
+
+private:
+    Context() = default;
+    static VKAPI_ATTR VkBool32 VKAPI_CALL onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                    VkDebugUtilsMessageTypeFlagsEXT types,
+                                                    const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                    void* user);
+
+    VkInstance instance_ = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+    VkPhysicalDevice phys_ = VK_NULL_HANDLE;
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkQueue queue_ = VK_NULL_HANDLE;
+    std::uint32_t queueFamily_ = 0;
+    std::uint32_t timestampBits_ = 0;
+    VkPhysicalDeviceProperties props_{};
+    PFN_vkSetDebugUtilsObjectNameEXT setName_ = nullptr;
+    mutable std::mutex mutex_;
+    std::vector<std::string> messages_;
+};
+
+} // namespace bccray

@@ -1,0 +1,325 @@
+#include "renderer.hpp"
+
+#include <cassert>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "spirv.hpp"
+#include "vk_util.hpp"
+
+namespace bccray {
+
+namespace {
+
+constexpr std::uint32_t kBindings = 5; // params, volume, transfer function, pixels, counts
+constexpr std::uint32_t kGroupSize = 8; // local_size_x/y of shaders/raycast.comp
+
+} // namespace
+
+template <class T>
+void Renderer::name(VkObjectType type, T handle, const char* n) const
+{
+    if (!h_.setObjectName || handle == VK_NULL_HANDLE)
+        return;
+    VkDebugUtilsObjectNameInfoEXT info{VK_STRUCTURE_TYPE_DEBUG_UTILS_OBJECT_NAME_INFO_EXT};
+    info.objectType = type;
+    info.objectHandle = reinterpret_cast<std::uint64_t>(handle);
+    info.pObjectName = n;
+    h_.setObjectName(h_.device, &info);
+}
+
+Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
+{
+    if (!handles.instance || !handles.physicalDevice || !handles.device)
+        return fail("renderer needs an instance, a physical device and a device");
+    std::unique_ptr<Renderer> r(new Renderer());
+    r->h_ = handles;
+    vkGetPhysicalDeviceProperties(handles.physicalDevice, &r->props_);
+    vkGetPhysicalDeviceMemoryProperties(handles.physicalDevice, &r->mem_);
+
+    // Host-visible coherent memory for every buffer, device-local where the device has both
+    // (lavapipe, integrated GPUs and resizable BAR); staging copies for discrete GPUs come with
+    // the embedding API.
+    const VkMemoryPropertyFlags need = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+    int best = -1;
+    for (std::uint32_t i = 0; i < r->mem_.memoryTypeCount; ++i) {
+        const VkMemoryPropertyFlags f = r->mem_.memoryTypes[i].propertyFlags;
+        if ((f & need) != need)
+            continue;
+        if (best < 0 || ((f & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT) &&
+                         !(r->mem_.memoryTypes[best].propertyFlags & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT)))
+            best = int(i);
+    }
+    if (best < 0)
+        return fail("the device has no host-visible coherent memory type");
+    r->memoryType_ = std::uint32_t(best);
+
+    VkDescriptorSetLayoutBinding b[kBindings]{};
+    for (std::uint32_t i = 0; i < kBindings; ++i) {
+        b[i].binding = i;
+        b[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        b[i].descriptorCount = 1;
+        b[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+    }
+    VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    dsl.bindingCount = kBindings;
+    dsl.pBindings = b;
+    if (VkResult e = vkCreateDescriptorSetLayout(handles.device, &dsl, nullptr, &r->setLayout_); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreateDescriptorSetLayout", e));
+    r->name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, r->setLayout_, "bccray.raycast.setLayout");
+
+    VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    pl.setLayoutCount = 1;
+    pl.pSetLayouts = &r->setLayout_;
+    if (VkResult e = vkCreatePipelineLayout(handles.device, &pl, nullptr, &r->pipelineLayout_); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreatePipelineLayout", e));
+    r->name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, r->pipelineLayout_, "bccray.raycast.layout");
+
+    for (int s = 0; s < kSchemeCount; ++s) {
+        const auto code = raycastSpirv(s);
+        if (code.empty())
+            return fail("no SPIR-V embedded for scheme " + std::to_string(s));
+        VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+        smi.codeSize = code.size_bytes();
+        smi.pCode = code.data();
+        VkShaderModule module = VK_NULL_HANDLE;
+        if (VkResult e = vkCreateShaderModule(handles.device, &smi, nullptr, &module); e != VK_SUCCESS)
+            return fail(vk::describe("vkCreateShaderModule", e));
+        VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+        cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+        cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+        cpi.stage.module = module;
+        cpi.stage.pName = "main";
+        cpi.layout = r->pipelineLayout_;
+        VkResult e = vkCreateComputePipelines(handles.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &r->pipelines_[std::size_t(s)]);
+        vkDestroyShaderModule(handles.device, module, nullptr);
+        if (e != VK_SUCCESS)
+            return fail(vk::describe("vkCreateComputePipelines", e));
+        const std::string n = "bccray.raycast." + std::string(gridName(schemeGrid(Scheme(s)))) + "." +
+                              std::string(interpName(Scheme(s)));
+        r->name(VK_OBJECT_TYPE_PIPELINE, r->pipelines_[std::size_t(s)], n.c_str());
+    }
+    return r;
+}
+
+Renderer::~Renderer()
+{
+    if (liveObjects_ != 0)
+        std::fprintf(stderr, "bccray: renderer destroyed with %d volume(s)/frame(s) still alive\n", liveObjects_);
+    assert(liveObjects_ == 0 && "destroy every GpuVolume and GpuFrame before the Renderer");
+    for (VkPipeline p : pipelines_)
+        if (p)
+            vkDestroyPipeline(h_.device, p, nullptr);
+    if (pipelineLayout_)
+        vkDestroyPipelineLayout(h_.device, pipelineLayout_, nullptr);
+    if (setLayout_)
+        vkDestroyDescriptorSetLayout(h_.device, setLayout_, nullptr);
+}
+
+Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n)
+{
+    GpuBuffer b;
+    b.size = size < 16 ? 16 : size;
+    VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bci.size = b.size;
+    bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    if (VkResult e = vkCreateBuffer(h_.device, &bci, nullptr, &b.buffer); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreateBuffer", e));
+    VkMemoryRequirements req;
+    vkGetBufferMemoryRequirements(h_.device, b.buffer, &req);
+    if (!(req.memoryTypeBits & (1u << memoryType_))) {
+        vkDestroyBuffer(h_.device, b.buffer, nullptr);
+        return fail("storage buffers cannot live in host-visible memory on this device");
+    }
+    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    mai.allocationSize = req.size;
+    mai.memoryTypeIndex = memoryType_;
+    if (VkResult e = vkAllocateMemory(h_.device, &mai, nullptr, &b.memory); e != VK_SUCCESS) {
+        vkDestroyBuffer(h_.device, b.buffer, nullptr);
+        return fail(vk::describe((std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n).c_str(), e));
+    }
+    VkResult e = vkBindBufferMemory(h_.device, b.buffer, b.memory, 0);
+    if (e == VK_SUCCESS)
+        e = vkMapMemory(h_.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
+    if (e != VK_SUCCESS) {
+        destroyBuffer(b);
+        return fail(vk::describe("binding or mapping buffer memory", e));
+    }
+    name(VK_OBJECT_TYPE_BUFFER, b.buffer, n);
+    name(VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory, n);
+    return b;
+}
+
+void Renderer::destroyBuffer(GpuBuffer& b)
+{
+    if (b.buffer)
+        vkDestroyBuffer(h_.device, b.buffer, nullptr);
+    if (b.memory)
+        vkFreeMemory(h_.device, b.memory, nullptr);
+    b = GpuBuffer{};
+}
+
+Result<GpuVolume> Renderer::createVolume(const Volume& vol)
+{
+    const VkDeviceSize bytes = VkDeviceSize(vol.data.size()) * sizeof(float);
+    const VkDeviceSize limit = props_.limits.maxStorageBufferRange;
+    if (bytes > limit)
+        return fail("volume needs " + std::to_string(bytes >> 20) + " MiB in one storage buffer, more than this device's maxStorageBufferRange (" +
+                    std::to_string(limit >> 20) + " MiB)");
+    auto buf = createBuffer(bytes, "bccray.volume");
+    if (!buf)
+        return fail(buf.error());
+    std::memcpy(buf->mapped, vol.data.data(), std::size_t(bytes));
+    ++liveObjects_;
+    return GpuVolume{*buf, vol.lattice};
+}
+
+void Renderer::destroyVolume(GpuVolume& v)
+{
+    if (!v.samples.buffer)
+        return;
+    destroyBuffer(v.samples);
+    --liveObjects_;
+}
+
+Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps)
+{
+    GpuFrame f;
+    f.width = frame.params.image.x;
+    f.height = frame.params.image.y;
+    f.scheme = scheme;
+    const VkDeviceSize pixels = VkDeviceSize(f.width) * VkDeviceSize(f.height);
+    const VkDeviceSize limit = props_.limits.maxStorageBufferRange;
+    if (pixels * sizeof(glm::vec4) > limit)
+        return fail("image of " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                    " exceeds this device's maxStorageBufferRange");
+    ++liveObjects_; // from here on destroyFrame() releases whatever was made
+    f.live = true;
+    auto fails = [&](const std::string& why) -> Result<GpuFrame> {
+        destroyFrame(f);
+        return fail(why);
+    };
+    auto make = [&](GpuBuffer& dst, VkDeviceSize size, const char* n) {
+        auto b = createBuffer(size, n);
+        if (!b)
+            return Result<void>(fail(b.error()));
+        dst = *b;
+        return Result<void>();
+    };
+    if (auto e = make(f.params, sizeof(sh::RenderParams), "bccray.frame.params"); !e)
+        return fails(e.error());
+    if (auto e = make(f.tf, frame.tf.entries.size() * sizeof(glm::vec4), "bccray.frame.transfer"); !e)
+        return fails(e.error());
+    if (auto e = make(f.pixels, pixels * sizeof(glm::vec4), "bccray.frame.pixels"); !e)
+        return fails(e.error());
+    if (auto e = make(f.counts, pixels * sizeof(std::uint32_t), "bccray.frame.counts"); !e)
+        return fails(e.error());
+    std::memcpy(f.params.mapped, &frame.params, sizeof(sh::RenderParams));
+    std::memcpy(f.tf.mapped, frame.tf.entries.data(), frame.tf.entries.size() * sizeof(glm::vec4));
+
+    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindings};
+    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    dpi.maxSets = 1;
+    dpi.poolSizeCount = 1;
+    dpi.pPoolSizes = &ps;
+    if (VkResult e = vkCreateDescriptorPool(h_.device, &dpi, nullptr, &f.pool); e != VK_SUCCESS)
+        return fails(vk::describe("vkCreateDescriptorPool", e));
+    name(VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.pool, "bccray.frame.pool");
+    VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    dai.descriptorPool = f.pool;
+    dai.descriptorSetCount = 1;
+    dai.pSetLayouts = &setLayout_;
+    if (VkResult e = vkAllocateDescriptorSets(h_.device, &dai, &f.set); e != VK_SUCCESS)
+        return fails(vk::describe("vkAllocateDescriptorSets", e));
+    name(VK_OBJECT_TYPE_DESCRIPTOR_SET, f.set, "bccray.frame.set");
+
+    const GpuBuffer* bufs[kBindings] = {&f.params, &vol.samples, &f.tf, &f.pixels, &f.counts};
+    VkDescriptorBufferInfo infos[kBindings];
+    VkWriteDescriptorSet writes[kBindings];
+    for (std::uint32_t i = 0; i < kBindings; ++i) {
+        infos[i] = {bufs[i]->buffer, 0, VK_WHOLE_SIZE};
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstSet = f.set;
+        writes[i].dstBinding = i;
+        writes[i].descriptorCount = 1;
+        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(h_.device, kBindings, writes, 0, nullptr);
+
+    if (timestamps) {
+        VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        qpi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        qpi.queryCount = 2;
+        if (VkResult e = vkCreateQueryPool(h_.device, &qpi, nullptr, &f.timestamps); e != VK_SUCCESS)
+            return fails(vk::describe("vkCreateQueryPool", e));
+        name(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps, "bccray.frame.timestamps");
+    }
+    return f;
+}
+
+void Renderer::destroyFrame(GpuFrame& f)
+{
+    if (!f.live)
+        return;
+    if (f.timestamps)
+        vkDestroyQueryPool(h_.device, f.timestamps, nullptr);
+    if (f.pool)
+        vkDestroyDescriptorPool(h_.device, f.pool, nullptr);
+    destroyBuffer(f.params);
+    destroyBuffer(f.tf);
+    destroyBuffer(f.pixels);
+    destroyBuffer(f.counts);
+    f = GpuFrame{};
+    --liveObjects_;
+}
+
+void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup) const
+{
+    const bool timed = f.timestamps != VK_NULL_HANDLE && !warmup;
+    if (timed) {
+        vkCmdResetQueryPool(cmd, f.timestamps, 0, 2);
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, f.timestamps, 0);
+    }
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipelines_[std::size_t(f.scheme)]);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipelineLayout_, 0, 1, &f.set, 0, nullptr);
+    const std::uint32_t gx = warmup ? 1 : (std::uint32_t(f.width) + kGroupSize - 1) / kGroupSize;
+    const std::uint32_t gy = warmup ? 1 : (std::uint32_t(f.height) + kGroupSize - 1) / kGroupSize;
+    vkCmdDispatch(cmd, gx, gy, 1);
+    if (timed)
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, f.timestamps, 1);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
+}
+
+RenderOutput Renderer::readback(const GpuFrame& f) const
+{
+    RenderOutput out;
+    out.width = f.width;
+    out.height = f.height;
+    const std::size_t n = std::size_t(f.width) * std::size_t(f.height);
+    out.pixels.resize(n);
+    out.samples.resize(n);
+    std::memcpy(out.pixels.data(), f.pixels.mapped, n * sizeof(glm::vec4));
+    std::memcpy(out.samples.data(), f.counts.mapped, n * sizeof(std::uint32_t));
+    return out;
+}
+
+Result<double> Renderer::renderMilliseconds(const GpuFrame& f) const
+{
+    if (!f.timestamps)
+        return fail("frame has no timestamp queries");
+    std::uint64_t ts[2] = {0, 0};
+    VkResult e = vkGetQueryPoolResults(h_.device, f.timestamps, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT);
+    if (e != VK_SUCCESS)
+        return fail(vk::describe("vkGetQueryPoolResults", e));
+    return double(ts[1] - ts[0]) * double(props_.limits.timestampPeriod) * 1e-6;
+}
+
+} // namespace bccray

@@ -1,0 +1,38 @@
+#include "vk_util.hpp"
+
+namespace bccray::vk {
+
+const char* resultName(VkResult r)
+{
+    switch (r) {
+#define BCC_CASE(x) case x: return #x;
+        BCC_CASE(VK_SUCCESS)
+        BCC_CASE(VK_NOT_READY)
+        BCC_CASE(VK_TIMEOUT)
+        BCC_CASE(VK_INCOMPLETE)
+        BCC_CASE(VK_ERROR_OUT_OF_HOST_MEMORY)
+        BCC_CASE(VK_ERROR_OUT_OF_DEVICE_MEMORY)
+        BCC_CASE(VK_ERROR_INITIALIZATION_FAILED)
+        BCC_CASE(VK_ERROR_DEVICE_LOST)
+        BCC_CASE(VK_ERROR_MEMORY_MAP_FAILED)
+        BCC_CASE(VK_ERROR_LAYER_NOT_PRESENT)
+        BCC_CASE(VK_ERROR_EXTENSION_NOT_PRESENT)
+        BCC_CASE(VK_ERROR_FEATURE_NOT_PRESENT)
+        BCC_CASE(VK_ERROR_INCOMPATIBLE_DRIVER)
+        BCC_CASE(VK_ERROR_TOO_MANY_OBJECTS)
+        BCC_CASE(VK_ERROR_FORMAT_NOT_SUPPORTED)
+        BCC_CASE(VK_ERROR_FRAGMENTED_POOL)
+        BCC_CASE(VK_ERROR_OUT_OF_POOL_MEMORY)
+        BCC_CASE(VK_ERROR_INVALID_SHADER_NV)
+        BCC_CASE(VK_ERROR_UNKNOWN)
+#undef BCC_CASE
+    default: return "VK_ERROR_(unlisted)";
+    }
+}
+
+std::string describe(const char* what, VkResult r)
+{
+    return std::string(what) + " failed: " + resultName(r);
+}
+
+} // namespace bccray::vk

@@ -1,0 +1,86 @@
+#include "vulkan_backend.hpp"
+
+#include <chrono>
+
+namespace bccray {
+
+namespace {
+
+double msSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+} // namespace
+
+Result<VulkanSession> VulkanSession::open(const ContextOptions& opts)
+{
+    VulkanSession s;
+    auto ctx = Context::create(opts);
+    if (!ctx)
+        return fail(ctx.error());
+    s.context = std::move(*ctx);
+    DeviceHandles h;
+    h.instance = s.context->instance();
+    h.physicalDevice = s.context->physicalDevice();
+    h.device = s.context->device();
+    h.queueFamily = s.context->queueFamily();
+    h.setObjectName = s.context->nameFunction();
+    auto r = Renderer::create(h);
+    if (!r)
+        return fail(r.error());
+    s.renderer = std::move(*r);
+    auto sub = Submitter::create(*s.context);
+    if (!sub)
+        return fail(sub.error());
+    s.submitter = std::move(*sub);
+    return s;
+}
+
+VulkanSession::~VulkanSession()
+{
+    // Renderer and submitter go before the device they were made on.
+    submitter.reset();
+    renderer.reset();
+    context.reset();
+}
+
+Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme)
+{
+    VulkanRender out;
+    Renderer& r = *s.renderer;
+    auto t0 = std::chrono::steady_clock::now();
+    auto gv = r.createVolume(vol);
+    if (!gv)
+        return fail(gv.error());
+    auto gf = r.createFrame(*gv, frame, scheme, s.context->timestampsSupported());
+    if (!gf) {
+        r.destroyVolume(*gv);
+        return fail(gf.error());
+    }
+    out.uploadMs = msSince(t0);
+    auto done = [&](Result<void> e) -> Result<VulkanRender> {
+        r.destroyFrame(*gf);
+        r.destroyVolume(*gv);
+        if (!e)
+            return fail(e.error());
+        return out;
+    };
+    if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, true); }); !e)
+        return done(e);
+    auto t1 = std::chrono::steady_clock::now();
+    if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, false); }); !e)
+        return done(e);
+    out.renderMs = msSince(t1);
+    if (gf->timestamps) {
+        auto ms = r.renderMilliseconds(*gf);
+        if (!ms)
+            return done(Error{ms.error()});
+        out.renderMs = *ms;
+        out.timestamped = true;
+    }
+    out.output = r.readback(*gf);
+    return done({});
+}
+
+} // namespace bccray

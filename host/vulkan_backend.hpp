@@ -1,0 +1,34 @@
+// vulkan_backend.hpp - one whole render on the Vulkan backend through the submit layer: upload,
+// warm-up dispatch (the driver compiles the pipeline there), timed render, readback.
+#pragma once
+
+#include "context.hpp"
+#include "cpu_raycaster.hpp"
+#include "renderer.hpp"
+#include "submit.hpp"
+
+namespace bccray {
+
+struct VulkanSession
+{
+    std::unique_ptr<Context> context;
+    std::unique_ptr<Renderer> renderer;
+    std::unique_ptr<Submitter> submitter;
+
+    static Result<VulkanSession> open(const ContextOptions& opts);
+    ~VulkanSession();
+    VulkanSession() = default;
+    VulkanSession(VulkanSession&&) = default;
+};
+
+struct VulkanRender
+{
+    RenderOutput output;
+    double uploadMs = 0.0; // volume, parameters and transfer function into device buffers
+    double renderMs = 0.0; // the timed dispatch (GPU timestamps where available, else wall clock)
+    bool timestamped = false;
+};
+
+Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme);
+
+} // namespace bccray

@@ -1,0 +1,51 @@
+#version 450
+// raycast.comp - one invocation per pixel. Compiled once per reconstruction scheme with
+// -DBCC_SCHEME=<BCC_SCHEME_*>; the raymarch body and the schemes live in shared/ and are the
+// same code the CPU reference runs.
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+
+#include "shared/prelude.h"
+#include "shared/params.h"
+
+#ifndef BCC_SCHEME
+#error "BCC_SCHEME must be defined"
+#endif
+
+layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
+layout(std430, set = 0, binding = 1) readonly buffer VolumeBuffer { float voxels[]; };
+layout(std430, set = 0, binding = 2) readonly buffer TransferBuffer { vec4 tfTable[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer ImageBuffer { vec4 pixels[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint sampleCounts[]; };
+
+float fetchVoxel(int index) { return voxels[index]; }
+vec4 fetchTF(int entry) { return tfTable[entry]; }
+
+#include "shared/lattice.h"
+#include "shared/recon_cc.h"
+#include "shared/recon_bcc.h"
+
+float sampleVolume(vec3 p)
+{
+#if BCC_SCHEME == BCC_SCHEME_CC_TRILINEAR
+    return reconCCTrilinear(worldToLattice(p));
+#elif BCC_SCHEME == BCC_SCHEME_BCC_SHEARED
+    return reconBCCSheared(worldToLattice(p), P.shear);
+#else
+#error "unknown BCC_SCHEME"
+#endif
+}
+
+#include "shared/raymarch.h"
+
+void main()
+{
+    ivec2 pix = ivec2(gl_GlobalInvocationID.xy);
+    if (pix.x >= P.image.x || pix.y >= P.image.y)
+        return;
+    RayResult r = castRay(pix.x, pix.y);
+    int index = pix.y * P.image.x + pix.x;
+    pixels[index] = r.color;
+    sampleCounts[index] = r.samples;
+}

@@ -1,0 +1,36 @@
+// lattice.h - index <-> position mapping for CC and BCC storage, shared by GLSL and C++.
+//
+// The including side supplies `float fetchVoxel(int linearIndex)` and the parameter block `P`.
+// No include guard: the C++ side includes the function headers inside a class body.
+//
+// CC: sample (i,j,k) at world origin + (i,j,k)/latticeScale; lattice units are CC voxels.
+// BCC: lattice units are half cube sides, h = a/2. The BCC points are the integer points (x,y,z)
+//   with x = y = z (mod 2). They are stored as a stack of planes along z: plane k (z = k) holds
+//   the points x = 2i + (k&1), y = 2j + (k&1), at linear index (k*ny + j)*nx + i. So primary
+//   points (even k) sit at origin + a*(i, j, k/2), secondary points (odd k) at
+//   origin + a*(i + 1/2, j + 1/2, (k-1)/2 + 1/2).
+// Indices outside the stored range are clamped to it (constant extension at the border).
+
+BCC_INLINE vec3 worldToLattice(vec3 p)
+{
+    precise vec3 d = p - vec3(P.latticeOrigin.x, P.latticeOrigin.y, P.latticeOrigin.z);
+    precise vec3 q = d * vec3(P.latticeScale.x, P.latticeScale.y, P.latticeScale.z);
+    return q;
+}
+
+BCC_INLINE float fetchCC(ivec3 c)
+{
+    int i = clamp(c.x, 0, P.lattice.x - 1);
+    int j = clamp(c.y, 0, P.lattice.y - 1);
+    int k = clamp(c.z, 0, P.lattice.z - 1);
+    return fetchVoxel((k * P.lattice.y + j) * P.lattice.x + i);
+}
+
+// h: a BCC point in half-unit lattice coordinates (all three of the same parity).
+BCC_INLINE float fetchBCC(ivec3 h)
+{
+    int k = clamp(h.z, 0, P.lattice.z - 1);
+    int i = clamp(h.x >> 1, 0, P.lattice.x - 1);
+    int j = clamp(h.y >> 1, 0, P.lattice.y - 1);
+    return fetchVoxel((k * P.lattice.y + j) * P.lattice.x + i);
+}

@@ -1,0 +1,78 @@
+// prelude.h - the common subset of GLSL 4.50 and C++20 that shared code is written in.
+//
+// Every file under shaders/shared/ compiles both as GLSL (included by a compute shader) and as C++
+// (included by engine/ code). Rules for shared code, because the two languages differ:
+//  - float literals carry an `f` suffix (a bare 1.0 is a double in C++);
+//  - no GLSL built-ins whose rounding differs between lavapipe and libm (exp, pow, normalize,
+//    inversesqrt, mix, fract, dot); use the explicit helpers below, written in a fixed order;
+//  - parity and halving of ints with `&` and `>>` (both arithmetic in GLSL and C++20), never `%`/`/`;
+//  - `precise` on values whose rounding must match across backends (empty in C++, where
+//    -ffp-contract=off gives the same guarantee);
+//  - no recursion, pointers, references, templates or out-parameters: functions return values.
+#ifndef BCCRAY_SHARED_PRELUDE_H
+#define BCCRAY_SHARED_PRELUDE_H
+
+#ifdef __cplusplus
+#include <cmath>
+#include <cstdint>
+#include <glm/glm.hpp>
+#define precise
+#define BCC_INLINE inline
+#define BCC_NAMESPACE_BEGIN namespace bccray::sh {
+#define BCC_NAMESPACE_END }
+BCC_NAMESPACE_BEGIN
+using glm::vec2;
+using glm::vec3;
+using glm::vec4;
+using glm::ivec2;
+using glm::ivec3;
+using glm::ivec4;
+using glm::uvec2;
+using glm::uvec4;
+using uint = std::uint32_t;
+using glm::abs;
+using glm::clamp;
+using glm::floor;
+using glm::max;
+using glm::min;
+using glm::ceil;
+using std::sqrt;
+#else
+#define BCC_INLINE
+#define BCC_NAMESPACE_BEGIN
+#define BCC_NAMESPACE_END
+#endif
+
+// a + t*(b - a), in this order on both backends (GLSL mix() may be lowered either way).
+BCC_INLINE float lerpf(float a, float b, float t)
+{
+    precise float d = b - a;
+    precise float r = a + t * d;
+    return r;
+}
+
+BCC_INLINE float dot3(vec3 a, vec3 b)
+{
+    precise float r = (a.x * b.x + a.y * b.y) + a.z * b.z;
+    return r;
+}
+
+// Correctly rounded on both sides: IEEE sqrt and division (lavapipe rounds both correctly).
+BCC_INLINE vec3 normalize3(vec3 v)
+{
+    precise float len = sqrt(dot3(v, v));
+    return vec3(v.x / len, v.y / len, v.z / len);
+}
+
+BCC_INLINE float maxComponent(vec3 v)
+{
+    return max(max(v.x, v.y), v.z);
+}
+
+BCC_INLINE float minComponent(vec3 v)
+{
+    return min(min(v.x, v.y), v.z);
+}
+
+BCC_NAMESPACE_END
+#endif

@@ -1,0 +1,28 @@
+// bccray - headless raycaster for BCC and CC volumes.
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+
+#include "render_command.hpp"
+
+int main(int argc, char** argv)
+{
+    using namespace bccray::cli;
+    CLI::App app{"bccray: Vulkan compute raycaster for body-centred cubic (BCC) and Cartesian cubic (CC) volumes"};
+    app.require_subcommand(1);
+    int exitCode = kExitOk;
+    addRenderCommand(app, &exitCode);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp&) {
+        std::printf("%s", app.help(app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name()).c_str());
+        return kExitOk;
+    } catch (const CLI::CallForAllHelp&) {
+        std::printf("%s", app.help("", CLI::AppFormatMode::All).c_str());
+        return kExitOk;
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "bccray: error: %s (see bccray --help)\n", e.what());
+        return kExitUsage;
+    }
+    return exitCode;
+}

@@ -1,0 +1,221 @@
+#include "render_command.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "args.hpp"
+#include "cpu_raycaster.hpp"
+#include "image.hpp"
+#include "vulkan_backend.hpp"
+
+namespace bccray::cli {
+
+namespace {
+
+struct RenderOptions
+{
+    std::string synth = "ml";
+    int res = 64;
+    std::string grid = "bcc";
+    std::string interp;
+    std::string backend = "vulkan";
+    std::string device;
+    std::string size = "512x512";
+    double step = 0.5;
+    OrbitView orbit;
+    std::string eye, center, up;
+    std::string tf;
+    double ert = 0.99;
+    std::string background = "0,0,0";
+    std::string output = "bccray.png";
+    bool validate = false;
+    bool stats = false;
+    int threads = 0;
+};
+
+int error(int code, const std::string& message)
+{
+    std::fprintf(stderr, "bccray: error: %s\n", message.c_str());
+    return code;
+}
+
+double msSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int runRender(const RenderOptions& o, const CLI::App& cmd)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+
+    // Everything the user typed is checked before any work is done.
+    const Grid grid = o.grid == "cc" ? Grid::CC : Grid::BCC;
+    Scheme scheme = defaultScheme(grid);
+    if (!o.interp.empty()) {
+        auto s = findScheme(grid, o.interp);
+        if (!s)
+            return error(kExitUsage, s.error());
+        scheme = *s;
+    }
+    auto size = parseSize("--size", o.size);
+    if (!size)
+        return error(kExitUsage, size.error());
+    auto bg = parseVec3("--background", o.background);
+    if (!bg)
+        return error(kExitUsage, bg.error());
+    TransferFunction tf = TransferFunction::defaultPreset();
+    if (!o.tf.empty()) {
+        auto loaded = TransferFunction::load(o.tf);
+        if (!loaded)
+            return error(kExitUsage, loaded.error());
+        tf = *loaded;
+    }
+    auto vol = synthMarschnerLobb(grid, o.res);
+    if (!vol)
+        return error(kExitUsage, "--res: " + vol.error());
+
+    RenderSettings rs;
+    rs.width = size->x;
+    rs.height = size->y;
+    rs.step = o.step;
+    rs.ert = o.ert;
+    rs.background = *bg;
+    const bool lookAt = cmd.count("--eye") > 0;
+    if (lookAt) {
+        auto eye = parseVec3("--eye", o.eye);
+        if (!eye)
+            return error(kExitUsage, eye.error());
+        rs.camera.eye = *eye;
+        rs.camera.center = vol->boxCenter();
+        rs.camera.up = glm::dvec3(0.0, 0.0, 1.0);
+        if (cmd.count("--center")) {
+            auto c = parseVec3("--center", o.center);
+            if (!c)
+                return error(kExitUsage, c.error());
+            rs.camera.center = *c;
+        }
+        if (cmd.count("--up")) {
+            auto u = parseVec3("--up", o.up);
+            if (!u)
+                return error(kExitUsage, u.error());
+            rs.camera.up = *u;
+        }
+        rs.camera.fovDeg = o.orbit.fovDeg;
+    } else {
+        if (!(o.orbit.distance > 0.0))
+            return error(kExitUsage, "--distance must be positive");
+        rs.camera = orbitCamera(*vol, o.orbit);
+    }
+    auto frame = prepareFrame(*vol, tf, rs, scheme);
+    if (!frame)
+        return error(kExitUsage, frame.error());
+
+    auto file = AtomicFile::open(o.output);
+    if (!file)
+        return error(kExitUsage, file.error());
+
+    RenderOutput out;
+    std::string deviceName;
+    double uploadMs = 0.0, renderMs = 0.0;
+    bool timestamped = false;
+    std::unique_ptr<VulkanSession> session;
+    if (o.backend == "vulkan") {
+        ContextOptions co;
+        co.validation = o.validate;
+        co.device = o.device;
+        auto s = VulkanSession::open(co);
+        if (!s)
+            return error(kExitFailure, s.error());
+        session = std::make_unique<VulkanSession>(std::move(*s));
+        deviceName = session->context->deviceName();
+        auto r = renderVulkan(*session, *vol, *frame, scheme);
+        if (!r)
+            return error(kExitFailure, r.error());
+        out = std::move(r->output);
+        uploadMs = r->uploadMs;
+        renderMs = r->renderMs;
+        timestamped = r->timestamped;
+    } else {
+        deviceName = "cpu";
+        const auto t1 = std::chrono::steady_clock::now();
+        out = renderCpu(*vol, *frame, scheme, o.threads);
+        renderMs = msSince(t1);
+    }
+
+    if (auto w = writePng(*file, out.width, out.height, toRgba8(out.pixels)); !w)
+        return error(kExitFailure, w.error());
+    if (session) {
+        const auto msgs = session->context->validationMessages();
+        if (!msgs.empty())
+            return error(kExitValidation, std::to_string(msgs.size()) + " validation message(s); no image written");
+    }
+    if (auto c = file->commit(); !c)
+        return error(kExitFailure, c.error());
+
+    if (o.stats) {
+        nlohmann::json j;
+        j["backend"] = o.backend;
+        j["device"] = deviceName;
+        j["grid"] = gridName(grid);
+        j["interp"] = interpName(scheme);
+        j["res"] = o.res;
+        j["dims"] = {vol->lattice.dims.x, vol->lattice.dims.y, vol->lattice.dims.z};
+        j["lattice_samples"] = vol->lattice.sampleCount();
+        j["width"] = out.width;
+        j["height"] = out.height;
+        j["step"] = o.step;
+        j["samples"] = out.totalSamples();
+        j["upload_ms"] = uploadMs;
+        j["render_ms"] = renderMs;
+        j["render_timer"] = timestamped ? "gpu-timestamps" : "wall";
+        j["total_ms"] = msSince(t0);
+        std::printf("%s\n", j.dump().c_str());
+    }
+    return kExitOk;
+}
+
+} // namespace
+
+void addRenderCommand(CLI::App& app, int* exitCode)
+{
+    auto o = std::make_shared<RenderOptions>();
+    CLI::App* cmd = app.add_subcommand("render", "Raycast a volume into a PNG image");
+    cmd->add_option("--synth", o->synth, "Synthetic volume: ml (Marschner-Lobb over [-1,1]^3)")
+        ->check(CLI::IsMember({"ml"}))
+        ->capture_default_str();
+    cmd->add_option("--res", o->res, "Synthetic resolution N: CC spacing 2/N, BCC cube side sqrt(2)*2/N")
+        ->capture_default_str();
+    cmd->add_option("--grid", o->grid, "Lattice: cc or bcc")->check(CLI::IsMember({"cc", "bcc"}))->capture_default_str();
+    cmd->add_option("--interp", o->interp, "Reconstruction: trilinear (cc), sheared (bcc); default by grid");
+    cmd->add_option("--backend", o->backend, "vulkan (compute shaders) or cpu (reference)")
+        ->check(CLI::IsMember({"vulkan", "cpu"}))
+        ->capture_default_str();
+    cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: best available)");
+    cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+    cmd->add_option("--step", o->step, "Sampling step in equivalent CC voxels")->capture_default_str();
+    auto* az = cmd->add_option("--azimuth", o->orbit.azimuthDeg, "Orbit azimuth in degrees (from +x towards +y)")
+                   ->capture_default_str();
+    auto* el = cmd->add_option("--elevation", o->orbit.elevationDeg, "Orbit elevation in degrees (towards +z)")
+                   ->capture_default_str();
+    auto* di = cmd->add_option("--distance", o->orbit.distance, "Orbit distance in bounding radii")
+                   ->capture_default_str();
+    cmd->add_option("--fov", o->orbit.fovDeg, "Vertical field of view in degrees")->capture_default_str();
+    auto* eye = cmd->add_option("--eye", o->eye, "Explicit camera position x,y,z (instead of the orbit)");
+    cmd->add_option("--center", o->center, "Point looked at x,y,z (with --eye; default: volume centre)")->needs(eye);
+    cmd->add_option("--up", o->up, "Up vector x,y,z (with --eye; default 0,0,1)")->needs(eye);
+    eye->excludes(az)->excludes(el)->excludes(di);
+    cmd->add_option("--tf", o->tf, "Transfer function JSON [[value,r,g,b,a],...] (default: ML preset)");
+    cmd->add_option("--ert", o->ert, "Early ray termination opacity (1 disables)")->capture_default_str();
+    cmd->add_option("--background", o->background, "Background colour r,g,b in [0,1]")->capture_default_str();
+    cmd->add_option("-o,--output", o->output, "Output PNG")->capture_default_str();
+    cmd->add_option("--threads", o->threads, "CPU backend threads (0: all cores)")->capture_default_str();
+    cmd->add_flag("--validate", o->validate, "Enable the Khronos validation layer; exit 3 on any message");
+    cmd->add_flag("--stats", o->stats, "Print one JSON line of statistics on stdout");
+    cmd->callback([o, cmd, exitCode] { *exitCode = runRender(*o, *cmd); });
+}
+
+} // namespace bccray::cli
