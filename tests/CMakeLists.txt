@@ -1,1 +1,33 @@
+# Tests: doctest executables, one ctest entry per test case.
+find_package(doctest CONFIG REQUIRED)
+include(${doctest_DIR}/doctest.cmake)
 
+# Every Vulkan test runs on lavapipe, resolved here once, so results do not depend on which GPUs a
+# machine has. (Without the manifest the loader's default search applies.)
+file(GLOB BCCRAY_LVP_ICD /usr/share/vulkan/icd.d/lvp_icd*.json /usr/local/share/vulkan/icd.d/lvp_icd*.json)
+list(GET BCCRAY_LVP_ICD 0 BCCRAY_LVP_ICD_FIRST)
+set(BCCRAY_TEST_ENV "MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/test-output/mesa-cache")
+if(BCCRAY_LVP_ICD_FIRST)
+  list(APPEND BCCRAY_TEST_ENV "VK_DRIVER_FILES=${BCCRAY_LVP_ICD_FIRST}" "VK_ICD_FILENAMES=${BCCRAY_LVP_ICD_FIRST}")
+endif()
+set(BCCRAY_TEST_OUTPUT_DIR ${CMAKE_BINARY_DIR}/test-output)
+file(MAKE_DIRECTORY ${BCCRAY_TEST_OUTPUT_DIR})
+
+add_library(bccray_test_support STATIC test_main.cpp support.cpp)
+target_link_libraries(bccray_test_support PUBLIC bccray_host doctest::doctest)
+target_compile_definitions(bccray_test_support PUBLIC
+  BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}"
+  BCCRAY_EXE="$<TARGET_FILE:bccray>")
+
+function(bccray_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE bccray_test_support nlohmann_json::nlohmann_json)
+  doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0
+    PROPERTIES ENVIRONMENT "${BCCRAY_TEST_ENV}" LABELS "${label}")
+endfunction()
+
+bccray_test(test_lattice unit test_lattice.cpp)
+bccray_test(test_kernels unit test_kernels.cpp)
+bccray_test(test_conformance vulkan test_conformance.cpp)
+bccray_test(test_cli cli test_cli.cpp)
+add_dependencies(test_cli bccray)

@@ -1,0 +1,120 @@
+#include "support.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+
+#include <doctest/doctest.h>
+
+#include "image.hpp"
+
+namespace bccray::test {
+
+namespace {
+
+std::unique_ptr<VulkanSession> g_session;
+std::string g_error;
+std::size_t g_seen = 0;
+std::once_flag g_once;
+
+} // namespace
+
+VulkanSession* vulkan()
+{
+    std::call_once(g_once, [] {
+        ContextOptions o;
+        o.validation = true;
+        auto s = VulkanSession::open(o);
+        if (s)
+            g_session = std::make_unique<VulkanSession>(std::move(*s));
+        else
+            g_error = s.error();
+    });
+    if (!g_session) {
+        const char* req = std::getenv("BCCRAY_REQUIRE_VULKAN");
+        if (req && std::string(req) == "1")
+            FAIL("Vulkan device required (BCCRAY_REQUIRE_VULKAN=1) but unavailable: " << g_error);
+        std::fprintf(stderr, "SKIPPED (no Vulkan device: %s)\n", g_error.c_str());
+        MESSAGE("SKIPPED: no Vulkan device: " << g_error);
+    }
+    return g_session.get();
+}
+
+void checkValidationClean()
+{
+    if (!g_session)
+        return;
+    const auto msgs = g_session->context->validationMessages();
+    for (std::size_t i = g_seen; i < msgs.size(); ++i)
+        ADD_FAIL_CHECK_AT(__FILE__, __LINE__, "validation layer: " << msgs[i]);
+    g_seen = msgs.size();
+}
+
+std::vector<std::string> takeValidationMessages()
+{
+    if (!g_session)
+        return {};
+    const auto msgs = g_session->context->validationMessages();
+    std::vector<std::string> fresh(msgs.begin() + std::ptrdiff_t(g_seen), msgs.end());
+    g_seen = msgs.size();
+    return fresh;
+}
+
+ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b)
+{
+    ImageDiff d;
+    REQUIRE(a.width == b.width);
+    REQUIRE(a.height == b.height);
+    const auto a8 = toRgba8(a.pixels), b8 = toRgba8(b.pixels);
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        bool differs = false;
+        for (int c = 0; c < 4; ++c) {
+            d.maxFloat = std::max(d.maxFloat, std::abs(a.pixels[i][c] - b.pixels[i][c]));
+            const int e = std::abs(int(a8[4 * i + std::size_t(c)]) - int(b8[4 * i + std::size_t(c)]));
+            d.max8 = std::max(d.max8, e);
+            differs = differs || e != 0;
+        }
+        if (differs) {
+            if (d.pixels8 == 0) {
+                d.firstX = int(i % std::size_t(a.width));
+                d.firstY = int(i / std::size_t(a.width));
+            }
+            ++d.pixels8;
+        }
+        if (a.samples[i] != b.samples[i])
+            d.samplesEqual = false;
+    }
+    return d;
+}
+
+std::string writeDiffImage(const std::string& name, const RenderOutput& a, const RenderOutput& b)
+{
+    const int w = a.width, h = a.height;
+    std::vector<glm::vec4> px(std::size_t(3 * w) * std::size_t(h));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t s = std::size_t(y) * std::size_t(w) + std::size_t(x);
+            const std::size_t row = std::size_t(y) * std::size_t(3 * w);
+            px[row + std::size_t(x)] = a.pixels[s];
+            px[row + std::size_t(w + x)] = b.pixels[s];
+            px[row + std::size_t(2 * w + x)] = glm::vec4(16.0f * glm::abs(glm::vec3(a.pixels[s] - b.pixels[s])), 1.0f);
+        }
+    const std::string path = std::string(BCCRAY_TEST_OUTPUT_DIR) + "/" + name + "_diff.png";
+    (void)savePng(path, 3 * w, h, toRgba8(px));
+    return path;
+}
+
+std::string scratchDir(const std::string& name)
+{
+    std::string tmpl = std::string(BCCRAY_TEST_OUTPUT_DIR) + "/" + name + "-XXXXXX";
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    REQUIRE(mkdtemp(buf.data()) != nullptr);
+    return std::string(buf.data());
+}
+
+} // namespace bccray::test

@@ -1,0 +1,41 @@
+// support.hpp - shared test helpers: the validated Vulkan session, image comparison with a
+// difference image, and per-test scratch paths in the build tree.
+#pragma once
+
+#include <string>
+
+#include "cpu_raycaster.hpp"
+#include "vulkan_backend.hpp"
+
+namespace bccray::test {
+
+// The process-wide Vulkan session, created once with the validation layer on. nullptr (after a
+// visible "SKIPPED" message) when no device exists; with BCCRAY_REQUIRE_VULKAN=1 in the
+// environment (as in CI) a missing device fails the calling test instead.
+VulkanSession* vulkan();
+
+// Fails the current test with the validation layer's messages, if any arrived since the last call.
+void checkValidationClean();
+
+// Returns the messages that arrived since the last check and marks them seen (for a test that
+// provokes one on purpose).
+std::vector<std::string> takeValidationMessages();
+
+struct ImageDiff
+{
+    int max8 = 0;            // largest 8-bit channel difference
+    float maxFloat = 0.0f;   // largest float channel difference (rgb and opacity)
+    std::size_t pixels8 = 0; // pixels whose 8-bit colour differs
+    int firstX = -1, firstY = -1;
+    bool samplesEqual = true;
+};
+
+ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b);
+
+// Writes a | b | 16*|a-b| side by side to the test output directory; returns the path.
+std::string writeDiffImage(const std::string& name, const RenderOutput& a, const RenderOutput& b);
+
+// A fresh scratch directory for one test (unique, so parallel ctest runs never collide).
+std::string scratchDir(const std::string& name);
+
+} // namespace bccray::test

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs bccray's build, run and test dependencies from Debian 12 packages (run as root).
+# Only missing packages are fetched, so a machine that has them all needs no network.
+set -euo pipefail
+packages=(
+  cmake g++ make                       # toolchain
+  libvulkan-dev                        # Vulkan loader and headers
+  mesa-vulkan-drivers                  # lavapipe, the CPU Vulkan driver
+  vulkan-validationlayers              # VK_LAYER_KHRONOS_validation (tests, --validate)
+  glslang-tools                        # glslangValidator: GLSL -> SPIR-V at build time
+  libglm-dev libstb-dev                # vector maths, PNG writer
+  nlohmann-json3-dev libcli11-dev      # JSON (transfer functions, --stats), command line
+  doctest-dev                          # tests
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
