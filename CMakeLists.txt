@@ -31,7 +31,8 @@ file(GLOB BCCRAY_SHARED_HEADERS CONFIGURE_DEPENDS ${BCCRAY_SHADER_DIR}/shared/*.
 set(BCCRAY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR})
 # Index = BCC_SCHEME_* in shaders/shared/params.h.
-set(BCCRAY_SCHEMES cc_trilinear bcc_sheared)
+set(BCCRAY_SCHEMES cc_trilinear bcc_sheared cc_nearest cc_bilinear cc_bilinear_mid bcc_nearest bcc_bilinear
+  bcc_bilinear_mid bcc_trilinear bcc_barycentric)
 set(BCCRAY_SPIRV_HEADERS)
 set(BCCRAY_SPIRV_INCLUDES "")
 set(BCCRAY_SPIRV_CASES "")

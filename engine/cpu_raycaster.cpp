@@ -18,19 +18,14 @@ public:
     float fetchVoxel(int index) const { return voxels[index]; }
     vec4 fetchTF(int entry) const { return tfTable[entry]; }
 
+    int activeScheme() const { return scheme; }
+
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
 #include "shared/recon_bcc.h"
+#include "shared/schemes.h"
 
-    float reconstruct(vec3 q)
-    {
-        switch (scheme) {
-        case BCC_SCHEME_CC_TRILINEAR: return reconCCTrilinear(q);
-        case BCC_SCHEME_BCC_SHEARED: return reconBCCSheared(q, P.shear);
-        default: return 0.0f;
-        }
-    }
-
+    float reconstruct(vec3 q) { return reconstructScheme(scheme, q); }
     float sampleVolume(vec3 p) { return reconstruct(worldToLattice(p)); }
 
 #include "shared/raymarch.h"

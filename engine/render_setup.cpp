@@ -1,6 +1,8 @@
 #include "render_setup.hpp"
 
 #include <algorithm>
+#include <cstddef>
+#include <iterator>
 #include <cmath>
 #include <numbers>
 
@@ -13,10 +15,47 @@ constexpr struct
     Scheme scheme;
     Grid grid;
     std::string_view name;
+    double planeStep; // plane-locked: lattice units between samples along the stack axis; else 0
 } kSchemes[] = {
-    {Scheme::CCTrilinear, Grid::CC, "trilinear"},
-    {Scheme::BCCSheared, Grid::BCC, "sheared"},
+    {Scheme::CCNearest, Grid::CC, "nearest", 0.0},
+    {Scheme::CCTrilinear, Grid::CC, "trilinear", 0.0},
+    {Scheme::CCBilinear, Grid::CC, "bilinear", 1.0},
+    {Scheme::CCBilinearMid, Grid::CC, "bilinear-mid", 0.5},
+    {Scheme::BCCNearest, Grid::BCC, "nearest", 0.0},
+    {Scheme::BCCBilinear, Grid::BCC, "bilinear", 1.0},
+    {Scheme::BCCBilinearMid, Grid::BCC, "bilinear-mid", 0.5},
+    {Scheme::BCCTrilinear, Grid::BCC, "trilinear", 0.0},
+    {Scheme::BCCBarycentric, Grid::BCC, "barycentric", 0.0},
+    {Scheme::BCCSheared, Grid::BCC, "sheared", 0.0},
 };
+static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
+
+// std430 layout of the parameter block as the shaders see it: 16-byte members, no padding.
+#define BCC_CHECK_OFFSET(member, index) static_assert(offsetof(sh::RenderParams, member) == 16 * (index))
+BCC_CHECK_OFFSET(eye, 0);
+BCC_CHECK_OFFSET(rayOrigin, 1);
+BCC_CHECK_OFFSET(rayDx, 2);
+BCC_CHECK_OFFSET(rayDy, 3);
+BCC_CHECK_OFFSET(boxMin, 4);
+BCC_CHECK_OFFSET(boxMax, 5);
+BCC_CHECK_OFFSET(latticeOrigin, 6);
+BCC_CHECK_OFFSET(latticeScale, 7);
+BCC_CHECK_OFFSET(lattice, 8);
+BCC_CHECK_OFFSET(shear, 9);
+BCC_CHECK_OFFSET(background, 10);
+BCC_CHECK_OFFSET(tfDomain, 11);
+BCC_CHECK_OFFSET(sampling, 12);
+BCC_CHECK_OFFSET(image, 13);
+#undef BCC_CHECK_OFFSET
+static_assert(sizeof(sh::RenderParams) == 16 * 14);
+
+double planeStepOf(Scheme s)
+{
+    for (const auto& e : kSchemes)
+        if (e.scheme == s)
+            return e.planeStep;
+    return 0.0;
+}
 
 glm::vec4 v4(glm::dvec3 v, double w = 0.0)
 {
@@ -46,18 +85,38 @@ std::string_view interpName(Scheme s)
     return "?";
 }
 
+bool planeLocked(Scheme s)
+{
+    return planeStepOf(s) > 0.0;
+}
+
+const std::vector<Scheme>& allSchemes()
+{
+    static const std::vector<Scheme> all = [] {
+        std::vector<Scheme> v;
+        for (int i = 0; i < kSchemeCount; ++i)
+            v.push_back(Scheme(i));
+        return v;
+    }();
+    return all;
+}
+
+std::string schemeNames(Grid grid)
+{
+    std::string names;
+    for (const auto& e : kSchemes)
+        if (e.grid == grid)
+            names += (names.empty() ? "" : ", ") + std::string(e.name);
+    return names;
+}
+
 Result<Scheme> findScheme(Grid grid, std::string_view interp)
 {
-    std::string available;
-    for (const auto& e : kSchemes) {
-        if (e.grid != grid)
-            continue;
-        if (e.name == interp)
+    for (const auto& e : kSchemes)
+        if (e.grid == grid && e.name == interp)
             return e.scheme;
-        available += (available.empty() ? "" : ", ") + std::string(e.name);
-    }
     return fail("interp '" + std::string(interp) + "' is not available on grid " +
-                std::string(gridName(grid)) + " (available: " + available + ")");
+                std::string(gridName(grid)) + " (available: " + schemeNames(grid) + ")");
 }
 
 Scheme defaultScheme(Grid grid)
@@ -92,6 +151,23 @@ ShearFrame shearFrameFor(glm::dvec3 d)
     return f;
 }
 
+ShearFrame shearFrameWithOverrides(glm::dvec3 d, const RenderSettings& s)
+{
+    ShearFrame f = shearFrameFor(d);
+    if (s.shearAxis) {
+        f.axis = *s.shearAxis;
+        const int b = (f.axis + 1) % 3, c = (f.axis + 2) % 3;
+        const double sA = d[f.axis] < 0.0 ? -1.0 : 1.0;
+        f.signB = d[b] * sA < 0.0 ? -1 : 1;
+        f.signC = d[c] * sA < 0.0 ? -1 : 1;
+    }
+    if (s.shearSigns) {
+        f.signB = s.shearSigns->x;
+        f.signC = s.shearSigns->y;
+    }
+    return f;
+}
+
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
                            Scheme scheme)
 {
@@ -108,6 +184,14 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         return fail("ert must be a positive number (1 disables early ray termination)");
     if (s.maxSteps < 1)
         return fail("maximum step count must be positive");
+    if (s.shearAxis && (*s.shearAxis < 0 || *s.shearAxis > 2))
+        return fail("shear axis must be x, y or z");
+    if (s.shearSigns && (std::abs(s.shearSigns->x) != 1 || std::abs(s.shearSigns->y) != 1))
+        return fail("shear signs must be +1 or -1");
+    if (!(std::isfinite(s.adaptiveThreshold) && s.adaptiveThreshold >= 0.0))
+        return fail("adaptive threshold must be a non-negative number");
+    if (s.adaptiveDepth < 1 || s.adaptiveDepth > BCC_MAX_REFINE_DEPTH)
+        return fail("adaptive depth must lie in 1.." + std::to_string(BCC_MAX_REFINE_DEPTH));
     for (int c = 0; c < 3; ++c)
         if (!(s.background[c] >= 0.0 && s.background[c] <= 1.0))
             return fail("background components must lie in [0, 1]");
@@ -129,10 +213,32 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     const double hw = hh * double(s.width) / double(s.height);
 
     const glm::dvec3 eq = vol.lattice.ccEquivalentSpacing();
+    const double eqMin = std::min({eq.x, eq.y, eq.z});
     Frame fr;
-    fr.stepWorld = s.step * std::min({eq.x, eq.y, eq.z});
-    fr.tf = tf.tabulate(s.step);
-    fr.shear = shearFrameFor(f);
+    fr.shear = shearFrameWithOverrides(f, s);
+    const double planeStep = planeStepOf(scheme);
+    if (planeStep > 0.0) {
+        // The central ray crosses planes q_A = n*h every h/(scale_A*|f_A|) world units.
+        const double fa = std::abs(f[fr.shear.axis]);
+        if (fa < 1e-6)
+            return fail("the view is parallel to the planes of stack axis " + std::string(1, "xyz"[fr.shear.axis]) +
+                        ": plane-locked schemes need a view component along it");
+        fr.stepWorld = planeStep / (vol.lattice.latticeScale()[fr.shear.axis] * fa);
+        fr.stepCC = fr.stepWorld / eqMin;
+    } else {
+        fr.stepCC = s.step;
+        fr.stepWorld = s.step * eqMin;
+    }
+    const bool adaptive = s.adaptiveThreshold > 0.0;
+    const int levels = adaptive ? s.adaptiveDepth + 1 : 1;
+    for (int level = 0; level < levels; ++level) {
+        TfTable t = tf.tabulate(fr.stepCC / double(1 << level));
+        if (level == 0)
+            fr.tf = t;
+        else
+            fr.tf.entries.insert(fr.tf.entries.end(), t.entries.begin(), t.entries.end());
+    }
+    const int entriesPerLevel = int(fr.tf.entries.size()) / levels;
 
     sh::RenderParams& P = fr.params;
     P.eye = v4(cam.eye);
@@ -146,7 +252,9 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
     P.shear = glm::ivec4(fr.shear.axis, fr.shear.signB, fr.shear.signC, 0);
     P.background = glm::vec4(glm::vec3(s.background), 1.0f);
-    P.tfDomain = glm::vec4(fr.tf.start, fr.tf.perUnit, float(fr.tf.entries.size()), 0.0f);
+    P.tfDomain = glm::vec4(fr.tf.start, fr.tf.perUnit, float(entriesPerLevel), 0.0f);
+    P.sampling = glm::vec4(float(s.adaptiveThreshold), adaptive ? float(s.adaptiveDepth) : 0.0f,
+                           float(planeStep > 0.0 ? planeStep : 1.0), 0.0f);
     P.image = glm::ivec4(s.width, s.height, s.maxSteps, 0);
     return fr;
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <optional>
+#include <vector>
 #include <string>
 #include <string_view>
 
@@ -16,12 +17,27 @@ enum class Scheme
 {
     CCTrilinear = BCC_SCHEME_CC_TRILINEAR,
     BCCSheared = BCC_SCHEME_BCC_SHEARED,
+    CCNearest = BCC_SCHEME_CC_NEAREST,
+    CCBilinear = BCC_SCHEME_CC_BILINEAR,
+    CCBilinearMid = BCC_SCHEME_CC_BILINEAR_MID,
+    BCCNearest = BCC_SCHEME_BCC_NEAREST,
+    BCCBilinear = BCC_SCHEME_BCC_BILINEAR,
+    BCCBilinearMid = BCC_SCHEME_BCC_BILINEAR_MID,
+    BCCTrilinear = BCC_SCHEME_BCC_TRILINEAR,
+    BCCBarycentric = BCC_SCHEME_BCC_BARYCENTRIC,
 };
 
 inline constexpr int kSchemeCount = BCC_SCHEME_COUNT;
 
 Grid schemeGrid(Scheme s);
 std::string_view interpName(Scheme s);
+// Plane-locked schemes sample only on the planes of a stack (and, for the -mid variants, halfway
+// between them): their step follows from the plane spacing and the view, not from --step.
+bool planeLocked(Scheme s);
+// Every scheme, in BCC_SCHEME_* order.
+const std::vector<Scheme>& allSchemes();
+// "trilinear, sheared, ..." for a grid's help and error texts.
+std::string schemeNames(Grid grid);
 // The scheme named `interp` on `grid`, or why there is none.
 Result<Scheme> findScheme(Grid grid, std::string_view interp);
 // The default scheme of a grid: trilinear on CC, sheared trilinear on BCC.
@@ -64,20 +80,32 @@ struct RenderSettings
 {
     int width = 512;
     int height = 512;
-    double step = 0.5;  // in equivalent CC voxels
+    double step = 0.5;  // in equivalent CC voxels; ignored by plane-locked schemes
     double ert = 0.99;  // early ray termination opacity; >= 1 disables it
     glm::dvec3 background{0.0};
     Camera camera;
     int maxSteps = BCC_MAX_STEPS_DEFAULT;
+    // Forced stack/shear axis (0, 1, 2) and signs instead of the view's choice (paper Figure 8).
+    std::optional<int> shearAxis;
+    std::optional<glm::ivec2> shearSigns;
+    // Adaptive depth sampling: bisect where consecutive samples differ by more than this (0: off),
+    // at most adaptiveDepth times.
+    double adaptiveThreshold = 0.0;
+    int adaptiveDepth = 3;
 };
 
 struct Frame
 {
     sh::RenderParams params{};
-    TfTable tf;
+    TfTable tf;          // adaptiveDepth + 1 levels, level L for a step of stepCC / 2^L
+    double stepCC = 0.0; // the step actually used, in equivalent CC voxels (plane-locked: central ray)
     double stepWorld = 0.0;
     ShearFrame shear;
 };
+
+// The shear frame for a view direction with the settings' overrides applied: a forced axis keeps
+// the signs the view would give for that axis unless signs are forced too.
+ShearFrame shearFrameWithOverrides(glm::dvec3 viewDir, const RenderSettings& s);
 
 // Validates the settings against the volume and builds the frame for `scheme`.
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,

@@ -76,31 +76,41 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
         return fail(vk::describe("vkCreatePipelineLayout", e));
     r->name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, r->pipelineLayout_, "bccray.raycast.layout");
 
-    for (int s = 0; s < kSchemeCount; ++s) {
-        const auto code = raycastSpirv(s);
-        if (code.empty())
-            return fail("no SPIR-V embedded for scheme " + std::to_string(s));
-        VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-        smi.codeSize = code.size_bytes();
-        smi.pCode = code.data();
-        VkShaderModule module = VK_NULL_HANDLE;
-        if (VkResult e = vkCreateShaderModule(handles.device, &smi, nullptr, &module); e != VK_SUCCESS)
-            return fail(vk::describe("vkCreateShaderModule", e));
-        VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-        cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-        cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-        cpi.stage.module = module;
-        cpi.stage.pName = "main";
-        cpi.layout = r->pipelineLayout_;
-        VkResult e = vkCreateComputePipelines(handles.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &r->pipelines_[std::size_t(s)]);
-        vkDestroyShaderModule(handles.device, module, nullptr);
-        if (e != VK_SUCCESS)
-            return fail(vk::describe("vkCreateComputePipelines", e));
-        const std::string n = "bccray.raycast." + std::string(gridName(schemeGrid(Scheme(s)))) + "." +
-                              std::string(interpName(Scheme(s)));
-        r->name(VK_OBJECT_TYPE_PIPELINE, r->pipelines_[std::size_t(s)], n.c_str());
-    }
     return r;
+}
+
+Result<VkPipeline> Renderer::pipeline(Scheme scheme)
+{
+    const std::size_t s = std::size_t(scheme);
+    if (s >= pipelines_.size())
+        return fail("unknown scheme " + std::to_string(s));
+    if (pipelines_[s])
+        return pipelines_[s];
+    // Created on first use: a run pays only for the schemes it renders.
+    const auto code = raycastSpirv(int(s));
+    if (code.empty())
+        return fail("no SPIR-V embedded for scheme " + std::to_string(s));
+    VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    smi.codeSize = code.size_bytes();
+    smi.pCode = code.data();
+    VkShaderModule module = VK_NULL_HANDLE;
+    if (VkResult e = vkCreateShaderModule(h_.device, &smi, nullptr, &module); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreateShaderModule", e));
+    VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    cpi.stage.module = module;
+    cpi.stage.pName = "main";
+    cpi.layout = pipelineLayout_;
+    VkResult e = vkCreateComputePipelines(h_.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &pipelines_[s]);
+    vkDestroyShaderModule(h_.device, module, nullptr);
+    if (e != VK_SUCCESS) {
+        pipelines_[s] = VK_NULL_HANDLE;
+        return fail(vk::describe("vkCreateComputePipelines", e));
+    }
+    const std::string n = "bccray.raycast." + std::string(gridName(schemeGrid(scheme))) + "." + std::string(interpName(scheme));
+    name(VK_OBJECT_TYPE_PIPELINE, pipelines_[s], n.c_str());
+    return pipelines_[s];
 }
 
 Renderer::~Renderer()
@@ -186,6 +196,8 @@ void Renderer::destroyVolume(GpuVolume& v)
 
 Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps)
 {
+    if (auto p = pipeline(scheme); !p)
+        return fail(p.error());
     GpuFrame f;
     f.width = frame.params.image.x;
     f.height = frame.params.image.y;

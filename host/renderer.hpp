@@ -67,12 +67,15 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
+    // Creates the scheme's pipeline if it does not exist yet (createFrame does it otherwise).
+    Result<VkPipeline> pipeline(Scheme scheme);
+
     // Uploads the samples. Fails with the limit's name if the volume exceeds one storage binding.
     Result<GpuVolume> createVolume(const Volume& vol);
     void destroyVolume(GpuVolume& v);
 
     // Allocates the frame's buffers and writes params and transfer function; timestamps adds a
-    // query pool for render timing.
+    // query pool for render timing. The scheme's pipeline is created on its first frame.
     Result<GpuFrame> createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps);
     void destroyFrame(GpuFrame& f);
 

@@ -49,6 +49,10 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
 {
     VulkanRender out;
     Renderer& r = *s.renderer;
+    auto tp = std::chrono::steady_clock::now();
+    if (auto p = r.pipeline(scheme); !p)
+        return fail(p.error());
+    out.pipelineMs = msSince(tp);
     auto t0 = std::chrono::steady_clock::now();
     auto gv = r.createVolume(vol);
     if (!gv)

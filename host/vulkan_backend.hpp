@@ -24,6 +24,7 @@ struct VulkanSession
 struct VulkanRender
 {
     RenderOutput output;
+    double pipelineMs = 0.0; // creating the scheme's pipeline (0 when it existed)
     double uploadMs = 0.0; // volume, parameters and transfer function into device buffers
     double renderMs = 0.0; // the timed dispatch (GPU timestamps where available, else wall clock)
     bool timestamped = false;

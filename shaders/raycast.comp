@@ -22,20 +22,12 @@ layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint sampleC
 float fetchVoxel(int index) { return voxels[index]; }
 vec4 fetchTF(int entry) { return tfTable[entry]; }
 
+int activeScheme() { return BCC_SCHEME; }
+
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
 #include "shared/recon_bcc.h"
-
-float sampleVolume(vec3 p)
-{
-#if BCC_SCHEME == BCC_SCHEME_CC_TRILINEAR
-    return reconCCTrilinear(worldToLattice(p));
-#elif BCC_SCHEME == BCC_SCHEME_BCC_SHEARED
-    return reconBCCSheared(worldToLattice(p), P.shear);
-#else
-#error "unknown BCC_SCHEME"
-#endif
-}
+#include "shared/schemes.h"
 
 #include "shared/raymarch.h"
 

@@ -35,6 +35,10 @@ struct RenderOptions
     bool validate = false;
     bool stats = false;
     int threads = 0;
+    std::string shearAxis;
+    std::string shearSign;
+    double adaptive = 0.0;
+    int adaptiveDepth = 3;
 };
 
 int error(int code, const std::string& message)
@@ -84,6 +88,15 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
     rs.step = o.step;
     rs.ert = o.ert;
     rs.background = *bg;
+    rs.adaptiveThreshold = o.adaptive;
+    rs.adaptiveDepth = o.adaptiveDepth;
+    if (!o.shearAxis.empty())
+        rs.shearAxis = int(o.shearAxis[0] - 'x');
+    if (!o.shearSign.empty())
+        rs.shearSigns = glm::ivec2(o.shearSign[0] == '+' ? 1 : -1, o.shearSign[1] == '+' ? 1 : -1);
+    if (planeLocked(scheme) && cmd.count("--step"))
+        std::fprintf(stderr, "bccray: note: --step is ignored by plane-locked scheme '%s'\n",
+                     std::string(interpName(scheme)).c_str());
     const bool lookAt = cmd.count("--eye") > 0;
     if (lookAt) {
         auto eye = parseVec3("--eye", o.eye);
@@ -120,7 +133,7 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
 
     RenderOutput out;
     std::string deviceName;
-    double uploadMs = 0.0, renderMs = 0.0;
+    double uploadMs = 0.0, renderMs = 0.0, pipelineMs = 0.0;
     bool timestamped = false;
     std::unique_ptr<VulkanSession> session;
     if (o.backend == "vulkan") {
@@ -137,6 +150,7 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
             return error(kExitFailure, r.error());
         out = std::move(r->output);
         uploadMs = r->uploadMs;
+        pipelineMs = r->pipelineMs;
         renderMs = r->renderMs;
         timestamped = r->timestamped;
     } else {
@@ -167,8 +181,9 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
         j["lattice_samples"] = vol->lattice.sampleCount();
         j["width"] = out.width;
         j["height"] = out.height;
-        j["step"] = o.step;
+        j["step"] = frame->stepCC;
         j["samples"] = out.totalSamples();
+        j["pipeline_ms"] = pipelineMs;
         j["upload_ms"] = uploadMs;
         j["render_ms"] = renderMs;
         j["render_timer"] = timestamped ? "gpu-timestamps" : "wall";
@@ -190,7 +205,9 @@ void addRenderCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--res", o->res, "Synthetic resolution N: CC spacing 2/N, BCC cube side sqrt(2)*2/N")
         ->capture_default_str();
     cmd->add_option("--grid", o->grid, "Lattice: cc or bcc")->check(CLI::IsMember({"cc", "bcc"}))->capture_default_str();
-    cmd->add_option("--interp", o->interp, "Reconstruction: trilinear (cc), sheared (bcc); default by grid");
+    cmd->add_option("--interp", o->interp,
+                    "Reconstruction (default: trilinear on cc, sheared on bcc). cc: " + schemeNames(Grid::CC) +
+                        "; bcc: " + schemeNames(Grid::BCC));
     cmd->add_option("--backend", o->backend, "vulkan (compute shaders) or cpu (reference)")
         ->check(CLI::IsMember({"vulkan", "cpu"}))
         ->capture_default_str();
@@ -213,6 +230,16 @@ void addRenderCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--background", o->background, "Background colour r,g,b in [0,1]")->capture_default_str();
     cmd->add_option("-o,--output", o->output, "Output PNG")->capture_default_str();
     cmd->add_option("--threads", o->threads, "CPU backend threads (0: all cores)")->capture_default_str();
+    cmd->add_option("--shear-axis", o->shearAxis,
+                    "Force the stack/shear axis of sheared and plane schemes (default: from the view)")
+        ->check(CLI::IsMember({"x", "y", "z"}));
+    cmd->add_option("--shear-sign", o->shearSign,
+                    "Force the shear signs of the next two axes (cyclic order): ++, +-, -+ or --")
+        ->check(CLI::IsMember({"++", "+-", "-+", "--"}));
+    cmd->add_option("--adaptive", o->adaptive,
+                    "Adaptive depth sampling: bisect where consecutive samples differ by more than this (0: off)")
+        ->capture_default_str();
+    cmd->add_option("--adaptive-depth", o->adaptiveDepth, "Most bisections per sample interval")->capture_default_str();
     cmd->add_flag("--validate", o->validate, "Enable the Khronos validation layer; exit 3 on any message");
     cmd->add_flag("--stats", o->stats, "Print one JSON line of statistics on stdout");
     cmd->callback([o, cmd, exitCode] { *exitCode = runRender(*o, *cmd); });

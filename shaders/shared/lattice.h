@@ -34,3 +34,17 @@ BCC_INLINE float fetchBCC(ivec3 h)
     int j = clamp(h.y >> 1, 0, P.lattice.y - 1);
     return fetchVoxel((k * P.lattice.y + j) * P.lattice.x + i);
 }
+
+// The point whose coordinate along `axis` is `along` and along the next two axes in cyclic order
+// (axis+1, axis+2 mod 3) is nextB, nextC: how the plane and shear schemes address a stack along
+// any axis.
+BCC_INLINE ivec3 unpermute(int axis, int along, int nextB, int nextC)
+{
+    ivec3 h = ivec3(0, 0, 0);
+    int b = axis == 2 ? 0 : axis + 1;
+    int c = axis == 0 ? 2 : axis - 1;
+    h[axis] = along;
+    h[b] = nextB;
+    h[c] = nextC;
+    return h;
+}

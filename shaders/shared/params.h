@@ -12,9 +12,21 @@
 #define BCC_GRID_BCC 1
 
 // Reconstruction schemes: one compute pipeline each (the shader is compiled with -DBCC_SCHEME=n).
+// The order is that of BCCRAY_SCHEMES in CMakeLists.txt.
 #define BCC_SCHEME_CC_TRILINEAR 0
 #define BCC_SCHEME_BCC_SHEARED 1
-#define BCC_SCHEME_COUNT 2
+#define BCC_SCHEME_CC_NEAREST 2
+#define BCC_SCHEME_CC_BILINEAR 3
+#define BCC_SCHEME_CC_BILINEAR_MID 4
+#define BCC_SCHEME_BCC_NEAREST 5
+#define BCC_SCHEME_BCC_BILINEAR 6
+#define BCC_SCHEME_BCC_BILINEAR_MID 7
+#define BCC_SCHEME_BCC_TRILINEAR 8
+#define BCC_SCHEME_BCC_BARYCENTRIC 9
+#define BCC_SCHEME_COUNT 10
+
+// Deepest adaptive refinement: a sample interval is bisected at most this many times.
+#define BCC_MAX_REFINE_DEPTH 4
 
 // Outside this many steps a ray stops regardless, so that no ray loops forever.
 #define BCC_MAX_STEPS_DEFAULT 1000000
@@ -32,10 +44,13 @@ struct RenderParams
     vec4 latticeOrigin;   // xyz: world position of sample index (0,0,0), w: unused (0)
     vec4 latticeScale;    // xyz: world -> lattice units factor (1/T for CC, 2/a for BCC), w: unused (0)
     ivec4 lattice;     // xyz: stored dimensions nx, ny, nz; w: grid (BCC_GRID_*)
-    ivec4 shear;       // x: shear axis (0,1,2), y, z: shear signs (+1/-1) of the next two axes
-                       // (cyclic order), w: unused (0)
+    ivec4 shear;       // x: shear / stack axis (0,1,2), y, z: shear signs (+1/-1) of the next
+                       // two axes (cyclic order), w: unused (0)
     vec4 background;   // rgb: background colour, a: unused (1)
-    vec4 tfDomain;     // x: value at table entry 0, y: entries per data unit, z: entry count, w: unused
+    vec4 tfDomain;     // x: value at table entry 0, y: entries per data unit, z: entries per
+                       // refinement level (levels are stored one after another), w: unused (0)
+    vec4 sampling;     // x: adaptive threshold (0: off), y: refinement depth, z: plane step of
+                       // plane-locked schemes in lattice units (1 or 1/2), w: unused (0)
     ivec4 image;       // x: width, y: height, z: maximum steps per ray, w: unused (0)
 };
 

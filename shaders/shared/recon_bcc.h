@@ -1,17 +1,150 @@
 // recon_bcc.h - reconstruction on the body-centred cubic grid. Input: lattice coordinates q in
-// half cube sides (see lattice.h). Shared by GLSL and C++; no include guard (see lattice.h).
+// half cube sides, where the lattice is the integer points with x = y = z (mod 2) (see
+// lattice.h). Shared by GLSL and C++; no include guard (see lattice.h).
 
-// Builds a half-unit lattice point from its coordinate along `axis` and along the next two axes
-// in cyclic order (axis+1, axis+2 mod 3).
-BCC_INLINE ivec3 bccUnpermute(int axis, int along, int nextB, int nextC)
+// Nearest neighbour: the closer of the nearest primary point (even coordinates) and the nearest
+// secondary point (odd coordinates), i.e. the lattice point whose Voronoi cell (a truncated
+// octahedron) holds q. Ties go to the primary point.
+BCC_INLINE float reconBCCNearest(vec3 q)
 {
-    ivec3 h = ivec3(0, 0, 0);
+    vec3 p = 2.0f * floor(q * 0.5f + vec3(0.5f, 0.5f, 0.5f));
+    vec3 s = 2.0f * floor(q * 0.5f) + vec3(1.0f, 1.0f, 1.0f);
+    precise vec3 dp = q - p;
+    precise vec3 ds = q - s;
+    return dot3(dp, dp) <= dot3(ds, ds) ? fetchBCC(ivec3(p)) : fetchBCC(ivec3(s));
+}
+
+// Bilinear interpolation in plane m of the stack along `axis` at in-plane coordinates (qb, qc):
+// plane m is a 2D CC grid of spacing 2 offset by (m & 1) in both directions.
+BCC_INLINE float bccPlaneBilinear(int axis, int m, float qb, float qc)
+{
+    int o = m & 1;
+    precise float u = (qb - float(o)) * 0.5f;
+    precise float v = (qc - float(o)) * 0.5f;
+    float fu = floor(u);
+    float fv = floor(v);
+    precise float tu = u - fu;
+    precise float tv = v - fv;
+    int b0 = 2 * int(fu) + o;
+    int c0 = 2 * int(fv) + o;
+    float v00 = fetchBCC(unpermute(axis, m, b0, c0));
+    float v10 = fetchBCC(unpermute(axis, m, b0 + 2, c0));
+    float v01 = fetchBCC(unpermute(axis, m, b0, c0 + 2));
+    float v11 = fetchBCC(unpermute(axis, m, b0 + 2, c0 + 2));
+    precise float x0 = lerpf(v00, v10, tu);
+    precise float x1 = lerpf(v01, v11, tu);
+    precise float r = lerpf(x0, x1, tv);
+    return r;
+}
+
+// Planes of the stack along `axis` (paper section 3.1; plane spacing a/2): bilinear in the two
+// planes around q, linear between them. On a plane it is that plane's bilinear interpolation
+// alone (what plane-locked rays sample); halfway it is the mean of both (Wan et al.'s
+// intermediate planes); elsewhere the same linear blend (adaptive refinement).
+BCC_INLINE float reconBCCPlanes(vec3 q, int axis)
+{
     int b = axis == 2 ? 0 : axis + 1;
     int c = axis == 0 ? 2 : axis - 1;
-    h[axis] = along;
-    h[b] = nextB;
-    h[c] = nextC;
-    return h;
+    float fw = floor(q[axis]);
+    int m = int(fw);
+    precise float tw = q[axis] - fw;
+    float s0 = bccPlaneBilinear(axis, m, q[b], q[c]);
+    if (tw == 0.0f)
+        return s0;
+    float s1 = bccPlaneBilinear(axis, m + 1, q[b], q[c]);
+    precise float r = lerpf(s0, s1, tw);
+    return r;
+}
+
+// A corner of the fitted cube: a lattice point, or the midpoint of the unique lattice edge of
+// length a that it bisects. Such a corner has two coordinates of one parity and one of the other;
+// the edge runs along that odd-one-out axis (primary-primary when the majority is even,
+// secondary-secondary when it is odd).
+BCC_INLINE float bccFittedCorner(ivec3 h)
+{
+    int px = h.x & 1;
+    int py = h.y & 1;
+    int pz = h.z & 1;
+    // The odd-one-out axis; all zero at a lattice point, where (v + v) / 2 = v exactly. Branch-free,
+    // since neighbouring invocations meet corners of different kinds.
+    ivec3 e = ivec3((px ^ py) & (px ^ pz), (py ^ px) & (py ^ pz), (pz ^ px) & (pz ^ py));
+    precise float s = fetchBCC(h - e) + fetchBCC(h + e);
+    precise float r = s * 0.5f;
+    return r;
+}
+
+// Fitted-cube trilinear (paper section 3.2): the largest cube around q free of other samples is
+// the intersection of the primary and the secondary cube containing q, the half-unit cube
+// [floor(q), floor(q)+1]; one of its corners is primary, the opposite one secondary, the other six
+// are edge midpoints (bccFittedCorner). Trilinear in that cube: 8 distinct samples, piecewise
+// cubic, continuous, exact for linear functions.
+BCC_INLINE float reconBCCTrilinear(vec3 q)
+{
+    vec3 f = floor(q);
+    ivec3 c = ivec3(f);
+    precise vec3 t = q - f;
+    float v000 = bccFittedCorner(c);
+    float v100 = bccFittedCorner(c + ivec3(1, 0, 0));
+    float v010 = bccFittedCorner(c + ivec3(0, 1, 0));
+    float v110 = bccFittedCorner(c + ivec3(1, 1, 0));
+    float v001 = bccFittedCorner(c + ivec3(0, 0, 1));
+    float v101 = bccFittedCorner(c + ivec3(1, 0, 1));
+    float v011 = bccFittedCorner(c + ivec3(0, 1, 1));
+    float v111 = bccFittedCorner(c + ivec3(1, 1, 1));
+    precise float x00 = lerpf(v000, v100, t.x);
+    precise float x10 = lerpf(v010, v110, t.x);
+    precise float x01 = lerpf(v001, v101, t.x);
+    precise float x11 = lerpf(v011, v111, t.x);
+    precise float y0 = lerpf(x00, x10, t.y);
+    precise float y1 = lerpf(x01, x11, t.y);
+    precise float r = lerpf(y0, y1, t.z);
+    return r;
+}
+
+// Barycentric interpolation on the Delaunay tetrahedralization (paper section 3.3). Every
+// Delaunay tetrahedron joins two secondary points a cube side apart along one axis with two
+// primary points a cube side apart along a perpendicular axis. Locate q relative to S, the
+// secondary point at the centre of the primary cube holding q: the octant of that cube (three sign
+// comparisons), then the order of |q - S| along the axes (three comparisons), i >= j >= k. In the
+// octant's frame (axes reflected by the signs sg) the tetrahedron holding q is always
+//   A = S, B = S + 2 e_i, C = S + e_i + e_j + e_k, D = S + e_i + e_j - e_k,
+// so all twelve tetrahedron orientations share one precomputed barycentric transform of
+// u = |q - S| sorted: b = (u_i - u_j)/2, c = (u_j + u_k)/2, d = (u_j - u_k)/2, a = 1 - b - c - d.
+BCC_INLINE float reconBCCBarycentric(vec3 q)
+{
+    vec3 sf = 2.0f * floor(q * 0.5f) + vec3(1.0f, 1.0f, 1.0f);
+    precise vec3 r = q - sf;
+    ivec3 sg = ivec3(r.x < 0.0f ? -1 : 1, r.y < 0.0f ? -1 : 1, r.z < 0.0f ? -1 : 1);
+    vec3 u = abs(r);
+    int i, j, k;
+    if (u.x >= u.y) {
+        if (u.y >= u.z) { i = 0; j = 1; k = 2; }
+        else if (u.x >= u.z) { i = 0; j = 2; k = 1; }
+        else { i = 2; j = 0; k = 1; }
+    } else {
+        if (u.x >= u.z) { i = 1; j = 0; k = 2; }
+        else if (u.y >= u.z) { i = 1; j = 2; k = 0; }
+        else { i = 2; j = 1; k = 0; }
+    }
+    ivec3 ei = ivec3(0, 0, 0);
+    ivec3 ej = ivec3(0, 0, 0);
+    ivec3 ek = ivec3(0, 0, 0);
+    ei[i] = sg[i];
+    ej[j] = sg[j];
+    ek[k] = sg[k];
+    ivec3 s = ivec3(sf);
+    precise float wb = (u[i] - u[j]) * 0.5f;
+    precise float wc = (u[j] + u[k]) * 0.5f;
+    precise float wd = (u[j] - u[k]) * 0.5f;
+    precise float wa = 1.0f - (u[i] + u[j]) * 0.5f;
+    float fa = fetchBCC(s);
+    float fb = fetchBCC(s + 2 * ei);
+    float fc = fetchBCC(s + ei + ej + ek);
+    float fd = fetchBCC(s + ei + ej - ek);
+    precise float r0 = wa * fa + wb * fb;
+    precise float r1 = r0 + wc * fc;
+    precise float res = r1 + wd * fd;
+    return res;
 }
 
 // Sheared trilinear (Theussl et al. 2003, section 3.4). The BCC lattice is the image of a CC lattice
@@ -45,14 +178,14 @@ BCC_INLINE float reconBCCSheared(vec3 q, ivec4 shear)
     int c0 = 2 * iv + sc * iw;
     int b1 = b0 + sb;
     int c1 = c0 + sc;
-    float v000 = fetchBCC(bccUnpermute(a, iw, b0, c0));
-    float v001 = fetchBCC(bccUnpermute(a, iw + 1, b1, c1));
-    float v100 = fetchBCC(bccUnpermute(a, iw, b0 + 2, c0));
-    float v101 = fetchBCC(bccUnpermute(a, iw + 1, b1 + 2, c1));
-    float v010 = fetchBCC(bccUnpermute(a, iw, b0, c0 + 2));
-    float v011 = fetchBCC(bccUnpermute(a, iw + 1, b1, c1 + 2));
-    float v110 = fetchBCC(bccUnpermute(a, iw, b0 + 2, c0 + 2));
-    float v111 = fetchBCC(bccUnpermute(a, iw + 1, b1 + 2, c1 + 2));
+    float v000 = fetchBCC(unpermute(a, iw, b0, c0));
+    float v001 = fetchBCC(unpermute(a, iw + 1, b1, c1));
+    float v100 = fetchBCC(unpermute(a, iw, b0 + 2, c0));
+    float v101 = fetchBCC(unpermute(a, iw + 1, b1 + 2, c1));
+    float v010 = fetchBCC(unpermute(a, iw, b0, c0 + 2));
+    float v011 = fetchBCC(unpermute(a, iw + 1, b1, c1 + 2));
+    float v110 = fetchBCC(unpermute(a, iw, b0 + 2, c0 + 2));
+    float v111 = fetchBCC(unpermute(a, iw + 1, b1 + 2, c1 + 2));
     precise float e00 = lerpf(v000, v001, tw);
     precise float e10 = lerpf(v100, v101, tw);
     precise float e01 = lerpf(v010, v011, tw);

@@ -1,0 +1,30 @@
+// schemes.h - the scheme of a pipeline by number (BCC_SCHEME_*). Shared by GLSL and C++; no
+// include guard (see lattice.h). In a shader the scheme is a compile-time constant, so every
+// branch here folds away and each pipeline contains its own scheme only.
+
+BCC_INLINE bool schemePlaneLocked(int s)
+{
+    return s == BCC_SCHEME_CC_BILINEAR || s == BCC_SCHEME_CC_BILINEAR_MID || s == BCC_SCHEME_BCC_BILINEAR ||
+           s == BCC_SCHEME_BCC_BILINEAR_MID;
+}
+
+// Reconstruction at lattice coordinates q. The stack axis of the plane schemes and the shear frame
+// of the sheared scheme come from P.shear (chosen per view on the host).
+BCC_INLINE float reconstructScheme(int s, vec3 q)
+{
+    if (s == BCC_SCHEME_CC_NEAREST)
+        return reconCCNearest(q);
+    if (s == BCC_SCHEME_CC_TRILINEAR)
+        return reconCCTrilinear(q);
+    if (s == BCC_SCHEME_CC_BILINEAR || s == BCC_SCHEME_CC_BILINEAR_MID)
+        return reconCCSlices(q, P.shear.x);
+    if (s == BCC_SCHEME_BCC_NEAREST)
+        return reconBCCNearest(q);
+    if (s == BCC_SCHEME_BCC_BILINEAR || s == BCC_SCHEME_BCC_BILINEAR_MID)
+        return reconBCCPlanes(q, P.shear.x);
+    if (s == BCC_SCHEME_BCC_TRILINEAR)
+        return reconBCCTrilinear(q);
+    if (s == BCC_SCHEME_BCC_BARYCENTRIC)
+        return reconBCCBarycentric(q);
+    return reconBCCSheared(q, P.shear);
+}
