@@ -21,6 +21,11 @@ find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
   # `VkFooInfo info{VK_STRUCTURE_TYPE_FOO}` value-initialises the rest: the Vulkan idiom.
   -Wno-missing-field-initializers)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12's SLP vectoriser folds a double -> float -> double round trip of paired values into a
+  # no-op (tests/test_lattice.cpp "toolchain" case); the reference depends on IEEE conversions.
+  add_compile_options(-fno-tree-slp-vectorize)
+endif()
 if(BCCRAY_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -35,21 +40,25 @@ set(BCCRAY_SCHEMES cc_trilinear bcc_sheared cc_nearest cc_bilinear cc_bilinear_m
   bcc_bilinear_mid bcc_trilinear bcc_barycentric)
 set(BCCRAY_SPIRV_HEADERS)
 set(BCCRAY_SPIRV_INCLUDES "")
-set(BCCRAY_SPIRV_CASES "")
-set(index 0)
-foreach(scheme IN LISTS BCCRAY_SCHEMES)
-  set(out ${BCCRAY_GEN_DIR}/raycast_${scheme}.spv.h)
-  add_custom_command(
-    OUTPUT ${out}
-    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -DBCC_SCHEME=${index} -I${BCCRAY_SHADER_DIR}
-            --vn bccray_spirv_${scheme} -o ${out} ${BCCRAY_SHADER_DIR}/raycast.comp
-    DEPENDS ${BCCRAY_SHADER_DIR}/raycast.comp ${BCCRAY_SHARED_HEADERS}
-    COMMENT "glslang: raycast.comp (${scheme})"
-    VERBATIM)
-  list(APPEND BCCRAY_SPIRV_HEADERS ${out})
-  string(APPEND BCCRAY_SPIRV_INCLUDES "#include \"raycast_${scheme}.spv.h\"\n")
-  string(APPEND BCCRAY_SPIRV_CASES "    case ${index}: return bccray_spirv_${scheme};\n")
-  math(EXPR index "${index} + 1")
+set(BCCRAY_SPIRV_RAYCAST_CASES "")
+set(BCCRAY_SPIRV_PROBE_CASES "")
+foreach(shader raycast probe)
+  string(TOUPPER ${shader} SHADER)
+  set(index 0)
+  foreach(scheme IN LISTS BCCRAY_SCHEMES)
+    set(out ${BCCRAY_GEN_DIR}/${shader}_${scheme}.spv.h)
+    add_custom_command(
+      OUTPUT ${out}
+      COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -DBCC_SCHEME=${index} -I${BCCRAY_SHADER_DIR}
+              --vn bccray_spirv_${shader}_${scheme} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHARED_HEADERS}
+      COMMENT "glslang: ${shader}.comp (${scheme})"
+      VERBATIM)
+    list(APPEND BCCRAY_SPIRV_HEADERS ${out})
+    string(APPEND BCCRAY_SPIRV_INCLUDES "#include \"${shader}_${scheme}.spv.h\"\n")
+    string(APPEND BCCRAY_SPIRV_${SHADER}_CASES "    case ${index}: return bccray_spirv_${shader}_${scheme};\n")
+    math(EXPR index "${index} + 1")
+  endforeach()
 endforeach()
 configure_file(host/spirv.cpp.in ${BCCRAY_GEN_DIR}/spirv.cpp @ONLY)
 
@@ -60,7 +69,8 @@ add_library(bccray_engine STATIC
   engine/transfer_function.cpp
   engine/render_setup.cpp
   engine/cpu_raycaster.cpp
-  engine/image.cpp)
+  engine/image.cpp
+  engine/accuracy.cpp)
 target_include_directories(bccray_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/engine ${BCCRAY_SHADER_DIR})
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
 find_package(Threads REQUIRED)
@@ -79,7 +89,9 @@ target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host P
 target_link_libraries(bccray_host PUBLIC bccray_engine Vulkan::Vulkan)
 
 # --- the bccray command ---
-add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/args.cpp)
+add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
+  tools/common_options.cpp
+  tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
 

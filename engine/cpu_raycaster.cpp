@@ -19,6 +19,7 @@ public:
     vec4 fetchTF(int entry) const { return tfTable[entry]; }
 
     int activeScheme() const { return scheme; }
+    bool adaptiveEnabled() const { return P.sampling.x > 0.0f; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
@@ -84,14 +85,33 @@ RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int
     return out;
 }
 
+std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
+                            const std::vector<glm::vec3>& worldPoints, int threads)
+{
+    std::vector<float> values(worldPoints.size());
+    const std::size_t n = worldPoints.size();
+    const std::size_t nt = std::min<std::size_t>(
+        std::max<std::size_t>(1, n / 4096), threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (std::size_t t = 0; t < nt; ++t) {
+        pool.emplace_back([&, t] {
+            sh::CpuKernel k;
+            k.P = params;
+            k.voxels = vol.data.data();
+            k.scheme = int(scheme);
+            for (std::size_t i = t * n / nt; i < (t + 1) * n / nt; ++i)
+                values[i] = k.sampleVolume(worldPoints[i]);
+        });
+    }
+    for (auto& th : pool)
+        th.join();
+    return values;
+}
+
 std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints)
 {
-    sh::CpuKernel k = makeKernel(vol, frame, scheme);
-    std::vector<float> values(worldPoints.size());
-    for (std::size_t i = 0; i < worldPoints.size(); ++i)
-        values[i] = k.sampleVolume(worldPoints[i]);
-    return values;
+    return probeCpu(vol, frame.params, scheme, worldPoints);
 }
 
 float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear)

@@ -22,7 +22,10 @@ struct RenderOutput
 // Renders `frame` (from prepareFrame) with `scheme`; threads = 0 uses every core.
 RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads = 0);
 
-// Evaluates `scheme` at world positions (for tests and probing). The shear frame of `frame` applies.
+// Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
+// `params` (probeParams()); threads = 0 uses every core.
+std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
+                            const std::vector<glm::vec3>& worldPoints, int threads = 0);
 std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints);
 

@@ -94,8 +94,8 @@ const std::vector<Scheme>& allSchemes()
 {
     static const std::vector<Scheme> all = [] {
         std::vector<Scheme> v;
-        for (int i = 0; i < kSchemeCount; ++i)
-            v.push_back(Scheme(i));
+        for (const auto& e : kSchemes)
+            v.push_back(e.scheme);
         return v;
     }();
     return all;
@@ -166,6 +166,16 @@ ShearFrame shearFrameWithOverrides(glm::dvec3 d, const RenderSettings& s)
         f.signC = s.shearSigns->y;
     }
     return f;
+}
+
+sh::RenderParams probeParams(const Volume& vol, ShearFrame shear)
+{
+    sh::RenderParams P{};
+    P.latticeOrigin = v4(vol.lattice.origin);
+    P.latticeScale = v4(vol.lattice.latticeScale());
+    P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
+    P.shear = glm::ivec4(shear.axis, shear.signB, shear.signC, 0);
+    return P;
 }
 
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,

@@ -34,7 +34,7 @@ std::string_view interpName(Scheme s);
 // Plane-locked schemes sample only on the planes of a stack (and, for the -mid variants, halfway
 // between them): their step follows from the plane spacing and the view, not from --step.
 bool planeLocked(Scheme s);
-// Every scheme, in BCC_SCHEME_* order.
+// Every scheme: CC first, then BCC, each from the simplest to the most elaborate.
 const std::vector<Scheme>& allSchemes();
 // "trilinear, sheared, ..." for a grid's help and error texts.
 std::string schemeNames(Grid grid);
@@ -106,6 +106,9 @@ struct Frame
 // The shear frame for a view direction with the settings' overrides applied: a forced axis keeps
 // the signs the view would give for that axis unless signs are forced too.
 ShearFrame shearFrameWithOverrides(glm::dvec3 viewDir, const RenderSettings& s);
+
+// The parameter block for probing (lattice and shear frame only; no camera or image).
+sh::RenderParams probeParams(const Volume& vol, ShearFrame shear);
 
 // Validates the settings against the volume and builds the frame for `scheme`.
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,

@@ -19,6 +19,18 @@ void Volume::updateRange()
     maxValue = *hi;
 }
 
+std::size_t Volume::samplesInBox() const
+{
+    std::size_t n = 0;
+    const double eps = 1e-9 * glm::length(boxMax - boxMin);
+    for (std::size_t i = 0; i < lattice.sampleCount(); ++i) {
+        const glm::dvec3 p = lattice.position(lattice.indexOf(i));
+        if (glm::all(glm::greaterThanEqual(p, boxMin - eps)) && glm::all(glm::lessThanEqual(p, boxMax + eps)))
+            ++n;
+    }
+    return n;
+}
+
 double Volume::boundingRadius() const
 {
     return 0.5 * glm::length(boxMax - boxMin);

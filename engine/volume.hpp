@@ -19,6 +19,9 @@ struct Volume
     float maxValue = 0.0f;
 
     void updateRange();
+    // Stored samples inside the rendered box (for synthetic volumes: the samples that represent the
+    // domain, without the padding).
+    std::size_t samplesInBox() const;
     double boundingRadius() const; // half the diagonal of the rendered box
     glm::dvec3 boxCenter() const;
 };

@@ -1,5 +1,6 @@
 #include "renderer.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cstdio>
 #include <cstring>
@@ -12,8 +13,11 @@ namespace bccray {
 
 namespace {
 
-constexpr std::uint32_t kBindings = 5; // params, volume, transfer function, pixels, counts
-constexpr std::uint32_t kGroupSize = 8; // local_size_x/y of shaders/raycast.comp
+constexpr std::uint32_t kRaycastBindings = 5; // params, volume, transfer function, pixels, counts
+constexpr std::uint32_t kProbeBindings = 4;   // params, volume, points, values
+constexpr std::uint32_t kMaxBindings = 5;
+constexpr std::uint32_t kGroupSize = 8;       // local_size_x/y of shaders/raycast.comp
+constexpr std::uint32_t kProbeGroupSize = 64; // local_size_x of shaders/probe.comp
 
 } // namespace
 
@@ -55,39 +59,72 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
         return fail("the device has no host-visible coherent memory type");
     r->memoryType_ = std::uint32_t(best);
 
-    VkDescriptorSetLayoutBinding b[kBindings]{};
-    for (std::uint32_t i = 0; i < kBindings; ++i) {
+    r->raycast_.name = "raycast";
+    r->raycast_.bindings = kRaycastBindings;
+    r->raycast_.variants = kVariantCount;
+    r->raycast_.spirv = &raycastSpirv;
+    r->probe_.name = "probe";
+    r->probe_.bindings = kProbeBindings;
+    r->probe_.spirv = &probeSpirv;
+    if (auto e = r->createKernel(r->raycast_); !e)
+        return fail(e.error());
+    if (auto e = r->createKernel(r->probe_); !e)
+        return fail(e.error());
+    return r;
+}
+
+Result<void> Renderer::createKernel(Kernel& k)
+{
+    VkDescriptorSetLayoutBinding b[kMaxBindings]{};
+    for (std::uint32_t i = 0; i < k.bindings; ++i) {
         b[i].binding = i;
         b[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
         b[i].descriptorCount = 1;
         b[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     }
     VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    dsl.bindingCount = kBindings;
+    dsl.bindingCount = k.bindings;
     dsl.pBindings = b;
-    if (VkResult e = vkCreateDescriptorSetLayout(handles.device, &dsl, nullptr, &r->setLayout_); e != VK_SUCCESS)
+    if (VkResult e = vkCreateDescriptorSetLayout(h_.device, &dsl, nullptr, &k.setLayout); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateDescriptorSetLayout", e));
-    r->name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, r->setLayout_, "bccray.raycast.setLayout");
-
+    name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, k.setLayout, (std::string("bccray.") + k.name + ".setLayout").c_str());
     VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     pl.setLayoutCount = 1;
-    pl.pSetLayouts = &r->setLayout_;
-    if (VkResult e = vkCreatePipelineLayout(handles.device, &pl, nullptr, &r->pipelineLayout_); e != VK_SUCCESS)
+    pl.pSetLayouts = &k.setLayout;
+    if (VkResult e = vkCreatePipelineLayout(h_.device, &pl, nullptr, &k.layout); e != VK_SUCCESS)
         return fail(vk::describe("vkCreatePipelineLayout", e));
-    r->name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, r->pipelineLayout_, "bccray.raycast.layout");
-
-    return r;
+    name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, k.layout, (std::string("bccray.") + k.name + ".layout").c_str());
+    return {};
 }
 
-Result<VkPipeline> Renderer::pipeline(Scheme scheme)
+void Renderer::destroyKernel(Kernel& k)
+{
+    for (auto& variants : k.pipelines)
+        for (VkPipeline& p : variants)
+            if (p)
+                vkDestroyPipeline(h_.device, p, nullptr);
+    if (k.layout)
+        vkDestroyPipelineLayout(h_.device, k.layout, nullptr);
+    if (k.setLayout)
+        vkDestroyDescriptorSetLayout(h_.device, k.setLayout, nullptr);
+    k = Kernel{};
+}
+
+std::uint32_t Renderer::variantOf(const Frame& frame)
+{
+    return frame.params.sampling.x > 0.0f ? kVariantAdaptive : 0u;
+}
+
+Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant)
 {
     const std::size_t s = std::size_t(scheme);
-    if (s >= pipelines_.size())
-        return fail("unknown scheme " + std::to_string(s));
-    if (pipelines_[s])
-        return pipelines_[s];
-    // Created on first use: a run pays only for the schemes it renders.
-    const auto code = raycastSpirv(int(s));
+    if (s >= k.pipelines.size() || variant >= k.variants)
+        return fail("unknown scheme " + std::to_string(s) + " or variant " + std::to_string(variant));
+    VkPipeline& slot = k.pipelines[s][variant];
+    if (slot)
+        return slot;
+    // Created on first use: a run pays only for the schemes and features it uses.
+    const auto code = k.spirv(int(s));
     if (code.empty())
         return fail("no SPIR-V embedded for scheme " + std::to_string(s));
     VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
@@ -96,21 +133,68 @@ Result<VkPipeline> Renderer::pipeline(Scheme scheme)
     VkShaderModule module = VK_NULL_HANDLE;
     if (VkResult e = vkCreateShaderModule(h_.device, &smi, nullptr, &module); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateShaderModule", e));
+    const VkBool32 adaptive = (variant & kVariantAdaptive) ? VK_TRUE : VK_FALSE;
+    const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
+    VkSpecializationInfo spec{};
+    spec.mapEntryCount = 1;
+    spec.pMapEntries = &entry;
+    spec.dataSize = sizeof(VkBool32);
+    spec.pData = &adaptive;
     VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
     cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     cpi.stage.module = module;
     cpi.stage.pName = "main";
-    cpi.layout = pipelineLayout_;
-    VkResult e = vkCreateComputePipelines(h_.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &pipelines_[s]);
+    cpi.stage.pSpecializationInfo = k.variants > 1 ? &spec : nullptr;
+    cpi.layout = k.layout;
+    VkResult e = vkCreateComputePipelines(h_.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &slot);
     vkDestroyShaderModule(h_.device, module, nullptr);
     if (e != VK_SUCCESS) {
-        pipelines_[s] = VK_NULL_HANDLE;
+        slot = VK_NULL_HANDLE;
         return fail(vk::describe("vkCreateComputePipelines", e));
     }
-    const std::string n = "bccray.raycast." + std::string(gridName(schemeGrid(scheme))) + "." + std::string(interpName(scheme));
-    name(VK_OBJECT_TYPE_PIPELINE, pipelines_[s], n.c_str());
-    return pipelines_[s];
+    const std::string n = std::string("bccray.") + k.name + "." + std::string(gridName(schemeGrid(scheme))) + "." +
+                          std::string(interpName(scheme)) + (variant & kVariantAdaptive ? ".adaptive" : "");
+    name(VK_OBJECT_TYPE_PIPELINE, slot, n.c_str());
+    return slot;
+}
+
+Result<VkPipeline> Renderer::pipeline(Scheme scheme, const Frame& frame)
+{
+    return kernelPipeline(raycast_, scheme, variantOf(frame));
+}
+
+Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkDescriptorPool* pool,
+                                   VkDescriptorSet* set, const char* n)
+{
+    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings};
+    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    dpi.maxSets = 1;
+    dpi.poolSizeCount = 1;
+    dpi.pPoolSizes = &ps;
+    if (VkResult e = vkCreateDescriptorPool(h_.device, &dpi, nullptr, pool); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreateDescriptorPool", e));
+    name(VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool, n);
+    VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    dai.descriptorPool = *pool;
+    dai.descriptorSetCount = 1;
+    dai.pSetLayouts = &k.setLayout;
+    if (VkResult e = vkAllocateDescriptorSets(h_.device, &dai, set); e != VK_SUCCESS)
+        return fail(vk::describe("vkAllocateDescriptorSets", e));
+    name(VK_OBJECT_TYPE_DESCRIPTOR_SET, *set, n);
+    VkDescriptorBufferInfo infos[kMaxBindings];
+    VkWriteDescriptorSet writes[kMaxBindings];
+    for (std::uint32_t i = 0; i < k.bindings; ++i) {
+        infos[i] = {buffers[i]->buffer, 0, VK_WHOLE_SIZE};
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstSet = *set;
+        writes[i].dstBinding = i;
+        writes[i].descriptorCount = 1;
+        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(h_.device, k.bindings, writes, 0, nullptr);
+    return {};
 }
 
 Renderer::~Renderer()
@@ -118,13 +202,8 @@ Renderer::~Renderer()
     if (liveObjects_ != 0)
         std::fprintf(stderr, "bccray: renderer destroyed with %d volume(s)/frame(s) still alive\n", liveObjects_);
     assert(liveObjects_ == 0 && "destroy every GpuVolume and GpuFrame before the Renderer");
-    for (VkPipeline p : pipelines_)
-        if (p)
-            vkDestroyPipeline(h_.device, p, nullptr);
-    if (pipelineLayout_)
-        vkDestroyPipelineLayout(h_.device, pipelineLayout_, nullptr);
-    if (setLayout_)
-        vkDestroyDescriptorSetLayout(h_.device, setLayout_, nullptr);
+    destroyKernel(raycast_);
+    destroyKernel(probe_);
 }
 
 Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n)
@@ -196,9 +275,10 @@ void Renderer::destroyVolume(GpuVolume& v)
 
 Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps)
 {
-    if (auto p = pipeline(scheme); !p)
+    if (auto p = pipeline(scheme, frame); !p)
         return fail(p.error());
     GpuFrame f;
+    f.variant = variantOf(frame);
     f.width = frame.params.image.x;
     f.height = frame.params.image.y;
     f.scheme = scheme;
@@ -231,35 +311,9 @@ Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame,
     std::memcpy(f.params.mapped, &frame.params, sizeof(sh::RenderParams));
     std::memcpy(f.tf.mapped, frame.tf.entries.data(), frame.tf.entries.size() * sizeof(glm::vec4));
 
-    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindings};
-    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    dpi.maxSets = 1;
-    dpi.poolSizeCount = 1;
-    dpi.pPoolSizes = &ps;
-    if (VkResult e = vkCreateDescriptorPool(h_.device, &dpi, nullptr, &f.pool); e != VK_SUCCESS)
-        return fails(vk::describe("vkCreateDescriptorPool", e));
-    name(VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.pool, "bccray.frame.pool");
-    VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    dai.descriptorPool = f.pool;
-    dai.descriptorSetCount = 1;
-    dai.pSetLayouts = &setLayout_;
-    if (VkResult e = vkAllocateDescriptorSets(h_.device, &dai, &f.set); e != VK_SUCCESS)
-        return fails(vk::describe("vkAllocateDescriptorSets", e));
-    name(VK_OBJECT_TYPE_DESCRIPTOR_SET, f.set, "bccray.frame.set");
-
-    const GpuBuffer* bufs[kBindings] = {&f.params, &vol.samples, &f.tf, &f.pixels, &f.counts};
-    VkDescriptorBufferInfo infos[kBindings];
-    VkWriteDescriptorSet writes[kBindings];
-    for (std::uint32_t i = 0; i < kBindings; ++i) {
-        infos[i] = {bufs[i]->buffer, 0, VK_WHOLE_SIZE};
-        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        writes[i].dstSet = f.set;
-        writes[i].dstBinding = i;
-        writes[i].descriptorCount = 1;
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &infos[i];
-    }
-    vkUpdateDescriptorSets(h_.device, kBindings, writes, 0, nullptr);
+    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, &vol.samples, &f.tf, &f.pixels, &f.counts};
+    if (auto e = allocateSet(raycast_, bufs, &f.pool, &f.set, "bccray.frame.set"); !e)
+        return fails(e.error());
 
     if (timestamps) {
         VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
@@ -295,8 +349,8 @@ void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup)
         vkCmdResetQueryPool(cmd, f.timestamps, 0, 2);
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, f.timestamps, 0);
     }
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipelines_[std::size_t(f.scheme)]);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipelineLayout_, 0, 1, &f.set, 0, nullptr);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raycast_.pipelines[std::size_t(f.scheme)][f.variant]);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raycast_.layout, 0, 1, &f.set, 0, nullptr);
     const std::uint32_t gx = warmup ? 1 : (std::uint32_t(f.width) + kGroupSize - 1) / kGroupSize;
     const std::uint32_t gy = warmup ? 1 : (std::uint32_t(f.height) + kGroupSize - 1) / kGroupSize;
     vkCmdDispatch(cmd, gx, gy, 1);
@@ -307,6 +361,98 @@ void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup)
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
                          nullptr, 0, nullptr);
+}
+
+std::size_t Renderer::maxProbeBatch() const
+{
+    // Points are vec4 (16 bytes) in one storage binding; the y dimension of the dispatch wraps
+    // the rest.
+    const std::size_t byRange = std::size_t(props_.limits.maxStorageBufferRange) / sizeof(glm::vec4);
+    const std::size_t byGroups = std::size_t(props_.limits.maxComputeWorkGroupCount[0]) *
+                                 std::size_t(props_.limits.maxComputeWorkGroupCount[1]) * kProbeGroupSize;
+    return std::min({byRange, byGroups, std::size_t(1) << 24});
+}
+
+Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderParams& params, Scheme scheme,
+                                       std::size_t capacity)
+{
+    if (auto p = kernelPipeline(probe_, scheme, 0); !p)
+        return fail(p.error());
+    if (capacity == 0 || capacity > maxProbeBatch())
+        return fail("probe batch of " + std::to_string(capacity) + " points is outside 1.." + std::to_string(maxProbeBatch()));
+    GpuProbe p;
+    p.scheme = scheme;
+    p.capacity = capacity;
+    p.live = true;
+    ++liveObjects_;
+    auto fails = [&](const std::string& why) -> Result<GpuProbe> {
+        destroyProbe(p);
+        return fail(why);
+    };
+    struct
+    {
+        GpuBuffer* dst;
+        VkDeviceSize size;
+        const char* n;
+    } bufs[] = {{&p.params, sizeof(sh::RenderParams), "bccray.probe.params"},
+                {&p.points, capacity * sizeof(glm::vec4), "bccray.probe.points"},
+                {&p.values, capacity * sizeof(float), "bccray.probe.values"}};
+    for (auto& b : bufs) {
+        auto made = createBuffer(b.size, b.n);
+        if (!made)
+            return fails(made.error());
+        *b.dst = *made;
+    }
+    std::memcpy(p.params.mapped, &params, sizeof(sh::RenderParams));
+    const GpuBuffer* set[kProbeBindings] = {&p.params, &vol.samples, &p.points, &p.values};
+    if (auto e = allocateSet(probe_, set, &p.pool, &p.set, "bccray.probe.set"); !e)
+        return fails(e.error());
+    return p;
+}
+
+void Renderer::destroyProbe(GpuProbe& p)
+{
+    if (!p.live)
+        return;
+    if (p.pool)
+        vkDestroyDescriptorPool(h_.device, p.pool, nullptr);
+    destroyBuffer(p.params);
+    destroyBuffer(p.points);
+    destroyBuffer(p.values);
+    p = GpuProbe{};
+    --liveObjects_;
+}
+
+void Renderer::setProbePoints(GpuProbe& p, const glm::vec3* points, std::size_t count) const
+{
+    p.count = std::min(count, p.capacity);
+    auto* dst = static_cast<glm::vec4*>(p.points.mapped);
+    for (std::size_t i = 0; i < p.count; ++i)
+        dst[i] = glm::vec4(points[i], 1.0f);
+    auto* params = static_cast<sh::RenderParams*>(p.params.mapped);
+    params->image.x = int(p.count);
+}
+
+void Renderer::recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const
+{
+    const std::uint32_t groups = std::uint32_t((p.count + kProbeGroupSize - 1) / kProbeGroupSize);
+    const std::uint32_t gx = std::min(groups, props_.limits.maxComputeWorkGroupCount[0]);
+    const std::uint32_t gy = gx == 0 ? 0 : (groups + gx - 1) / gx;
+    if (groups == 0)
+        return;
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.pipelines[std::size_t(p.scheme)][0]);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.layout, 0, 1, &p.set, 0, nullptr);
+    vkCmdDispatch(cmd, gx, gy, 1);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
+}
+
+const float* Renderer::probeValues(const GpuProbe& p) const
+{
+    return static_cast<const float*>(p.values.mapped);
 }
 
 RenderOutput Renderer::readback(const GpuFrame& f) const

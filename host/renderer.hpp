@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <span>
 
 #include <vulkan/vulkan.h>
 
@@ -56,7 +57,20 @@ struct GpuFrame
     VkQueryPool timestamps = VK_NULL_HANDLE;
     int width = 0, height = 0;
     Scheme scheme = Scheme::CCTrilinear;
-    bool live = false; // created and not yet destroyed
+    std::uint32_t variant = 0; // the pipeline variant (features the frame uses)
+    bool live = false;         // created and not yet destroyed
+};
+
+// Points evaluated by one scheme on the device (`bccray probe`). Destroy with Renderer::destroyProbe.
+struct GpuProbe
+{
+    GpuBuffer params, points, values;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    std::size_t capacity = 0; // points per batch
+    std::size_t count = 0;    // points in the current batch
+    Scheme scheme = Scheme::CCTrilinear;
+    bool live = false;
 };
 
 class Renderer
@@ -67,8 +81,9 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    // Creates the scheme's pipeline if it does not exist yet (createFrame does it otherwise).
-    Result<VkPipeline> pipeline(Scheme scheme);
+    // Creates the render pipeline for the scheme and the features `frame` uses if it does not
+    // exist yet (createFrame does it otherwise).
+    Result<VkPipeline> pipeline(Scheme scheme, const Frame& frame);
 
     // Uploads the samples. Fails with the limit's name if the volume exceeds one storage binding.
     Result<GpuVolume> createVolume(const Volume& vol);
@@ -84,11 +99,46 @@ public:
     void recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup = false) const;
 
     RenderOutput readback(const GpuFrame& f) const;
+
+    // Probing: `params` needs the lattice and shear fields only (probeParams()). A batch is
+    // written with setProbePoints, recorded with recordProbe (same synchronisation as
+    // recordRender), and read with probeValues once the submission has completed.
+    Result<GpuProbe> createProbe(const GpuVolume& vol, const sh::RenderParams& params, Scheme scheme,
+                                 std::size_t capacity);
+    void destroyProbe(GpuProbe& p);
+    // The most points one batch may hold on this device.
+    std::size_t maxProbeBatch() const;
+    void setProbePoints(GpuProbe& p, const glm::vec3* points, std::size_t count) const;
+    void recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const;
+    const float* probeValues(const GpuProbe& p) const;
     // Milliseconds between the recorded timestamps (after the submission completed).
     Result<double> renderMilliseconds(const GpuFrame& f) const;
 
 private:
+    // Feature bits of a raycast pipeline variant: specialisation constants of raycast.comp.
+    static constexpr std::uint32_t kVariantAdaptive = 1;
+    static constexpr std::uint32_t kVariantCount = 2;
+
+    // One compute shader compiled per scheme, all with the same bindings (storage buffers 0..n-1),
+    // each specialised into up to kVariantCount pipelines, made on first use.
+    struct Kernel
+    {
+        const char* name = "";
+        std::uint32_t bindings = 0;
+        std::uint32_t variants = 1;
+        std::span<const std::uint32_t> (*spirv)(int scheme) = nullptr;
+        VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+        VkPipelineLayout layout = VK_NULL_HANDLE;
+        std::array<std::array<VkPipeline, kVariantCount>, kSchemeCount> pipelines{};
+    };
+    static std::uint32_t variantOf(const Frame& frame);
+
     Renderer() = default;
+    Result<void> createKernel(Kernel& k);
+    void destroyKernel(Kernel& k);
+    Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant);
+    Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkDescriptorPool* pool,
+                             VkDescriptorSet* set, const char* name);
     Result<GpuBuffer> createBuffer(VkDeviceSize size, const char* name);
     void destroyBuffer(GpuBuffer& b);
     template <class T>
@@ -98,10 +148,8 @@ private:
     VkPhysicalDeviceProperties props_{};
     VkPhysicalDeviceMemoryProperties mem_{};
     std::uint32_t memoryType_ = 0;
-    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
-    VkPipelineLayout pipelineLayout_ = VK_NULL_HANDLE;
-    std::array<VkPipeline, kSchemeCount> pipelines_{};
-    int liveObjects_ = 0; // volumes and frames not yet destroyed: must be 0 at destruction
+    Kernel raycast_, probe_;
+    int liveObjects_ = 0; // volumes, frames and probes not yet destroyed: must be 0 at destruction
 };
 
 } // namespace bccray

@@ -1,5 +1,6 @@
 #include "vulkan_backend.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 namespace bccray {
@@ -45,12 +46,13 @@ VulkanSession::~VulkanSession()
     context.reset();
 }
 
-Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme)
+Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme,
+                                  int repeats)
 {
     VulkanRender out;
     Renderer& r = *s.renderer;
     auto tp = std::chrono::steady_clock::now();
-    if (auto p = r.pipeline(scheme); !p)
+    if (auto p = r.pipeline(scheme, frame); !p)
         return fail(p.error());
     out.pipelineMs = msSince(tp);
     auto t0 = std::chrono::steady_clock::now();
@@ -72,19 +74,57 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     };
     if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, true); }); !e)
         return done(e);
-    auto t1 = std::chrono::steady_clock::now();
-    if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, false); }); !e)
-        return done(e);
-    out.renderMs = msSince(t1);
-    if (gf->timestamps) {
-        auto ms = r.renderMilliseconds(*gf);
-        if (!ms)
-            return done(Error{ms.error()});
-        out.renderMs = *ms;
-        out.timestamped = true;
+    for (int i = 0; i < std::max(1, repeats); ++i) {
+        auto t1 = std::chrono::steady_clock::now();
+        if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, false); }); !e)
+            return done(e);
+        double ms = msSince(t1);
+        if (gf->timestamps) {
+            auto gpuMs = r.renderMilliseconds(*gf);
+            if (!gpuMs)
+                return done(Error{gpuMs.error()});
+            ms = *gpuMs;
+            out.timestamped = true;
+        }
+        out.renderMs.push_back(ms);
     }
     out.output = r.readback(*gf);
     return done({});
+}
+
+} // namespace bccray
+
+namespace bccray {
+
+Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const sh::RenderParams& params,
+                                       Scheme scheme, const std::vector<glm::vec3>& worldPoints)
+{
+    std::vector<float> values(worldPoints.size());
+    if (worldPoints.empty())
+        return values;
+    Renderer& r = *s.renderer;
+    auto gv = r.createVolume(vol);
+    if (!gv)
+        return fail(gv.error());
+    const std::size_t batch = std::min(worldPoints.size(), r.maxProbeBatch());
+    auto gp = r.createProbe(*gv, params, scheme, batch);
+    if (!gp) {
+        r.destroyVolume(*gv);
+        return fail(gp.error());
+    }
+    Result<void> status;
+    for (std::size_t first = 0; first < worldPoints.size() && status.ok(); first += batch) {
+        const std::size_t n = std::min(batch, worldPoints.size() - first);
+        r.setProbePoints(*gp, worldPoints.data() + first, n);
+        status = s.submitter->run([&](VkCommandBuffer cmd) { r.recordProbe(cmd, *gp); });
+        if (status)
+            std::copy_n(r.probeValues(*gp), n, values.begin() + std::ptrdiff_t(first));
+    }
+    r.destroyProbe(*gp);
+    r.destroyVolume(*gv);
+    if (!status)
+        return fail(status.error());
+    return values;
 }
 
 } // namespace bccray

@@ -2,6 +2,8 @@
 // warm-up dispatch (the driver compiles the pipeline there), timed render, readback.
 #pragma once
 
+#include <vector>
+
 #include "context.hpp"
 #include "cpu_raycaster.hpp"
 #include "renderer.hpp"
@@ -26,10 +28,17 @@ struct VulkanRender
     RenderOutput output;
     double pipelineMs = 0.0; // creating the scheme's pipeline (0 when it existed)
     double uploadMs = 0.0; // volume, parameters and transfer function into device buffers
-    double renderMs = 0.0; // the timed dispatch (GPU timestamps where available, else wall clock)
+    // The timed dispatches (GPU timestamps where available, else wall clock): one per repeat,
+    // after the warm-up.
+    std::vector<double> renderMs;
     bool timestamped = false;
 };
 
-Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme);
+// Evaluates `scheme` at world positions on the device, in batches of at most maxProbeBatch().
+Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const sh::RenderParams& params,
+                                       Scheme scheme, const std::vector<glm::vec3>& worldPoints);
+
+Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme,
+                                  int repeats = 1);
 
 } // namespace bccray

@@ -22,7 +22,12 @@ layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint sampleC
 float fetchVoxel(int index) { return voxels[index]; }
 vec4 fetchTF(int entry) { return tfTable[entry]; }
 
+// Features a render may not use are specialisation constants, so a pipeline without them
+// compiles them out (host/renderer.cpp: RaycastVariant).
+layout(constant_id = 0) const bool kAdaptive = false;
+
 int activeScheme() { return BCC_SCHEME; }
+bool adaptiveEnabled() { return kAdaptive; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"

@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -191,4 +192,86 @@ TEST_CASE("cli: unknown device is a one-line error")
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("no-such-gpu") != std::string::npos);
     CHECK(onlyExpectedFiles(dir));
+}
+
+namespace {
+
+void writeFile(const std::string& path, const std::string& body)
+{
+    FILE* f = std::fopen(path.c_str(), "w");
+    REQUIRE(f);
+    std::fputs(body.c_str(), f);
+    std::fclose(f);
+}
+
+} // namespace
+
+TEST_CASE("cli: probe prints one value per point, in order, with 9 significant digits")
+{
+    const std::string dir = bccray::test::scratchDir("cli-probe");
+    const std::string pts = dir + "/pts.txt";
+    // The origin of the CC lattice at N = 8 is a lattice point: ML(0,0,0) = 0.6 exactly in double,
+    // stored as float(0.6) = 0.60000002384 (9 digits: 0.600000024).
+    writeFile(pts, "0 0 0\n0.25 -0.5 0.125\n  1e-1\t0.2 -0.3 \n0 0 0\n");
+    for (const char* backend : {"cpu", "vulkan"}) {
+        CAPTURE(backend);
+        if (std::string(backend) == "vulkan" && !bccray::test::vulkan())
+            continue;
+        Run r = runBccray(std::string("probe --grid cc --interp trilinear --res 8 --backend ") + backend +
+                              " --points '" + pts + "'",
+                          dir);
+        REQUIRE_MESSAGE(r.code == 0, r.err);
+        CHECK(lines(r.out) == 4);
+        CHECK(r.out.rfind("0.600000024\n", 0) == 0);
+        const std::size_t last = r.out.rfind("0.600000024\n");
+        CHECK(last == r.out.size() - 12);
+    }
+    // stdin works the same way.
+    Run r = runBccray("probe --grid bcc --interp barycentric --res 8 --backend cpu < '" + pts + "'", dir);
+    CHECK(r.code == 0);
+    CHECK(lines(r.out) == 4);
+}
+
+TEST_CASE("cli: probe rejects malformed points with the line number, and plane-locked schemes")
+{
+    const std::string dir = bccray::test::scratchDir("cli-probe-bad");
+    const char* bodies[] = {"0 0 0\n1 2\n", "0 0 0\n0 0 0\n1 2 3 4\n", "x y z\n", "0 0 nan\n", "0 0 0\n\n1 1 1\n",
+                            "0,0,0\n"};
+    const char* lineNo[] = {":2:", ":3:", ":1:", ":1:", ":2:", ":1:"};
+    for (int i = 0; i < 6; ++i) {
+        CAPTURE(bodies[i]);
+        const std::string pts = dir + "/p" + std::to_string(i) + ".txt";
+        writeFile(pts, bodies[i]);
+        Run r = runBccray("probe --backend cpu --points '" + pts + "'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.find(lineNo[i]) != std::string::npos);
+        CHECK(r.out.empty());
+    }
+    Run r = runBccray("probe --backend cpu --grid bcc --interp bilinear --points /dev/null", dir);
+    CHECK(r.code == 2);
+    CHECK(r.err.find("plane-locked") != std::string::npos);
+    r = runBccray("probe --backend cpu --points /nonexistent", dir);
+    CHECK(r.code == 2);
+    r = runBccray("probe --backend cpu --view-dir 0,0,0 --points /dev/null", dir);
+    CHECK(r.code == 2);
+}
+
+TEST_CASE("cli: plane-locked render reports the step it used and notes an ignored --step")
+{
+    const std::string dir = bccray::test::scratchDir("cli-planes");
+    // Looking down -z at cos(theta) = 1: the BCC plane spacing a/2 = T/sqrt(2) is the step,
+    // 0.7071 equivalent CC voxels; with intermediate planes half that.
+    Run r = runBccray("render --backend cpu --stats --size 16x16 --grid bcc --interp bilinear --eye 0,0,4 --up 0,1,0 "
+                      "--step 0.3 -o '" + dir + "/a.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    auto j = nlohmann::json::parse(r.out);
+    CHECK(j["step"].get<double>() == doctest::Approx(std::sqrt(0.5)).epsilon(1e-9));
+    CHECK(r.err.find("--step is ignored") != std::string::npos);
+    r = runBccray("render --backend cpu --stats --size 16x16 --grid bcc --interp bilinear-mid --eye 0,0,4 --up 0,1,0 "
+                  "-o '" + dir + "/b.png'", dir);
+    REQUIRE(r.code == 0);
+    CHECK(r.err.empty());
+    j = nlohmann::json::parse(r.out);
+    CHECK(j["step"].get<double>() == doctest::Approx(std::sqrt(0.125)).epsilon(1e-9));
 }

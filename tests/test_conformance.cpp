@@ -4,7 +4,10 @@
 // -ffp-contract=off, so the claim tested is bit-identity of the float output (REFERENCE.md §3).
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include "support.hpp"
 
@@ -32,7 +35,7 @@ const View kViews[] = {
     {"orbit-200--50", true, 200, -50, {}, {}},
 };
 
-void conform(Scheme scheme, int res, int w, int h)
+void conform(Scheme scheme, int res, int w, int h, const RenderSettings& base = {})
 {
     VulkanSession* vk = test::vulkan();
     if (!vk)
@@ -42,10 +45,9 @@ void conform(Scheme scheme, int res, int w, int h)
     const TransferFunction tf = TransferFunction::defaultPreset();
     for (const View& v : kViews) {
         CAPTURE(v.name);
-        RenderSettings rs;
+        RenderSettings rs = base;
         rs.width = w;
         rs.height = h;
-        rs.step = 0.5;
         if (v.orbit) {
             OrbitView ov;
             ov.azimuthDeg = v.az;
@@ -57,7 +59,7 @@ void conform(Scheme scheme, int res, int w, int h)
             rs.camera.up = v.up;
         }
         auto frame = prepareFrame(*vol, tf, rs, scheme);
-        REQUIRE(frame.ok());
+        REQUIRE_MESSAGE(frame.ok(), frame.error());
         const RenderOutput cpu = renderCpu(*vol, *frame, scheme);
         auto gpu = renderVulkan(*vk, *vol, *frame, scheme);
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
@@ -78,20 +80,52 @@ void conform(Scheme scheme, int res, int w, int h)
 
 } // namespace
 
-TEST_CASE("conformance: cc trilinear, vulkan == cpu")
+void conformGrid(Grid grid, const RenderSettings& base = {})
 {
-    conform(Scheme::CCTrilinear, 24, 64, 64);
+    for (Scheme scheme : allSchemes()) {
+        if (schemeGrid(scheme) != grid)
+            continue;
+        CAPTURE(interpName(scheme));
+        conform(scheme, 24, 64, 64, base);
+    }
 }
 
-TEST_CASE("conformance: bcc sheared, vulkan == cpu")
+TEST_CASE("conformance: every cc scheme, vulkan == cpu")
 {
-    conform(Scheme::BCCSheared, 24, 64, 64);
+    conformGrid(Grid::CC);
+}
+
+TEST_CASE("conformance: every bcc scheme, vulkan == cpu")
+{
+    conformGrid(Grid::BCC);
+}
+
+TEST_CASE("conformance: adaptive depth sampling, vulkan == cpu")
+{
+    RenderSettings rs;
+    rs.adaptiveThreshold = 0.02;
+    rs.adaptiveDepth = 3;
+    rs.step = 1.0;
+    for (Scheme scheme : {Scheme::CCTrilinear, Scheme::CCBilinear, Scheme::BCCSheared, Scheme::BCCBilinearMid,
+                          Scheme::BCCBarycentric}) {
+        CAPTURE(interpName(scheme));
+        conform(scheme, 20, 48, 48, rs);
+    }
+}
+
+TEST_CASE("conformance: forced shear axis and signs, vulkan == cpu")
+{
+    RenderSettings rs;
+    rs.shearAxis = 0;
+    rs.shearSigns = glm::ivec2(-1, 1);
+    conform(Scheme::BCCSheared, 20, 48, 48, rs);
 }
 
 TEST_CASE("conformance: non-square image and odd size")
 {
     // 8x8 workgroups do not divide 77x45: out-of-image invocations must write nothing.
     conform(Scheme::BCCSheared, 16, 77, 45);
+    conform(Scheme::CCBilinearMid, 16, 77, 45);
 }
 
 TEST_CASE("conformance: early ray termination off and a background")
@@ -141,4 +175,47 @@ TEST_CASE("validation layer is live: a deliberate misuse is reported")
     const auto msgs = test::takeValidationMessages();
     REQUIRE(!msgs.empty());
     CHECK(msgs.front().find("size") != std::string::npos);
+}
+
+TEST_CASE("conformance: probe, vulkan == cpu bit for bit")
+{
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    for (Scheme scheme : allSchemes()) {
+        if (planeLocked(scheme))
+            continue;
+        CAPTURE(interpName(scheme));
+        auto vol = synthMarschnerLobb(schemeGrid(scheme), 20);
+        REQUIRE(vol.ok());
+        // Random points, every stored sample's own position, and points one float ulp beside them.
+        std::vector<glm::vec3> pts;
+        std::uint32_t state = 12345u;
+        auto rnd = [&] {
+            state = state * 1664525u + 1013904223u;
+            return float(state >> 8) / float(1u << 24) * 2.0f - 1.0f;
+        };
+        for (int i = 0; i < 20000; ++i)
+            pts.emplace_back(rnd(), rnd(), rnd());
+        for (std::size_t i = 0; i < vol->lattice.sampleCount(); i += 7) {
+            const glm::vec3 p(vol->lattice.position(vol->lattice.indexOf(i)));
+            pts.push_back(p);
+            pts.emplace_back(std::nextafter(p.x, 2.0f), std::nextafter(p.y, -2.0f), p.z);
+        }
+        const auto params = probeParams(*vol, shearFrameFor(glm::dvec3(0.3, -0.2, 0.9)));
+        const auto cpu = probeCpu(*vol, params, scheme, pts);
+        auto gpu = probeVulkan(*vk, *vol, params, scheme, pts);
+        REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+        test::checkValidationClean();
+        std::size_t differing = 0;
+        float maxDiff = 0.0f;
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+            if ((*gpu)[i] != cpu[i])
+                ++differing;
+            maxDiff = std::max(maxDiff, std::abs((*gpu)[i] - cpu[i]));
+        }
+        MESSAGE(interpName(scheme) << " on " << gridName(schemeGrid(scheme)) << ": " << pts.size() << " points, "
+                                   << differing << " differ, max diff " << maxDiff);
+        CHECK(differing == 0); // bit-identity is the claim
+    }
 }

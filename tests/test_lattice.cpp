@@ -299,3 +299,24 @@ TEST_CASE("synthetic volume: samples equal marschnerLobb(position) in float")
             CHECK(vol.maxValue == hi);
         }
 }
+
+namespace {
+
+// Not inlined, so the compiler sees a generic pair of conversions, as in engine code.
+[[gnu::noinline]] glm::dvec3 throughFloat(glm::dvec3 q)
+{
+    return glm::dvec3(glm::vec3(q));
+}
+
+} // namespace
+
+TEST_CASE("toolchain: double -> float -> double round trips round to float")
+{
+    // GCC 12.2 at -O2 folds this round trip away for paired components (SLP vectoriser); the
+    // build disables that pass. A failure here means the CPU reference is not IEEE-faithful.
+    const glm::dvec3 q(0.1, 0.2, 0.3);
+    const glm::dvec3 r = throughFloat(q);
+    CHECK(r.x == double(0.1f));
+    CHECK(r.y == double(0.2f));
+    CHECK(r.z == double(0.3f));
+}

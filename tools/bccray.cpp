@@ -3,6 +3,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "accuracy_command.hpp"
+#include "common_options.hpp"
+#include "probe_command.hpp"
 #include "render_command.hpp"
 
 int main(int argc, char** argv)
@@ -12,6 +15,8 @@ int main(int argc, char** argv)
     app.require_subcommand(1);
     int exitCode = kExitOk;
     addRenderCommand(app, &exitCode);
+    addProbeCommand(app, &exitCode);
+    addAccuracyCommand(app, &exitCode);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp&) {

@@ -1,5 +1,6 @@
 #include "render_command.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "args.hpp"
+#include "common_options.hpp"
 #include "cpu_raycaster.hpp"
 #include "image.hpp"
 #include "vulkan_backend.hpp"
@@ -18,12 +20,8 @@ namespace {
 
 struct RenderOptions
 {
-    std::string synth = "ml";
-    int res = 64;
-    std::string grid = "bcc";
-    std::string interp;
-    std::string backend = "vulkan";
-    std::string device;
+    VolumeOptions volume;
+    BackendOptions backend;
     std::string size = "512x512";
     double step = 0.5;
     OrbitView orbit;
@@ -32,20 +30,13 @@ struct RenderOptions
     double ert = 0.99;
     std::string background = "0,0,0";
     std::string output = "bccray.png";
-    bool validate = false;
     bool stats = false;
-    int threads = 0;
+    int repeat = 1;
     std::string shearAxis;
     std::string shearSign;
     double adaptive = 0.0;
     int adaptiveDepth = 3;
 };
-
-int error(int code, const std::string& message)
-{
-    std::fprintf(stderr, "bccray: error: %s\n", message.c_str());
-    return code;
-}
 
 double msSince(std::chrono::steady_clock::time_point t0)
 {
@@ -57,14 +48,11 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
     const auto t0 = std::chrono::steady_clock::now();
 
     // Everything the user typed is checked before any work is done.
-    const Grid grid = o.grid == "cc" ? Grid::CC : Grid::BCC;
-    Scheme scheme = defaultScheme(grid);
-    if (!o.interp.empty()) {
-        auto s = findScheme(grid, o.interp);
-        if (!s)
-            return error(kExitUsage, s.error());
-        scheme = *s;
-    }
+    const Grid grid = o.volume.gridValue();
+    auto schemeResult = o.volume.scheme();
+    if (!schemeResult)
+        return error(kExitUsage, schemeResult.error());
+    const Scheme scheme = *schemeResult;
     auto size = parseSize("--size", o.size);
     if (!size)
         return error(kExitUsage, size.error());
@@ -78,9 +66,9 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
             return error(kExitUsage, loaded.error());
         tf = *loaded;
     }
-    auto vol = synthMarschnerLobb(grid, o.res);
+    auto vol = o.volume.load();
     if (!vol)
-        return error(kExitUsage, "--res: " + vol.error());
+        return error(kExitUsage, vol.error());
 
     RenderSettings rs;
     rs.width = size->x;
@@ -133,19 +121,17 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
 
     RenderOutput out;
     std::string deviceName;
-    double uploadMs = 0.0, renderMs = 0.0, pipelineMs = 0.0;
+    double uploadMs = 0.0, pipelineMs = 0.0;
+    std::vector<double> renderMs;
     bool timestamped = false;
     std::unique_ptr<VulkanSession> session;
-    if (o.backend == "vulkan") {
-        ContextOptions co;
-        co.validation = o.validate;
-        co.device = o.device;
-        auto s = VulkanSession::open(co);
+    if (o.backend.vulkan()) {
+        auto s = o.backend.open();
         if (!s)
             return error(kExitFailure, s.error());
-        session = std::make_unique<VulkanSession>(std::move(*s));
+        session = std::move(*s);
         deviceName = session->context->deviceName();
-        auto r = renderVulkan(*session, *vol, *frame, scheme);
+        auto r = renderVulkan(*session, *vol, *frame, scheme, o.repeat);
         if (!r)
             return error(kExitFailure, r.error());
         out = std::move(r->output);
@@ -155,28 +141,27 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
         timestamped = r->timestamped;
     } else {
         deviceName = "cpu";
-        const auto t1 = std::chrono::steady_clock::now();
-        out = renderCpu(*vol, *frame, scheme, o.threads);
-        renderMs = msSince(t1);
+        for (int i = 0; i < o.repeat; ++i) {
+            const auto t1 = std::chrono::steady_clock::now();
+            out = renderCpu(*vol, *frame, scheme, o.backend.threads);
+            renderMs.push_back(msSince(t1));
+        }
     }
 
     if (auto w = writePng(*file, out.width, out.height, toRgba8(out.pixels)); !w)
         return error(kExitFailure, w.error());
-    if (session) {
-        const auto msgs = session->context->validationMessages();
-        if (!msgs.empty())
-            return error(kExitValidation, std::to_string(msgs.size()) + " validation message(s); no image written");
-    }
+    if (int v = validationStatus(session.get(), "no image written"); v != kExitOk)
+        return v;
     if (auto c = file->commit(); !c)
         return error(kExitFailure, c.error());
 
     if (o.stats) {
         nlohmann::json j;
-        j["backend"] = o.backend;
+        j["backend"] = o.backend.backend;
         j["device"] = deviceName;
         j["grid"] = gridName(grid);
         j["interp"] = interpName(scheme);
-        j["res"] = o.res;
+        j["res"] = o.volume.res;
         j["dims"] = {vol->lattice.dims.x, vol->lattice.dims.y, vol->lattice.dims.z};
         j["lattice_samples"] = vol->lattice.sampleCount();
         j["width"] = out.width;
@@ -185,7 +170,13 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
         j["samples"] = out.totalSamples();
         j["pipeline_ms"] = pipelineMs;
         j["upload_ms"] = uploadMs;
-        j["render_ms"] = renderMs;
+        std::vector<double> sorted = renderMs;
+        std::sort(sorted.begin(), sorted.end());
+        const std::size_t n = sorted.size();
+        j["render_ms"] = n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+        j["render_ms_min"] = sorted.front();
+        j["render_ms_max"] = sorted.back();
+        j["repeats"] = n;
         j["render_timer"] = timestamped ? "gpu-timestamps" : "wall";
         j["total_ms"] = msSince(t0);
         std::printf("%s\n", j.dump().c_str());
@@ -199,19 +190,8 @@ void addRenderCommand(CLI::App& app, int* exitCode)
 {
     auto o = std::make_shared<RenderOptions>();
     CLI::App* cmd = app.add_subcommand("render", "Raycast a volume into a PNG image");
-    cmd->add_option("--synth", o->synth, "Synthetic volume: ml (Marschner-Lobb over [-1,1]^3)")
-        ->check(CLI::IsMember({"ml"}))
-        ->capture_default_str();
-    cmd->add_option("--res", o->res, "Synthetic resolution N: CC spacing 2/N, BCC cube side sqrt(2)*2/N")
-        ->capture_default_str();
-    cmd->add_option("--grid", o->grid, "Lattice: cc or bcc")->check(CLI::IsMember({"cc", "bcc"}))->capture_default_str();
-    cmd->add_option("--interp", o->interp,
-                    "Reconstruction (default: trilinear on cc, sheared on bcc). cc: " + schemeNames(Grid::CC) +
-                        "; bcc: " + schemeNames(Grid::BCC));
-    cmd->add_option("--backend", o->backend, "vulkan (compute shaders) or cpu (reference)")
-        ->check(CLI::IsMember({"vulkan", "cpu"}))
-        ->capture_default_str();
-    cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: best available)");
+    o->volume.add(*cmd);
+    o->backend.add(*cmd);
     cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
     cmd->add_option("--step", o->step, "Sampling step in equivalent CC voxels")->capture_default_str();
     auto* az = cmd->add_option("--azimuth", o->orbit.azimuthDeg, "Orbit azimuth in degrees (from +x towards +y)")
@@ -229,7 +209,6 @@ void addRenderCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--ert", o->ert, "Early ray termination opacity (1 disables)")->capture_default_str();
     cmd->add_option("--background", o->background, "Background colour r,g,b in [0,1]")->capture_default_str();
     cmd->add_option("-o,--output", o->output, "Output PNG")->capture_default_str();
-    cmd->add_option("--threads", o->threads, "CPU backend threads (0: all cores)")->capture_default_str();
     cmd->add_option("--shear-axis", o->shearAxis,
                     "Force the stack/shear axis of sheared and plane schemes (default: from the view)")
         ->check(CLI::IsMember({"x", "y", "z"}));
@@ -240,8 +219,10 @@ void addRenderCommand(CLI::App& app, int* exitCode)
                     "Adaptive depth sampling: bisect where consecutive samples differ by more than this (0: off)")
         ->capture_default_str();
     cmd->add_option("--adaptive-depth", o->adaptiveDepth, "Most bisections per sample interval")->capture_default_str();
-    cmd->add_flag("--validate", o->validate, "Enable the Khronos validation layer; exit 3 on any message");
     cmd->add_flag("--stats", o->stats, "Print one JSON line of statistics on stdout");
+    cmd->add_option("--repeat", o->repeat, "Timed renders after the warm-up; --stats reports their median, min, max")
+        ->check(CLI::Range(1, 1000))
+        ->capture_default_str();
     cmd->callback([o, cmd, exitCode] { *exitCode = runRender(*o, *cmd); });
 }
 

@@ -2,8 +2,8 @@
 // adaptively, classify, and composite front to back. Shared by GLSL and C++; no include guard
 // (see lattice.h).
 //
-// The including side supplies `int activeScheme()` (a constant in a shader), `vec4 fetchTF(int)`
-// and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
+// The including side supplies `int activeScheme()` and `bool adaptiveEnabled()` (constants in a
+// shader, so unused paths compile out), `vec4 fetchTF(int)` and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
 //
 // Sample positions are fixed in space, independent of where a ray enters the box, so that a
 // skipped stretch can resume on the same positions:
@@ -129,7 +129,7 @@ BCC_INLINE RayResult castRay(int px, int py)
     float tNear = max(max(max(sx.x, sy.x), sz.x), 0.0f);
     float tFar = min(min(sx.y, sy.y), sz.y);
     float ert = P.boxMax.w;
-    bool adaptive = P.sampling.x > 0.0f;
+    bool adaptive = adaptiveEnabled();
     bool planes = schemePlaneLocked(activeScheme());
     March m;
     m.rgb = vec3(0.0f, 0.0f, 0.0f);

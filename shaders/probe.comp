@@ -1,0 +1,36 @@
+#version 450
+// probe.comp - evaluates one scheme at a batch of world positions (`bccray probe`). Compiled once
+// per scheme with -DBCC_SCHEME=<BCC_SCHEME_*>; the same shared code as the CPU's probeCpu().
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+#include "shared/prelude.h"
+#include "shared/params.h"
+
+#ifndef BCC_SCHEME
+#error "BCC_SCHEME must be defined"
+#endif
+
+// P.image.x: points in the batch.
+layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
+layout(std430, set = 0, binding = 1) readonly buffer VolumeBuffer { float voxels[]; };
+layout(std430, set = 0, binding = 2) readonly buffer PointBuffer { vec4 points[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer ValueBuffer { float values[]; };
+
+float fetchVoxel(int index) { return voxels[index]; }
+
+#include "shared/lattice.h"
+#include "shared/recon_cc.h"
+#include "shared/recon_bcc.h"
+#include "shared/schemes.h"
+
+void main()
+{
+    // Batches larger than one dispatch row wrap into y (maxComputeWorkGroupCount[0] is finite).
+    uint index = gl_GlobalInvocationID.y * (gl_NumWorkGroups.x * 64u) + gl_GlobalInvocationID.x;
+    if (index >= uint(P.image.x))
+        return;
+    vec4 p = points[index];
+    values[index] = reconstructScheme(BCC_SCHEME, worldToLattice(vec3(p.x, p.y, p.z)));
+}

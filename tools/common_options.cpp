@@ -1,0 +1,72 @@
+#include "common_options.hpp"
+
+#include <cstdio>
+
+namespace bccray::cli {
+
+int error(int code, const std::string& message)
+{
+    std::fprintf(stderr, "bccray: error: %s\n", message.c_str());
+    return code;
+}
+
+void VolumeOptions::add(CLI::App& cmd)
+{
+    cmd.add_option("--synth", synth, "Synthetic volume: ml (Marschner-Lobb over [-1,1]^3)")
+        ->check(CLI::IsMember({"ml"}))
+        ->capture_default_str();
+    cmd.add_option("--res", res, "Synthetic resolution N: CC spacing 2/N, BCC cube side sqrt(2)*2/N")
+        ->capture_default_str();
+    cmd.add_option("--grid", grid, "Lattice: cc or bcc")->check(CLI::IsMember({"cc", "bcc"}))->capture_default_str();
+    cmd.add_option("--interp", interp,
+                   "Reconstruction (default: trilinear on cc, sheared on bcc). cc: " + schemeNames(Grid::CC) +
+                       "; bcc: " + schemeNames(Grid::BCC));
+}
+
+Result<Scheme> VolumeOptions::scheme() const
+{
+    if (interp.empty())
+        return defaultScheme(gridValue());
+    return findScheme(gridValue(), interp);
+}
+
+Result<Volume> VolumeOptions::load() const
+{
+    auto vol = synthMarschnerLobb(gridValue(), res);
+    if (!vol)
+        return fail("--res: " + vol.error());
+    return vol;
+}
+
+void BackendOptions::add(CLI::App& cmd)
+{
+    cmd.add_option("--backend", backend, "vulkan (compute shaders) or cpu (reference)")
+        ->check(CLI::IsMember({"vulkan", "cpu"}))
+        ->capture_default_str();
+    cmd.add_option("--device", device, "Vulkan device: index or name substring (default: best available)");
+    cmd.add_option("--threads", threads, "CPU backend threads (0: all cores)")->capture_default_str();
+    cmd.add_flag("--validate", validate, "Enable the Khronos validation layer; exit 3 on any message");
+}
+
+Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
+{
+    ContextOptions co;
+    co.validation = validate;
+    co.device = device;
+    auto s = VulkanSession::open(co);
+    if (!s)
+        return fail(s.error());
+    return std::make_unique<VulkanSession>(std::move(*s));
+}
+
+int validationStatus(const VulkanSession* s, const char* what)
+{
+    if (!s)
+        return kExitOk;
+    const auto msgs = s->context->validationMessages();
+    if (msgs.empty())
+        return kExitOk;
+    return error(kExitValidation, std::to_string(msgs.size()) + " validation message(s); " + what);
+}
+
+} // namespace bccray::cli

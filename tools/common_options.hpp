@@ -1,0 +1,54 @@
+// common_options.hpp - the flags that `render`, `probe` and later commands share: the volume
+// (--synth, --res, --grid, --interp) and the backend (--backend, --device, --validate).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "render_setup.hpp"
+#include "vulkan_backend.hpp"
+
+namespace bccray::cli {
+
+// Exit codes of the command.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;     // the work could not be done (no device, Vulkan error)
+inline constexpr int kExitUsage = 2;       // bad flags, values or input files
+inline constexpr int kExitValidation = 3;  // --validate and the validation layer reported something
+
+// Prints "bccray: error: message" and returns code.
+int error(int code, const std::string& message);
+
+struct VolumeOptions
+{
+    std::string synth = "ml";
+    int res = 64;
+    std::string grid = "bcc";
+    std::string interp;
+
+    void add(CLI::App& cmd);
+    Grid gridValue() const { return grid == "cc" ? Grid::CC : Grid::BCC; }
+    // The named scheme on the grid (or the grid's default).
+    Result<Scheme> scheme() const;
+    Result<Volume> load() const;
+};
+
+struct BackendOptions
+{
+    std::string backend = "vulkan";
+    std::string device;
+    bool validate = false;
+    int threads = 0;
+
+    void add(CLI::App& cmd);
+    bool vulkan() const { return backend == "vulkan"; }
+    // Opens the Vulkan session (with validation if asked).
+    Result<std::unique_ptr<VulkanSession>> open() const;
+};
+
+// After Vulkan work: kExitValidation with a message if the layer reported anything, else kExitOk.
+int validationStatus(const VulkanSession* s, const char* what);
+
+} // namespace bccray::cli

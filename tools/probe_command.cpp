@@ -1,0 +1,160 @@
+#include "probe_command.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "args.hpp"
+#include "common_options.hpp"
+#include "cpu_raycaster.hpp"
+
+namespace bccray::cli {
+
+namespace {
+
+struct ProbeOptions
+{
+    VolumeOptions volume;
+    BackendOptions backend;
+    std::string points = "-";
+    std::string viewDir = "0,0,1";
+    std::string shearAxis, shearSign;
+};
+
+const char* skipSpace(const char* p, const char* end)
+{
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r'))
+        ++p;
+    return p;
+}
+
+// Parses "x y z" (whitespace separated, finite); returns false on anything else.
+bool parsePoint(const char* p, const char* end, glm::vec3* out)
+{
+    for (int c = 0; c < 3; ++c) {
+        p = skipSpace(p, end);
+        double v = 0.0;
+        auto [next, ec] = std::from_chars(p, end, v);
+        if (ec != std::errc() || next == p || !std::isfinite(v))
+            return false;
+        if (next < end && *next != ' ' && *next != '\t' && *next != '\r')
+            return false;
+        (*out)[c] = float(v);
+        p = next;
+    }
+    return skipSpace(p, end) == end;
+}
+
+Result<std::vector<glm::vec3>> readPoints(const std::string& path)
+{
+    std::FILE* f = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
+    if (!f)
+        return fail("cannot open points file '" + path + "': " + std::strerror(errno));
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> closer(path == "-" ? nullptr : f, &std::fclose);
+    std::vector<glm::vec3> pts;
+    char* line = nullptr;
+    std::size_t cap = 0;
+    ssize_t len;
+    std::size_t lineNo = 0;
+    std::string bad;
+    while ((len = ::getline(&line, &cap, f)) >= 0) {
+        ++lineNo;
+        const char* end = line + len;
+        if (end > line && end[-1] == '\n')
+            --end;
+        glm::vec3 p;
+        if (!parsePoint(line, end, &p)) {
+            bad = std::string(line, std::size_t(std::min<std::ptrdiff_t>(end - line, 60)));
+            break;
+        }
+        pts.push_back(p);
+    }
+    const bool readError = std::ferror(f) != 0;
+    std::free(line);
+    const std::string where = path == "-" ? "stdin" : path;
+    if (!bad.empty() || (lineNo > 0 && pts.size() != lineNo))
+        return fail(where + ":" + std::to_string(lineNo) + ": expected three finite numbers 'x y z', got '" + bad + "'");
+    if (readError)
+        return fail("reading " + where + " failed");
+    return pts;
+}
+
+int runProbe(const ProbeOptions& o)
+{
+    auto scheme = o.volume.scheme();
+    if (!scheme)
+        return error(kExitUsage, scheme.error());
+    if (planeLocked(*scheme))
+        return error(kExitUsage, "interp '" + std::string(interpName(*scheme)) +
+                                     "' is plane-locked (it samples only on planes along a ray) and cannot be probed");
+    auto dir = parseVec3("--view-dir", o.viewDir);
+    if (!dir)
+        return error(kExitUsage, dir.error());
+    if (glm::length(*dir) == 0.0)
+        return error(kExitUsage, "--view-dir must not be zero");
+    RenderSettings rs;
+    if (!o.shearAxis.empty())
+        rs.shearAxis = int(o.shearAxis[0] - 'x');
+    if (!o.shearSign.empty())
+        rs.shearSigns = glm::ivec2(o.shearSign[0] == '+' ? 1 : -1, o.shearSign[1] == '+' ? 1 : -1);
+    auto vol = o.volume.load();
+    if (!vol)
+        return error(kExitUsage, vol.error());
+    auto pts = readPoints(o.points);
+    if (!pts)
+        return error(kExitUsage, pts.error());
+    const sh::RenderParams params = probeParams(*vol, shearFrameWithOverrides(*dir, rs));
+
+    std::vector<float> values;
+    std::unique_ptr<VulkanSession> session;
+    if (o.backend.vulkan()) {
+        auto s = o.backend.open();
+        if (!s)
+            return error(kExitFailure, s.error());
+        session = std::move(*s);
+        auto v = probeVulkan(*session, *vol, params, *scheme, *pts);
+        if (!v)
+            return error(kExitFailure, v.error());
+        values = std::move(*v);
+    } else {
+        values = probeCpu(*vol, params, *scheme, *pts, o.backend.threads);
+    }
+    if (int v = validationStatus(session.get(), "no values written"); v != kExitOk)
+        return v;
+    std::string out;
+    out.reserve(values.size() * 16);
+    char buf[64];
+    for (float v : values) {
+        const int n = std::snprintf(buf, sizeof buf, "%.9g\n", double(v));
+        out.append(buf, std::size_t(n));
+    }
+    if (std::fwrite(out.data(), 1, out.size(), stdout) != out.size() || std::fflush(stdout) != 0)
+        return error(kExitFailure, "writing to stdout failed");
+    return kExitOk;
+}
+
+} // namespace
+
+void addProbeCommand(CLI::App& app, int* exitCode)
+{
+    auto o = std::make_shared<ProbeOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "probe", "Evaluate a reconstruction at world positions: lines 'x y z' in, one value (9 digits) per line out");
+    o->volume.add(*cmd);
+    o->backend.add(*cmd);
+    cmd->add_option("--points", o->points, "File of points, one 'x y z' per line; - for stdin")->capture_default_str();
+    cmd->add_option("--view-dir", o->viewDir, "Ray direction x,y,z that view-dependent schemes (sheared) assume")
+        ->capture_default_str();
+    cmd->add_option("--shear-axis", o->shearAxis, "Force the shear axis")->check(CLI::IsMember({"x", "y", "z"}));
+    cmd->add_option("--shear-sign", o->shearSign, "Force the shear signs: ++, +-, -+ or --")
+        ->check(CLI::IsMember({"++", "+-", "-+", "--"}));
+    cmd->callback([o, exitCode] { *exitCode = runProbe(*o); });
+}
+
+} // namespace bccray::cli
