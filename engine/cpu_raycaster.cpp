@@ -20,6 +20,7 @@ public:
 
     int activeScheme() const { return scheme; }
     bool adaptiveEnabled() const { return P.sampling.x > 0.0f; }
+    int stackAxis() const { return P.shear.x; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"

@@ -112,7 +112,8 @@ void Renderer::destroyKernel(Kernel& k)
 
 std::uint32_t Renderer::variantOf(const Frame& frame)
 {
-    return frame.params.sampling.x > 0.0f ? kVariantAdaptive : 0u;
+    return (frame.params.sampling.x > 0.0f ? kVariantAdaptive : 0u) +
+           kVariantAxisUnit * std::uint32_t(frame.params.shear.x);
 }
 
 Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant)
@@ -133,13 +134,17 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint3
     VkShaderModule module = VK_NULL_HANDLE;
     if (VkResult e = vkCreateShaderModule(h_.device, &smi, nullptr, &module); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateShaderModule", e));
-    const VkBool32 adaptive = (variant & kVariantAdaptive) ? VK_TRUE : VK_FALSE;
-    const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
+    struct
+    {
+        VkBool32 adaptive;
+        std::int32_t stackAxis;
+    } constants{(variant & kVariantAdaptive) ? VK_TRUE : VK_FALSE, std::int32_t(variant / kVariantAxisUnit)};
+    const VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(VkBool32)}, {1, sizeof(VkBool32), sizeof(std::int32_t)}};
     VkSpecializationInfo spec{};
-    spec.mapEntryCount = 1;
-    spec.pMapEntries = &entry;
-    spec.dataSize = sizeof(VkBool32);
-    spec.pData = &adaptive;
+    spec.mapEntryCount = 2;
+    spec.pMapEntries = entries;
+    spec.dataSize = sizeof(constants);
+    spec.pData = &constants;
     VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
     cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -154,7 +159,8 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint3
         return fail(vk::describe("vkCreateComputePipelines", e));
     }
     const std::string n = std::string("bccray.") + k.name + "." + std::string(gridName(schemeGrid(scheme))) + "." +
-                          std::string(interpName(scheme)) + (variant & kVariantAdaptive ? ".adaptive" : "");
+                          std::string(interpName(scheme)) + ".axis" + std::to_string(variant / kVariantAxisUnit) +
+                          (variant & kVariantAdaptive ? ".adaptive" : "");
     name(VK_OBJECT_TYPE_PIPELINE, slot, n.c_str());
     return slot;
 }

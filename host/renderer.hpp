@@ -115,9 +115,11 @@ public:
     Result<double> renderMilliseconds(const GpuFrame& f) const;
 
 private:
-    // Feature bits of a raycast pipeline variant: specialisation constants of raycast.comp.
+    // A raycast pipeline variant: the specialisation constants of raycast.comp, as
+    // variant = adaptive + 2 * stackAxis.
     static constexpr std::uint32_t kVariantAdaptive = 1;
-    static constexpr std::uint32_t kVariantCount = 2;
+    static constexpr std::uint32_t kVariantAxisUnit = 2;
+    static constexpr std::uint32_t kVariantCount = 6;
 
     // One compute shader compiled per scheme, all with the same bindings (storage buffers 0..n-1),
     // each specialised into up to kVariantCount pipelines, made on first use.

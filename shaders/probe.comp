@@ -19,6 +19,7 @@ layout(std430, set = 0, binding = 2) readonly buffer PointBuffer { vec4 points[]
 layout(std430, set = 0, binding = 3) writeonly buffer ValueBuffer { float values[]; };
 
 float fetchVoxel(int index) { return voxels[index]; }
+int stackAxis() { return P.shear.x; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"

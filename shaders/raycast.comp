@@ -25,9 +25,11 @@ vec4 fetchTF(int entry) { return tfTable[entry]; }
 // Features a render may not use are specialisation constants, so a pipeline without them
 // compiles them out (host/renderer.cpp: RaycastVariant).
 layout(constant_id = 0) const bool kAdaptive = false;
+layout(constant_id = 1) const int kStackAxis = 2; // = P.shear.x
 
 int activeScheme() { return BCC_SCHEME; }
 bool adaptiveEnabled() { return kAdaptive; }
+int stackAxis() { return kStackAxis; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"

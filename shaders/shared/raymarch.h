@@ -2,8 +2,8 @@
 // adaptively, classify, and composite front to back. Shared by GLSL and C++; no include guard
 // (see lattice.h).
 //
-// The including side supplies `int activeScheme()` and `bool adaptiveEnabled()` (constants in a
-// shader, so unused paths compile out), `vec4 fetchTF(int)` and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
+// The including side supplies `int activeScheme()`, `bool adaptiveEnabled()` and `int stackAxis()`
+// (constants in a shader, so unused paths compile out), `vec4 fetchTF(int)` and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
 //
 // Sample positions are fixed in space, independent of where a ray enters the box, so that a
 // skipped stretch can resume on the same positions:
@@ -140,7 +140,7 @@ BCC_INLINE RayResult castRay(int px, int py)
     float nFirst = 0.0f;
     float nDir = 1.0f;
     float count = 0.0f;
-    int axis = P.shear.x;
+    int axis = stackAxis();
     float h = P.sampling.z;
     float qEye = 0.0f;
     float dq = 0.0f;

@@ -11,7 +11,8 @@ BCC_INLINE float reconBCCNearest(vec3 q)
     vec3 s = 2.0f * floor(q * 0.5f) + vec3(1.0f, 1.0f, 1.0f);
     precise vec3 dp = q - p;
     precise vec3 ds = q - s;
-    return dot3(dp, dp) <= dot3(ds, ds) ? fetchBCC(ivec3(p)) : fetchBCC(ivec3(s));
+    vec3 n = dot3(dp, dp) <= dot3(ds, ds) ? p : s;
+    return fetchBCC(ivec3(n));
 }
 
 // Bilinear interpolation in plane m of the stack along `axis` at in-plane coordinates (qb, qc):
@@ -152,15 +153,12 @@ BCC_INLINE float reconBCCBarycentric(vec3 q)
 //   i*(2,0,0) + j*(0,2,0) + k*(sB, sC, 1)     (components ordered B, C, A; half units)
 // for signs sB, sC = +-1. In the sheared coordinates u = (qB - sB*qA)/2, v = (qC - sC*qA)/2, w = qA
 // every cell is a unit cube, and the scheme is trilinear interpolation there: first along the
-// sheared edges (w), then bilinearly in the resulting square (u, then v). `shear` holds
-// (A, sB, sC, -), chosen per view so that the sheared edges are as parallel to the ray as possible.
-BCC_INLINE float reconBCCSheared(vec3 q, ivec4 shear)
+// sheared edges (w), then bilinearly in the resulting square (u, then v). The stack axis a and the
+// signs sb, sc are chosen per view so that the sheared edges are as parallel to the ray as possible.
+BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
 {
-    int a = shear.x;
     int b = a == 2 ? 0 : a + 1;
     int c = a == 0 ? 2 : a - 1;
-    int sb = shear.y;
-    int sc = shear.z;
     precise float w = q[a];
     precise float u = (q[b] - float(sb) * w) * 0.5f;
     precise float v = (q[c] - float(sc) * w) * 0.5f;

@@ -8,8 +8,10 @@ BCC_INLINE bool schemePlaneLocked(int s)
            s == BCC_SCHEME_BCC_BILINEAR_MID;
 }
 
-// Reconstruction at lattice coordinates q. The stack axis of the plane schemes and the shear frame
-// of the sheared scheme come from P.shear (chosen per view on the host).
+// Reconstruction at lattice coordinates q. The stack axis of the plane schemes and the sheared
+// scheme is stackAxis() (supplied by the including side: a specialisation constant in the render
+// shader, so that component indexing by it is static), the shear signs come from P.shear.yz; both
+// are chosen per view on the host.
 BCC_INLINE float reconstructScheme(int s, vec3 q)
 {
     if (s == BCC_SCHEME_CC_NEAREST)
@@ -17,14 +19,14 @@ BCC_INLINE float reconstructScheme(int s, vec3 q)
     if (s == BCC_SCHEME_CC_TRILINEAR)
         return reconCCTrilinear(q);
     if (s == BCC_SCHEME_CC_BILINEAR || s == BCC_SCHEME_CC_BILINEAR_MID)
-        return reconCCSlices(q, P.shear.x);
+        return reconCCSlices(q, stackAxis());
     if (s == BCC_SCHEME_BCC_NEAREST)
         return reconBCCNearest(q);
     if (s == BCC_SCHEME_BCC_BILINEAR || s == BCC_SCHEME_BCC_BILINEAR_MID)
-        return reconBCCPlanes(q, P.shear.x);
+        return reconBCCPlanes(q, stackAxis());
     if (s == BCC_SCHEME_BCC_TRILINEAR)
         return reconBCCTrilinear(q);
     if (s == BCC_SCHEME_BCC_BARYCENTRIC)
         return reconBCCBarycentric(q);
-    return reconBCCSheared(q, P.shear);
+    return reconBCCSheared(q, stackAxis(), P.shear.y, P.shear.z);
 }
