@@ -14,6 +14,7 @@ public:
     const float* voxels = nullptr;
     const vec4* tfTable = nullptr;
     int scheme = 0;
+    double (*analytic)(glm::dvec3) = nullptr; // ground truth instead of the scheme (free-step only)
 
     float fetchVoxel(int index) const { return voxels[index]; }
     vec4 fetchTF(int entry) const { return tfTable[entry]; }
@@ -29,6 +30,7 @@ public:
 
     float reconstruct(vec3 q) { return reconstructScheme(scheme, q); }
     float sampleVolume(vec3 p) { return reconstruct(worldToLattice(p)); }
+    float sampleWorld(vec3 p) { return analytic ? float(analytic(glm::dvec3(p))) : sampleVolume(p); }
 
 #include "shared/raymarch.h"
 };
@@ -49,6 +51,9 @@ sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme)
     return k;
 }
 
+RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme, int threads,
+                           double (*analytic)(glm::dvec3));
+
 } // namespace
 
 std::uint64_t RenderOutput::totalSamples() const
@@ -61,6 +66,19 @@ std::uint64_t RenderOutput::totalSamples() const
 
 RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads)
 {
+    return renderCpuImpl(vol, frame, scheme, threads, nullptr);
+}
+
+RenderOutput renderAnalytic(const Volume& vol, const Frame& frame, double (*f)(glm::dvec3), int threads)
+{
+    return renderCpuImpl(vol, frame, Scheme::CCTrilinear, threads, f);
+}
+
+namespace {
+
+RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme, int threads,
+                           double (*analytic)(glm::dvec3))
+{
     RenderOutput out;
     out.width = frame.params.image.x;
     out.height = frame.params.image.y;
@@ -72,6 +90,7 @@ RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int
     for (int t = 0; t < nt; ++t) {
         pool.emplace_back([&, t] {
             sh::CpuKernel k = makeKernel(vol, frame, scheme);
+            k.analytic = analytic;
             for (int y = t; y < out.height; y += nt)
                 for (int x = 0; x < out.width; ++x) {
                     const sh::CpuKernel::RayResult r = k.castRay(x, y);
@@ -85,6 +104,8 @@ RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int
         th.join();
     return out;
 }
+
+} // namespace
 
 std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints, int threads)

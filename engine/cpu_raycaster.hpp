@@ -22,6 +22,10 @@ struct RenderOutput
 // Renders `frame` (from prepareFrame) with `scheme`; threads = 0 uses every core.
 RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads = 0);
 
+// Ground truth: the same raymarch with the function `f` evaluated (in double) at every sample
+// instead of a reconstruction. `frame` must be of a free-step scheme.
+RenderOutput renderAnalytic(const Volume& vol, const Frame& frame, double (*f)(glm::dvec3), int threads = 0);
+
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
 // `params` (probeParams()); threads = 0 uses every core.
 std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,

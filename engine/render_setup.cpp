@@ -223,7 +223,9 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     const double hw = hh * double(s.width) / double(s.height);
 
     const glm::dvec3 eq = vol.lattice.ccEquivalentSpacing();
-    const double eqMin = std::min({eq.x, eq.y, eq.z});
+    if (!(std::isfinite(s.unitLength) && s.unitLength >= 0.0))
+        return fail("unit length must be a non-negative number");
+    const double eqMin = s.unitLength > 0.0 ? s.unitLength : std::min({eq.x, eq.y, eq.z});
     Frame fr;
     fr.shear = shearFrameWithOverrides(f, s);
     const double planeStep = planeStepOf(scheme);

@@ -81,6 +81,10 @@ struct RenderSettings
     int width = 512;
     int height = 512;
     double step = 0.5;  // in equivalent CC voxels; ignored by plane-locked schemes
+    // World length of one step unit, and of the slab that a transfer-function opacity refers to
+    // (0: the lattice's equivalent CC spacing). Set it to compare lattices of different spacing
+    // under one step and one opacity scale.
+    double unitLength = 0.0;
     double ert = 0.99;  // early ray termination opacity; >= 1 disables it
     glm::dvec3 background{0.0};
     Camera camera;
@@ -101,6 +105,9 @@ struct Frame
     double stepCC = 0.0; // the step actually used, in equivalent CC voxels (plane-locked: central ray)
     double stepWorld = 0.0;
     ShearFrame shear;
+    // Vulkan backend only: render the scheme's fetch pattern without its interpolation arithmetic
+    // (a benchmark reference; the image is not the scheme's).
+    bool fetchBound = false;
 };
 
 // The shear frame for a view direction with the settings' overrides applied: a forced axis keeps

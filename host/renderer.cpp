@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -113,7 +114,7 @@ void Renderer::destroyKernel(Kernel& k)
 std::uint32_t Renderer::variantOf(const Frame& frame)
 {
     return (frame.params.sampling.x > 0.0f ? kVariantAdaptive : 0u) +
-           kVariantAxisUnit * std::uint32_t(frame.params.shear.x);
+           kVariantAxisUnit * std::uint32_t(frame.params.shear.x) + (frame.fetchBound ? kVariantFetchBound : 0u);
 }
 
 Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant)
@@ -138,10 +139,15 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint3
     {
         VkBool32 adaptive;
         std::int32_t stackAxis;
-    } constants{(variant & kVariantAdaptive) ? VK_TRUE : VK_FALSE, std::int32_t(variant / kVariantAxisUnit)};
-    const VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(VkBool32)}, {1, sizeof(VkBool32), sizeof(std::int32_t)}};
+        VkBool32 fetchBound;
+    } constants{(variant & kVariantAdaptive) ? VK_TRUE : VK_FALSE,
+                std::int32_t((variant % kVariantFetchBound) / kVariantAxisUnit),
+                variant >= kVariantFetchBound ? VK_TRUE : VK_FALSE};
+    const VkSpecializationMapEntry entries[3] = {{0, offsetof(decltype(constants), adaptive), sizeof(VkBool32)},
+                                                 {1, offsetof(decltype(constants), stackAxis), sizeof(std::int32_t)},
+                                                 {2, offsetof(decltype(constants), fetchBound), sizeof(VkBool32)}};
     VkSpecializationInfo spec{};
-    spec.mapEntryCount = 2;
+    spec.mapEntryCount = 3;
     spec.pMapEntries = entries;
     spec.dataSize = sizeof(constants);
     spec.pData = &constants;
@@ -159,8 +165,8 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint3
         return fail(vk::describe("vkCreateComputePipelines", e));
     }
     const std::string n = std::string("bccray.") + k.name + "." + std::string(gridName(schemeGrid(scheme))) + "." +
-                          std::string(interpName(scheme)) + ".axis" + std::to_string(variant / kVariantAxisUnit) +
-                          (variant & kVariantAdaptive ? ".adaptive" : "");
+                          std::string(interpName(scheme)) + ".axis" + std::to_string(constants.stackAxis) +
+                          (constants.adaptive ? ".adaptive" : "") + (constants.fetchBound ? ".fetchbound" : "");
     name(VK_OBJECT_TYPE_PIPELINE, slot, n.c_str());
     return slot;
 }

@@ -116,10 +116,11 @@ public:
 
 private:
     // A raycast pipeline variant: the specialisation constants of raycast.comp, as
-    // variant = adaptive + 2 * stackAxis.
+    // variant = adaptive + 2 * stackAxis + 6 * fetchBound.
     static constexpr std::uint32_t kVariantAdaptive = 1;
     static constexpr std::uint32_t kVariantAxisUnit = 2;
-    static constexpr std::uint32_t kVariantCount = 6;
+    static constexpr std::uint32_t kVariantFetchBound = 6;
+    static constexpr std::uint32_t kVariantCount = 12;
 
     // One compute shader compiled per scheme, all with the same bindings (storage buffers 0..n-1),
     // each specialised into up to kVariantCount pipelines, made on first use.

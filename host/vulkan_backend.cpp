@@ -79,6 +79,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
         if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, false); }); !e)
             return done(e);
         double ms = msSince(t1);
+        out.wallMs.push_back(ms);
         if (gf->timestamps) {
             auto gpuMs = r.renderMilliseconds(*gf);
             if (!gpuMs)

@@ -31,6 +31,7 @@ struct VulkanRender
     // The timed dispatches (GPU timestamps where available, else wall clock): one per repeat,
     // after the warm-up.
     std::vector<double> renderMs;
+    std::vector<double> wallMs; // the same renders, submit to fence, on the host clock
     bool timestamped = false;
 };
 

@@ -6,6 +6,13 @@
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
+// Features a render may not use are specialisation constants, so a pipeline without them
+// compiles them out (host/renderer.cpp: variants).
+layout(constant_id = 0) const bool kAdaptive = false;
+layout(constant_id = 1) const int kStackAxis = 2; // = P.shear.x
+layout(constant_id = 2) const bool kFetchOnly = false;
+#define BCC_FETCH_ONLY_SWITCH kFetchOnly
+
 #include "shared/prelude.h"
 #include "shared/params.h"
 
@@ -22,11 +29,6 @@ layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint sampleC
 float fetchVoxel(int index) { return voxels[index]; }
 vec4 fetchTF(int entry) { return tfTable[entry]; }
 
-// Features a render may not use are specialisation constants, so a pipeline without them
-// compiles them out (host/renderer.cpp: RaycastVariant).
-layout(constant_id = 0) const bool kAdaptive = false;
-layout(constant_id = 1) const int kStackAxis = 2; // = P.shear.x
-
 int activeScheme() { return BCC_SCHEME; }
 bool adaptiveEnabled() { return kAdaptive; }
 int stackAxis() { return kStackAxis; }
@@ -35,6 +37,8 @@ int stackAxis() { return kStackAxis; }
 #include "shared/recon_cc.h"
 #include "shared/recon_bcc.h"
 #include "shared/schemes.h"
+
+float sampleWorld(vec3 p) { return reconstructScheme(BCC_SCHEME, worldToLattice(p)); }
 
 #include "shared/raymarch.h"
 

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "accuracy_command.hpp"
+#include "bench_command.hpp"
 #include "common_options.hpp"
 #include "probe_command.hpp"
 #include "render_command.hpp"
@@ -17,6 +18,7 @@ int main(int argc, char** argv)
     addRenderCommand(app, &exitCode);
     addProbeCommand(app, &exitCode);
     addAccuracyCommand(app, &exitCode);
+    addBenchCommand(app, &exitCode);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp&) {

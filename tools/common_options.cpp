@@ -1,5 +1,6 @@
 #include "common_options.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace bccray::cli {
@@ -57,6 +58,19 @@ Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
     if (!s)
         return fail(s.error());
     return std::make_unique<VulkanSession>(std::move(*s));
+}
+
+Timing summarize(std::vector<double> ms)
+{
+    Timing t;
+    if (ms.empty())
+        return t;
+    std::sort(ms.begin(), ms.end());
+    const std::size_t n = ms.size();
+    t.median = n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
+    t.min = ms.front();
+    t.max = ms.back();
+    return t;
 }
 
 int validationStatus(const VulkanSession* s, const char* what)

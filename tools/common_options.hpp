@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -47,6 +48,13 @@ struct BackendOptions
     // Opens the Vulkan session (with validation if asked).
     Result<std::unique_ptr<VulkanSession>> open() const;
 };
+
+// Median, min and max of repeated timings.
+struct Timing
+{
+    double median = 0.0, min = 0.0, max = 0.0;
+};
+Timing summarize(std::vector<double> ms);
 
 // After Vulkan work: kExitValidation with a message if the layer reported anything, else kExitOk.
 int validationStatus(const VulkanSession* s, const char* what);

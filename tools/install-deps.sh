@@ -11,6 +11,7 @@ packages=(
   libglm-dev libstb-dev                # vector maths, PNG writer
   nlohmann-json3-dev libcli11-dev      # JSON (transfer functions, --stats), command line
   doctest-dev                          # tests
+  gnuplot-nox                          # bccray bench: time_vs_error.png
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -170,13 +170,11 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
         j["samples"] = out.totalSamples();
         j["pipeline_ms"] = pipelineMs;
         j["upload_ms"] = uploadMs;
-        std::vector<double> sorted = renderMs;
-        std::sort(sorted.begin(), sorted.end());
-        const std::size_t n = sorted.size();
-        j["render_ms"] = n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
-        j["render_ms_min"] = sorted.front();
-        j["render_ms_max"] = sorted.back();
-        j["repeats"] = n;
+        const Timing t = summarize(renderMs);
+        j["render_ms"] = t.median;
+        j["render_ms_min"] = t.min;
+        j["render_ms_max"] = t.max;
+        j["repeats"] = renderMs.size();
         j["render_timer"] = timestamped ? "gpu-timestamps" : "wall";
         j["total_ms"] = msSince(t0);
         std::printf("%s\n", j.dump().c_str());

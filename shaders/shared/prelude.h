@@ -51,6 +51,31 @@ BCC_INLINE float lerpf(float a, float b, float t)
     return r;
 }
 
+// Interpolation inside a scheme. The render shader's fetch-bound variant (BCC_FETCH_ONLY_SWITCH, a
+// specialisation constant there) replaces the weights by a plain mean, so that it fetches exactly
+// what the scheme fetches, without the interpolation arithmetic (`bccray bench` reports it).
+BCC_INLINE float ilerp(float a, float b, float t)
+{
+#ifdef BCC_FETCH_ONLY_SWITCH
+    if (BCC_FETCH_ONLY_SWITCH)
+        return (a + b) * 0.5f;
+#endif
+    return lerpf(a, b, t);
+}
+
+// wa*fa + wb*fb + wc*fc + wd*fd, in this order (the fetch-bound variant: the mean of f).
+BCC_INLINE float iweighted4(float wa, float fa, float wb, float fb, float wc, float fc, float wd, float fd)
+{
+#ifdef BCC_FETCH_ONLY_SWITCH
+    if (BCC_FETCH_ONLY_SWITCH)
+        return ((fa + fb) + (fc + fd)) * 0.25f;
+#endif
+    precise float r0 = wa * fa + wb * fb;
+    precise float r1 = r0 + wc * fc;
+    precise float r = r1 + wd * fd;
+    return r;
+}
+
 BCC_INLINE float dot3(vec3 a, vec3 b)
 {
     precise float r = (a.x * b.x + a.y * b.y) + a.z * b.z;

@@ -3,7 +3,8 @@
 // (see lattice.h).
 //
 // The including side supplies `int activeScheme()`, `bool adaptiveEnabled()` and `int stackAxis()`
-// (constants in a shader, so unused paths compile out), `vec4 fetchTF(int)` and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
+// (constants in a shader, so unused paths compile out), `float sampleWorld(vec3)` (the scheme at a
+// world position; the CPU side can substitute the analytic function for ground truth), `vec4 fetchTF(int)` and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
 //
 // Sample positions are fixed in space, independent of where a ray enters the box, so that a
 // skipped stretch can resume on the same positions:
@@ -76,7 +77,7 @@ BCC_INLINE vec3 pixelRay(int px, int py)
 BCC_INLINE float sampleAt(vec3 eye, vec3 dir, float t)
 {
     precise vec3 p = eye + t * dir;
-    return reconstructScheme(activeScheme(), worldToLattice(p));
+    return sampleWorld(p);
 }
 
 // Composites the interval (ta, tb] whose end samples are va, vb: the sample vb, or, where the

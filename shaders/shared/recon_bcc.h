@@ -32,9 +32,9 @@ BCC_INLINE float bccPlaneBilinear(int axis, int m, float qb, float qc)
     float v10 = fetchBCC(unpermute(axis, m, b0 + 2, c0));
     float v01 = fetchBCC(unpermute(axis, m, b0, c0 + 2));
     float v11 = fetchBCC(unpermute(axis, m, b0 + 2, c0 + 2));
-    precise float x0 = lerpf(v00, v10, tu);
-    precise float x1 = lerpf(v01, v11, tu);
-    precise float r = lerpf(x0, x1, tv);
+    precise float x0 = ilerp(v00, v10, tu);
+    precise float x1 = ilerp(v01, v11, tu);
+    precise float r = ilerp(x0, x1, tv);
     return r;
 }
 
@@ -53,7 +53,7 @@ BCC_INLINE float reconBCCPlanes(vec3 q, int axis)
     if (tw == 0.0f)
         return s0;
     float s1 = bccPlaneBilinear(axis, m + 1, q[b], q[c]);
-    precise float r = lerpf(s0, s1, tw);
+    precise float r = ilerp(s0, s1, tw);
     return r;
 }
 
@@ -92,13 +92,13 @@ BCC_INLINE float reconBCCTrilinear(vec3 q)
     float v101 = bccFittedCorner(c + ivec3(1, 0, 1));
     float v011 = bccFittedCorner(c + ivec3(0, 1, 1));
     float v111 = bccFittedCorner(c + ivec3(1, 1, 1));
-    precise float x00 = lerpf(v000, v100, t.x);
-    precise float x10 = lerpf(v010, v110, t.x);
-    precise float x01 = lerpf(v001, v101, t.x);
-    precise float x11 = lerpf(v011, v111, t.x);
-    precise float y0 = lerpf(x00, x10, t.y);
-    precise float y1 = lerpf(x01, x11, t.y);
-    precise float r = lerpf(y0, y1, t.z);
+    precise float x00 = ilerp(v000, v100, t.x);
+    precise float x10 = ilerp(v010, v110, t.x);
+    precise float x01 = ilerp(v001, v101, t.x);
+    precise float x11 = ilerp(v011, v111, t.x);
+    precise float y0 = ilerp(x00, x10, t.y);
+    precise float y1 = ilerp(x01, x11, t.y);
+    precise float r = ilerp(y0, y1, t.z);
     return r;
 }
 
@@ -142,10 +142,7 @@ BCC_INLINE float reconBCCBarycentric(vec3 q)
     float fb = fetchBCC(s + 2 * ei);
     float fc = fetchBCC(s + ei + ej + ek);
     float fd = fetchBCC(s + ei + ej - ek);
-    precise float r0 = wa * fa + wb * fb;
-    precise float r1 = r0 + wc * fc;
-    precise float res = r1 + wd * fd;
-    return res;
+    return iweighted4(wa, fa, wb, fb, wc, fc, wd, fd);
 }
 
 // Sheared trilinear (Theussl et al. 2003, section 3.4). The BCC lattice is the image of a CC lattice
@@ -184,12 +181,12 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     float v011 = fetchBCC(unpermute(a, iw + 1, b1, c1 + 2));
     float v110 = fetchBCC(unpermute(a, iw, b0 + 2, c0 + 2));
     float v111 = fetchBCC(unpermute(a, iw + 1, b1 + 2, c1 + 2));
-    precise float e00 = lerpf(v000, v001, tw);
-    precise float e10 = lerpf(v100, v101, tw);
-    precise float e01 = lerpf(v010, v011, tw);
-    precise float e11 = lerpf(v110, v111, tw);
-    precise float s0 = lerpf(e00, e10, tu);
-    precise float s1 = lerpf(e01, e11, tu);
-    precise float r = lerpf(s0, s1, tv);
+    precise float e00 = ilerp(v000, v001, tw);
+    precise float e10 = ilerp(v100, v101, tw);
+    precise float e01 = ilerp(v010, v011, tw);
+    precise float e11 = ilerp(v110, v111, tw);
+    precise float s0 = ilerp(e00, e10, tu);
+    precise float s1 = ilerp(e01, e11, tu);
+    precise float r = ilerp(s0, s1, tv);
     return r;
 }

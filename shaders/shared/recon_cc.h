@@ -21,13 +21,13 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
     float v101 = fetchCC(c + ivec3(1, 0, 1));
     float v011 = fetchCC(c + ivec3(0, 1, 1));
     float v111 = fetchCC(c + ivec3(1, 1, 1));
-    precise float x00 = lerpf(v000, v100, t.x);
-    precise float x10 = lerpf(v010, v110, t.x);
-    precise float x01 = lerpf(v001, v101, t.x);
-    precise float x11 = lerpf(v011, v111, t.x);
-    precise float y0 = lerpf(x00, x10, t.y);
-    precise float y1 = lerpf(x01, x11, t.y);
-    precise float r = lerpf(y0, y1, t.z);
+    precise float x00 = ilerp(v000, v100, t.x);
+    precise float x10 = ilerp(v010, v110, t.x);
+    precise float x01 = ilerp(v001, v101, t.x);
+    precise float x11 = ilerp(v011, v111, t.x);
+    precise float y0 = ilerp(x00, x10, t.y);
+    precise float y1 = ilerp(x01, x11, t.y);
+    precise float r = ilerp(y0, y1, t.z);
     return r;
 }
 
@@ -45,9 +45,9 @@ BCC_INLINE float ccSliceBilinear(int axis, int m, float qb, float qc)
     float v10 = fetchCC(unpermute(axis, m, ib + 1, ic));
     float v01 = fetchCC(unpermute(axis, m, ib, ic + 1));
     float v11 = fetchCC(unpermute(axis, m, ib + 1, ic + 1));
-    precise float x0 = lerpf(v00, v10, tb);
-    precise float x1 = lerpf(v01, v11, tb);
-    precise float r = lerpf(x0, x1, tc);
+    precise float x0 = ilerp(v00, v10, tb);
+    precise float x1 = ilerp(v01, v11, tb);
+    precise float r = ilerp(x0, x1, tc);
     return r;
 }
 
@@ -66,6 +66,6 @@ BCC_INLINE float reconCCSlices(vec3 q, int axis)
     if (tw == 0.0f)
         return s0;
     float s1 = ccSliceBilinear(axis, m + 1, q[b], q[c]);
-    precise float r = lerpf(s0, s1, tw);
+    precise float r = ilerp(s0, s1, tw);
     return r;
 }

@@ -1,0 +1,323 @@
+#include "bench_command.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "accuracy.hpp"
+#include "args.hpp"
+#include "bench_report.hpp"
+#include "common_options.hpp"
+#include "cpu_raycaster.hpp"
+#include "image.hpp"
+
+namespace bccray::cli {
+
+namespace {
+
+struct BenchOptions
+{
+    bool quick = false;
+    std::string out = "bench";
+    std::string backend = "both";
+    std::string device;
+    bool validate = false;
+    int threads = 0;
+    std::vector<int> res{40, 64};
+    std::string size = "512x512";
+    int repeat = 5;
+    std::size_t points = 1000000;
+    std::uint64_t seed = 1;
+    double truthStep = 0.05;
+};
+
+struct LatticeVariant
+{
+    Grid grid;
+    double bccScale;
+    const char* name;
+};
+
+constexpr LatticeVariant kLattices[] = {
+    {Grid::CC, 1.0, "cc"},
+    {Grid::BCC, 1.0, "bcc-equivalent"},
+    {Grid::BCC, 0.0, "bcc-same-samples"}, // scale filled in from bccSameSamplesScale()
+};
+
+// The paper's view: cos(theta) = 0.9366 between the central ray and z (REFERENCE.md §1).
+OrbitView paperView()
+{
+    OrbitView v;
+    v.azimuthDeg = 30.0;
+    v.elevationDeg = std::asin(0.9366) * 180.0 / 3.14159265358979323846;
+    v.distance = 3.0;
+    v.fovDeg = 30.0;
+    return v;
+}
+
+double rmse(const RenderOutput& a, const RenderOutput& truth)
+{
+    double sum = 0.0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double d = double(a.pixels[i][c]) - double(truth.pixels[i][c]);
+            sum += d * d;
+        }
+    return std::sqrt(sum / double(3 * a.pixels.size()));
+}
+
+double psnr(double e)
+{
+    return e > 0.0 ? 20.0 * std::log10(1.0 / e) : std::numeric_limits<double>::infinity();
+}
+
+void progress(std::size_t done, std::size_t total, const std::string& what)
+{
+    std::fprintf(stderr, "\rbccray bench: [%zu/%zu] %-60.60s", done, total, what.c_str());
+    std::fflush(stderr);
+}
+
+int runBench(const BenchOptions& o)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    auto size = parseSize("--size", o.size);
+    if (!size)
+        return error(kExitUsage, size.error());
+    if (o.repeat < 1 || o.points == 0 || !(o.truthStep > 0.0))
+        return error(kExitUsage, "--repeat, --points and --truth-step must be positive");
+    std::error_code ec;
+    std::filesystem::create_directories(o.out, ec);
+    if (ec)
+        return error(kExitUsage, "cannot create output directory '" + o.out + "': " + ec.message());
+    const bool useVulkan = o.backend != "cpu";
+    const bool useCpu = o.backend != "vulkan";
+
+    std::unique_ptr<VulkanSession> session;
+    std::string deviceName = "cpu";
+    if (useVulkan) {
+        BackendOptions bo;
+        bo.device = o.device;
+        bo.validate = o.validate;
+        auto s = bo.open();
+        if (!s)
+            return error(kExitFailure, s.error());
+        session = std::move(*s);
+        deviceName = session->context->deviceName();
+    }
+
+    const TransferFunction tf = TransferFunction::defaultPreset();
+    const auto pts = randomDomainPoints(o.points, o.seed);
+    const std::vector<double> freeSteps = o.quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 0.3};
+
+    // Enumerate first, so the progress line can count.
+    struct Job
+    {
+        int res;
+        LatticeVariant lattice;
+        Scheme scheme;
+        double step;       // requested; 0 for plane-locked schemes
+        std::string label; // "plane", "half-plane", a number, or "locked"
+    };
+    std::vector<Job> jobs;
+    for (int N : o.res)
+        for (LatticeVariant lv : kLattices) {
+            if (lv.bccScale == 0.0)
+                lv.bccScale = bccSameSamplesScale();
+            for (Scheme s : allSchemes()) {
+                if (schemeGrid(s) != lv.grid)
+                    continue;
+                if (planeLocked(s)) {
+                    jobs.push_back({N, lv, s, 0.0, "locked"});
+                    continue;
+                }
+                // The paper renders free schemes at the plane-locked rates too (Tables 2-4).
+                if (!o.quick) {
+                    if (lv.grid == Grid::BCC)
+                        jobs.push_back({N, lv, s, -1.0, "plane"});
+                    jobs.push_back({N, lv, s, -2.0, "half-plane"});
+                }
+                for (double st : freeSteps)
+                    jobs.push_back({N, lv, s, st, ""});
+            }
+        }
+
+    std::vector<BenchRow> rows;
+    std::map<int, RenderOutput> truths;
+    std::map<std::string, ReconstructionError> reconErrors;
+    std::size_t done = 0;
+    for (const Job& job : jobs) {
+        const double T = 2.0 / job.res;
+        auto vol = synthMarschnerLobb(job.lattice.grid, job.res, job.lattice.bccScale);
+        if (!vol)
+            return error(kExitUsage, "--res: " + vol.error());
+        RenderSettings rs;
+        rs.width = size->x;
+        rs.height = size->y;
+        rs.camera = orbitCamera(*vol, paperView());
+        rs.unitLength = T; // every lattice of resolution N steps and absorbs in units of T = 2/N
+
+        // Ground truth for this resolution: the analytic function on the same rays.
+        if (!truths.count(job.res)) {
+            progress(done, jobs.size(), "ground truth N=" + std::to_string(job.res));
+            RenderSettings ts = rs;
+            ts.step = o.truthStep;
+            auto ccVol = synthMarschnerLobb(Grid::CC, job.res);
+            auto tframe = prepareFrame(*ccVol, tf, ts, Scheme::CCTrilinear);
+            if (!tframe)
+                return error(kExitUsage, tframe.error());
+            truths[job.res] = renderAnalytic(*ccVol, *tframe, &marschnerLobb, o.threads);
+        }
+        const RenderOutput& truth = truths[job.res];
+
+        // Plane-rate steps of free schemes: the step the plane scheme of this lattice uses.
+        rs.step = job.step == 0.0 ? 0.5 : job.step; // plane-locked schemes ignore it
+        if (job.step < 0.0) {
+            const Scheme ref = job.lattice.grid == Grid::CC ? (job.step == -1.0 ? Scheme::CCBilinear : Scheme::CCBilinearMid)
+                                                            : (job.step == -1.0 ? Scheme::BCCBilinear : Scheme::BCCBilinearMid);
+            auto rf = prepareFrame(*vol, tf, rs, ref);
+            if (!rf)
+                return error(kExitUsage, rf.error());
+            rs.step = rf->stepCC;
+        }
+        auto frame = prepareFrame(*vol, tf, rs, job.scheme);
+        if (!frame)
+            return error(kExitUsage, frame.error());
+
+        const std::string key = std::to_string(job.res) + job.lattice.name + std::string(interpName(job.scheme));
+        if (!reconErrors.count(key)) {
+            progress(done, jobs.size(), "reconstruction error " + key);
+            const auto params = probeParams(*vol, frame->shear);
+            std::vector<float> values;
+            if (session) {
+                auto v = probeVulkan(*session, *vol, params, job.scheme, pts);
+                if (!v)
+                    return error(kExitFailure, v.error());
+                values = std::move(*v);
+            } else {
+                values = probeCpu(*vol, params, job.scheme, pts, o.threads);
+            }
+            reconErrors[key] = reconstructionError(pts, values);
+        }
+
+        BenchRow row;
+        row.grid = std::string(gridName(job.lattice.grid));
+        row.lattice = job.lattice.name;
+        row.interp = std::string(interpName(job.scheme));
+        row.res = job.res;
+        row.latticeSamples = vol->samplesInBox();
+        row.storedSamples = vol->lattice.sampleCount();
+        row.step = frame->stepCC;
+        row.stepLabel = job.label;
+        row.rms = reconErrors[key].rms;
+        row.maxErr = reconErrors[key].max;
+        const std::string what = row.lattice + " " + row.interp + " N=" + std::to_string(job.res) + " step " +
+                                 std::to_string(row.step).substr(0, 5);
+        if (session) {
+            progress(done, jobs.size(), what + " (vulkan)");
+            auto r = renderVulkan(*session, *vol, *frame, job.scheme, o.repeat);
+            if (!r)
+                return error(kExitFailure, r.error());
+            Frame fb = *frame;
+            fb.fetchBound = true;
+            auto f = renderVulkan(*session, *vol, fb, job.scheme, o.repeat);
+            if (!f)
+                return error(kExitFailure, f.error());
+            BenchRow v = row;
+            v.backend = "vulkan";
+            v.device = deviceName;
+            const Timing t = summarize(r->renderMs);
+            v.renderMs = t.median;
+            v.renderMsMin = t.min;
+            v.renderMsMax = t.max;
+            v.wallMs = summarize(r->wallMs).median;
+            v.fetchBoundMs = summarize(f->renderMs).median;
+            v.samples = r->output.totalSamples();
+            v.imageRmse = rmse(r->output, truth);
+            v.imagePsnr = psnr(v.imageRmse);
+            rows.push_back(v);
+        }
+        if (useCpu) {
+            progress(done, jobs.size(), what + " (cpu)");
+            std::vector<double> ms;
+            RenderOutput out;
+            for (int i = 0; i < o.repeat; ++i) {
+                const auto t1 = std::chrono::steady_clock::now();
+                out = renderCpu(*vol, *frame, job.scheme, o.threads);
+                ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
+            }
+            BenchRow c = row;
+            c.backend = "cpu";
+            c.device = "cpu";
+            const Timing t = summarize(ms);
+            c.renderMs = c.wallMs = t.median;
+            c.renderMsMin = t.min;
+            c.renderMsMax = t.max;
+            c.samples = out.totalSamples();
+            c.imageRmse = rmse(out, truth);
+            c.imagePsnr = psnr(c.imageRmse);
+            rows.push_back(c);
+        }
+        ++done;
+    }
+    progress(done, jobs.size(), "writing results");
+    std::fprintf(stderr, "\n");
+
+    BenchMeta meta;
+    meta.device = deviceName;
+    meta.width = size->x;
+    meta.height = size->y;
+    meta.repeats = o.repeat;
+    meta.points = o.points;
+    meta.seed = o.seed;
+    meta.truthStep = o.truthStep;
+    meta.quick = o.quick;
+    if (auto w = writeBenchReport(o.out, meta, rows); !w)
+        return error(kExitFailure, w.error());
+    if (int v = validationStatus(session.get(), "results are suspect"); v != kExitOk)
+        return v;
+    std::fprintf(stderr, "bccray bench: %zu rows in %s (%.0f s)\n", rows.size(), o.out.c_str(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return kExitOk;
+}
+
+} // namespace
+
+void addBenchCommand(CLI::App& app, int* exitCode)
+{
+    auto o = std::make_shared<BenchOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "bench", "Run time against error: every scheme, step and budget on Marschner-Lobb, both backends");
+    cmd->add_flag("--quick", o->quick,
+                  "Steps 0.5 and plane-locked only, ground truth at step 0.1, Vulkan only unless --backend says");
+    cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
+    auto* be = cmd->add_option("--backend", o->backend, "vulkan, cpu or both")
+                   ->check(CLI::IsMember({"vulkan", "cpu", "both"}))
+                   ->capture_default_str();
+    cmd->add_option("--device", o->device, "Vulkan device: index or name substring");
+    cmd->add_flag("--validate", o->validate, "Enable the Khronos validation layer; exit 3 on any message");
+    cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str();
+    cmd->add_option("--res", o->res, "Resolutions N")->delimiter(',')->capture_default_str();
+    cmd->add_option("--size", o->size, "Image size")->capture_default_str();
+    cmd->add_option("--repeat", o->repeat, "Timed renders per configuration (median, min, max)")->capture_default_str();
+    cmd->add_option("--points", o->points, "Random points for the reconstruction error")->capture_default_str();
+    cmd->add_option("--seed", o->seed, "Seed of the points")->capture_default_str();
+    auto* ts = cmd->add_option("--truth-step", o->truthStep, "Step of the ground-truth render")->capture_default_str();
+    cmd->callback([o, exitCode, be, ts] {
+        if (o->quick) {
+            if (be->count() == 0)
+                o->backend = "vulkan";
+            if (ts->count() == 0)
+                o->truthStep = 0.1;
+        }
+        *exitCode = runBench(*o);
+    });
+}
+
+} // namespace bccray::cli

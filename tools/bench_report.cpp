@@ -1,0 +1,282 @@
+#include "bench_report.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "image.hpp"
+
+namespace bccray::cli {
+
+namespace {
+
+const char* kLatticeTitles[][2] = {
+    {"cc", "CC N^3"},
+    {"bcc-equivalent", "BCC, 70.7% of the samples"},
+    {"bcc-same-samples", "BCC, same sample count"},
+};
+
+std::string title(const std::string& lattice)
+{
+    for (const auto& t : kLatticeTitles)
+        if (lattice == t[0])
+            return t[1];
+    return lattice;
+}
+
+double msamplesPerS(const BenchRow& r)
+{
+    return r.renderMs > 0.0 ? double(r.samples) / r.renderMs / 1e3 : 0.0;
+}
+
+Result<void> writeText(const std::string& path, const std::string& text)
+{
+    auto f = AtomicFile::open(path);
+    if (!f)
+        return fail(f.error());
+    if (std::fwrite(text.data(), 1, text.size(), f->handle()) != text.size())
+        return fail("writing '" + path + "' failed");
+    return f->commit();
+}
+
+std::string csvField(const std::string& s)
+{
+    if (s.find_first_of(",\"\n") == std::string::npos)
+        return s;
+    std::string q = "\"";
+    for (char c : s)
+        q += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return q + "\"";
+}
+
+std::string fmt(const char* f, double v)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+std::string csv(const std::vector<BenchRow>& rows)
+{
+    std::ostringstream o;
+    o << "grid,lattice,interp,res,lattice_samples,stored_samples,step,step_label,backend,device,render_ms,"
+         "render_ms_min,render_ms_max,wall_ms,fetch_bound_ms,samples,msamples_per_s,rms,max_err,image_rmse,"
+         "image_psnr\n";
+    for (const BenchRow& r : rows)
+        o << r.grid << ',' << r.lattice << ',' << r.interp << ',' << r.res << ',' << r.latticeSamples << ','
+          << r.storedSamples << ',' << fmt("%.5f", r.step) << ',' << r.stepLabel << ',' << r.backend << ','
+          << csvField(r.device) << ',' << fmt("%.3f", r.renderMs) << ',' << fmt("%.3f", r.renderMsMin) << ','
+          << fmt("%.3f", r.renderMsMax) << ',' << fmt("%.3f", r.wallMs) << ',' << fmt("%.3f", r.fetchBoundMs) << ','
+          << r.samples << ',' << fmt("%.2f", msamplesPerS(r)) << ',' << fmt("%.6f", r.rms) << ','
+          << fmt("%.6f", r.maxErr) << ',' << fmt("%.6f", r.imageRmse) << ',' << fmt("%.3f", r.imagePsnr) << '\n';
+    return o.str();
+}
+
+std::string json(const BenchMeta& m, const std::vector<BenchRow>& rows)
+{
+    nlohmann::json j;
+    j["meta"] = {{"device", m.device},   {"width", m.width},   {"height", m.height},
+                 {"repeats", m.repeats}, {"points", m.points}, {"seed", m.seed},
+                 {"truth_step", m.truthStep}, {"quick", m.quick}};
+    j["rows"] = nlohmann::json::array();
+    for (const BenchRow& r : rows)
+        j["rows"].push_back({{"grid", r.grid},
+                             {"lattice", r.lattice},
+                             {"interp", r.interp},
+                             {"res", r.res},
+                             {"lattice_samples", r.latticeSamples},
+                             {"stored_samples", r.storedSamples},
+                             {"step", r.step},
+                             {"step_label", r.stepLabel},
+                             {"backend", r.backend},
+                             {"device", r.device},
+                             {"render_ms", r.renderMs},
+                             {"render_ms_min", r.renderMsMin},
+                             {"render_ms_max", r.renderMsMax},
+                             {"wall_ms", r.wallMs},
+                             {"fetch_bound_ms", r.fetchBoundMs},
+                             {"samples", r.samples},
+                             {"msamples_per_s", msamplesPerS(r)},
+                             {"rms", r.rms},
+                             {"max_err", r.maxErr},
+                             {"image_rmse", r.imageRmse},
+                             {"image_psnr", r.imagePsnr}});
+    return j.dump(1) + "\n";
+}
+
+const BenchRow* find(const std::vector<BenchRow>& rows, int res, const std::string& lattice, const std::string& interp,
+                     const std::string& backend, double step)
+{
+    for (const BenchRow& r : rows)
+        if (r.res == res && r.lattice == lattice && r.interp == interp && r.backend == backend &&
+            (step < 0.0 || std::abs(r.step - step) < 1e-9))
+            return &r;
+    return nullptr;
+}
+
+std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
+{
+    std::ostringstream o;
+    o << "# bccray bench\n\nDevice: " << m.device << ". " << m.width << "x" << m.height
+      << ", Marschner-Lobb, view at cos(theta) = 0.9366 to z, early ray termination at 0.99, post-classification. "
+      << "Times: median of " << m.repeats << " after a warm-up (Vulkan: GPU timestamps), [min-max]. "
+      << "Steps (sample rates) in units of T = 2/N for every lattice of resolution N. RMS/max: reconstruction against "
+      << "the analytic function at " << m.points << " random points (seed " << m.seed << "). Image RMSE/PSNR: float "
+      << "RGB against the analytic function raymarched at step " << m.truthStep << ". Fetch-bound: the same render "
+      << "with the scheme's fetches and no interpolation arithmetic.\n";
+    std::vector<int> resList;
+    std::vector<std::string> backends;
+    for (const BenchRow& r : rows) {
+        if (std::find(resList.begin(), resList.end(), r.res) == resList.end())
+            resList.push_back(r.res);
+        if (std::find(backends.begin(), backends.end(), r.backend) == backends.end())
+            backends.push_back(r.backend);
+    }
+    for (const std::string& be : backends)
+        for (int N : resList) {
+            std::vector<const BenchRow*> sel;
+            for (const BenchRow& r : rows)
+                if (r.res == N && r.backend == be)
+                    sel.push_back(&r);
+            std::stable_sort(sel.begin(), sel.end(), [](const BenchRow* a, const BenchRow* b) {
+                if (std::abs(a->step - b->step) > 1e-9)
+                    return a->step > b->step;
+                return a->renderMs < b->renderMs;
+            });
+            o << "\n## N = " << N << ", " << be << "\n\n"
+              << "| Grid | Lattice | Interpolator | Samplerate | Rendering time ms | Msamples/s | fetch-bound ms | "
+                 "RMS | max | image RMSE | PSNR dB |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+            for (const BenchRow* r : sel)
+                o << "| " << (r->grid == "cc" ? "CC" : "BCC") << " | " << title(r->lattice) << " | " << r->interp
+                  << " | " << fmt("%.5f", r->step) << " | " << fmt("%.1f", r->renderMs) << " ["
+                  << fmt("%.1f", r->renderMsMin) << "-" << fmt("%.1f", r->renderMsMax) << "] | "
+                  << fmt("%.1f", msamplesPerS(*r)) << " | "
+                  << (r->backend == "vulkan" ? fmt("%.1f", r->fetchBoundMs) : std::string("-")) << " | "
+                  << fmt("%.4f", r->rms) << " | " << fmt("%.4f", r->maxErr) << " | " << fmt("%.4f", r->imageRmse)
+                  << " | " << fmt("%.2f", r->imagePsnr) << " |\n";
+        }
+    // Equal budgets: every scheme at step 0.5 (plane-locked ones at their own step) against CC
+    // trilinear at step 0.5 of the same resolution and backend.
+    for (const std::string& be : backends)
+        for (int N : resList) {
+            const BenchRow* ref = find(rows, N, "cc", "trilinear", be, 0.5);
+            if (!ref)
+                continue;
+            o << "\n## Relative to CC trilinear at step 0.5, N = " << N << ", " << be << "\n\n"
+              << "| Lattice | Interpolator | Samplerate | time x | RMS x | image RMSE x |\n|---|---|---|---|---|---|\n";
+            for (const BenchRow& r : rows) {
+                if (r.res != N || r.backend != be || !(r.stepLabel == "locked" || std::abs(r.step - 0.5) < 1e-9))
+                    continue;
+                o << "| " << title(r.lattice) << " | " << r.interp << " | " << fmt("%.3f", r.step) << " | "
+                  << fmt("%.2f", r.renderMs / ref->renderMs) << " | " << fmt("%.2f", r.rms / ref->rms) << " | "
+                  << fmt("%.2f", r.imageRmse / ref->imageRmse) << " |\n";
+            }
+        }
+    for (const std::string& be : backends) {
+        o << "\n## Pareto fronts (time against image RMSE, all resolutions), " << be << "\n\n";
+        for (const auto& t : kLatticeTitles) {
+            o << "- " << t[1] << ":";
+            for (std::size_t i : paretoFront(rows, t[0], be))
+                o << " " << rows[i].interp << " N=" << rows[i].res << " step " << fmt("%.3f", rows[i].step) << " ("
+                  << fmt("%.0f", rows[i].renderMs) << " ms, " << fmt("%.4f", rows[i].imageRmse) << ");";
+            o << "\n";
+        }
+    }
+    return o.str();
+}
+
+Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<BenchRow>& rows)
+{
+    // Time from the Vulkan backend where it ran, else the CPU's.
+    std::string be = "cpu";
+    for (const BenchRow& r : rows)
+        if (r.backend == "vulkan")
+            be = "vulkan";
+    std::string script = "set terminal pngcairo size 1000,700 font 'sans,11'\n"
+                         "set output '" + dir + "/time_vs_error.png.tmp'\n"
+                         "set title 'bccray bench: Marschner-Lobb, " + std::to_string(m.width) + "x" +
+                         std::to_string(m.height) + ", " + m.device + " (" + be + ")' noenhanced\n"
+                         "set xlabel 'render time (ms, median)'\nset ylabel 'image RMSE against the analytic render'\n"
+                         "set logscale xy\nset grid\nset key top right\n"
+                         "set autoscale xfix\nset autoscale yfix\n"
+                         "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c"};
+    std::string plots;
+    int c = 0;
+    for (const auto& t : kLatticeTitles) {
+        std::string pts, front;
+        for (const BenchRow& r : rows)
+            if (r.lattice == t[0] && r.backend == be)
+                pts += fmt("%.4f", r.renderMs) + " " + fmt("%.6f", r.imageRmse) + "\n";
+        for (std::size_t i : paretoFront(rows, t[0], be))
+            front += fmt("%.4f", rows[i].renderMs) + " " + fmt("%.6f", rows[i].imageRmse) + "\n";
+        if (pts.empty())
+            continue;
+        const std::string pf = dir + "/plot_" + t[0] + ".dat", ff = dir + "/front_" + t[0] + ".dat";
+        if (auto e = writeText(pf, pts); !e)
+            return e;
+        if (auto e = writeText(ff, front); !e)
+            return e;
+        plots += std::string(plots.empty() ? "plot " : ", ") + "'" + pf + "' with points pt 7 ps 1.2 lc rgb '" +
+                 colours[c] + "' title '" + t[1] + "', '" + ff + "' with lines lw 2 lc rgb '" + colours[c] +
+                 "' title 'Pareto front, " + t[1] + "'";
+        ++c;
+    }
+    if (plots.empty())
+        return {};
+    script += plots + "\n";
+    const std::string gp = dir + "/time_vs_error.gp";
+    if (auto e = writeText(gp, script); !e)
+        return e;
+    const std::string cmd = "gnuplot '" + gp + "' 2>'" + dir + "/gnuplot.log'";
+    if (std::system(cmd.c_str()) != 0)
+        return fail("gnuplot failed (Debian: gnuplot-nox); see " + dir + "/gnuplot.log; the tables are written");
+    std::error_code ec;
+    std::filesystem::rename(dir + "/time_vs_error.png.tmp", dir + "/time_vs_error.png", ec);
+    if (ec)
+        return fail("cannot move the plot into place: " + ec.message());
+    std::filesystem::remove(dir + "/gnuplot.log", ec);
+    return {};
+}
+
+} // namespace
+
+std::vector<std::size_t> paretoFront(const std::vector<BenchRow>& rows, const std::string& lattice,
+                                     const std::string& backend)
+{
+    std::vector<std::size_t> idx;
+    for (std::size_t i = 0; i < rows.size(); ++i)
+        if (rows[i].lattice == lattice && rows[i].backend == backend)
+            idx.push_back(i);
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+        if (rows[a].renderMs != rows[b].renderMs)
+            return rows[a].renderMs < rows[b].renderMs;
+        return rows[a].imageRmse < rows[b].imageRmse;
+    });
+    std::vector<std::size_t> front;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i : idx)
+        if (rows[i].imageRmse < best) {
+            front.push_back(i);
+            best = rows[i].imageRmse;
+        }
+    return front;
+}
+
+Result<void> writeBenchReport(const std::string& dir, const BenchMeta& meta, const std::vector<BenchRow>& rows)
+{
+    if (auto e = writeText(dir + "/results.csv", csv(rows)); !e)
+        return e;
+    if (auto e = writeText(dir + "/results.json", json(meta, rows)); !e)
+        return e;
+    if (auto e = writeText(dir + "/tables.md", tables(meta, rows)); !e)
+        return e;
+    return plot(dir, meta, rows);
+}
+
+} // namespace bccray::cli
