@@ -188,8 +188,8 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         return fail("volume data does not match its lattice");
     if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384)
         return fail("image size must be between 1x1 and 16384x16384");
-    if (!(std::isfinite(s.step) && s.step > 0.0))
-        return fail("step must be a positive number");
+    if (!(std::isfinite(s.step) && s.step >= 1e-3 && s.step <= 1e3))
+        return fail("step must lie between 0.001 and 1000 equivalent CC voxels");
     if (!(s.ert > 0.0) || !std::isfinite(s.ert))
         return fail("ert must be a positive number (1 disables early ray termination)");
     if (s.maxSteps < 1)
@@ -213,6 +213,8 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     const glm::dvec3 view = cam.center - cam.eye;
     if (glm::length(view) == 0.0)
         return fail("camera eye and centre coincide");
+    if (!std::isfinite(glm::length(view)) || glm::length(view) > 1e7 * std::max(1.0, vol.boundingRadius()))
+        return fail("camera is too far from the volume (more than 1e7 bounding radii)");
     const glm::dvec3 f = glm::normalize(view);
     const glm::dvec3 side = glm::cross(f, cam.up);
     if (glm::length(side) < 1e-9 * glm::length(cam.up) || glm::length(cam.up) == 0.0)
@@ -232,15 +234,21 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     if (planeStep > 0.0) {
         // The central ray crosses planes q_A = n*h every h/(scale_A*|f_A|) world units.
         const double fa = std::abs(f[fr.shear.axis]);
-        if (fa < 1e-6)
-            return fail("the view is parallel to the planes of stack axis " + std::string(1, "xyz"[fr.shear.axis]) +
-                        ": plane-locked schemes need a view component along it");
+        if (fa < 0.05)
+            return fail("the view is (nearly) parallel to the planes of stack axis " +
+                        std::string(1, "xyz"[fr.shear.axis]) +
+                        ": plane-locked schemes need a view component of at least 0.05 along it");
         fr.stepWorld = planeStep / (vol.lattice.latticeScale()[fr.shear.axis] * fa);
         fr.stepCC = fr.stepWorld / eqMin;
     } else {
         fr.stepCC = s.step;
         fr.stepWorld = s.step * eqMin;
     }
+    // A ray through the box must fit the step budget, or it would be cut off silently.
+    const double longest = glm::length(vol.boxMax - vol.boxMin) / fr.stepWorld;
+    if (longest > double(s.maxSteps))
+        return fail("step " + std::to_string(fr.stepCC) + " needs up to " + std::to_string(std::llround(longest)) +
+                    " samples along a ray through the box, more than the limit of " + std::to_string(s.maxSteps));
     const bool adaptive = s.adaptiveThreshold > 0.0;
     const int levels = adaptive ? s.adaptiveDepth + 1 : 1;
     for (int level = 0; level < levels; ++level) {

@@ -1,5 +1,6 @@
 #include "transfer_function.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -65,6 +66,8 @@ Result<TransferFunction> TransferFunction::fromJson(const std::string& text)
             const double v = p[c].get<double>();
             if (!std::isfinite(v))
                 return fail(where + ": element " + std::to_string(c) + " is not finite");
+            if (c == 0 && std::abs(v) > 1e30)
+                return fail(where + ": value must lie within +-1e30 (the table is single precision)");
             if (c == 0)
                 pt.value = v;
             else if (v < 0.0 || v > 1.0)
@@ -76,6 +79,10 @@ Result<TransferFunction> TransferFunction::fromJson(const std::string& text)
             return fail(where + ": values must be non-decreasing");
         tf.points.push_back(pt);
     }
+    const double span = tf.points.back().value - tf.points.front().value;
+    if (span > 0.0 && span < 1e-20 * std::max(1.0, std::abs(tf.points.front().value)))
+        return fail("transfer function values span " + std::to_string(span) +
+                    ": too narrow for a single-precision table (make them equal for a step)");
     return tf;
 }
 

@@ -49,6 +49,21 @@ double marschnerLobb(glm::dvec3 p)
     return (1.0 - std::sin(pi * p.z / 2.0) + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha));
 }
 
+namespace {
+
+// Shared code indexes samples with 32-bit ints; memory is bounded too.
+Result<void> checkSize(const Lattice& lat)
+{
+    const std::size_t n = lat.sampleCount();
+    if (n > kMaxSamples)
+        return fail("a lattice of " + std::to_string(lat.dims.x) + "x" + std::to_string(lat.dims.y) + "x" +
+                    std::to_string(lat.dims.z) + " samples exceeds the limit of " + std::to_string(kMaxSamples) +
+                    " samples");
+    return {};
+}
+
+} // namespace
+
 Result<Lattice> syntheticLattice(Grid grid, int N, double bccScale)
 {
     if (N < 2 || N > 2048)
@@ -64,6 +79,8 @@ Result<Lattice> syntheticLattice(Grid grid, int N, double bccScale)
         lat.spacing = glm::dvec3(T);
         lat.origin = glm::dvec3(-1.0 - p * T);
         lat.dims = glm::ivec3(N + 1 + 2 * p);
+        if (auto e = checkSize(lat); !e)
+            return fail(e.error());
         return lat;
     }
     const double a = std::sqrt(2.0) * T * bccScale;
@@ -73,6 +90,8 @@ Result<Lattice> syntheticLattice(Grid grid, int N, double bccScale)
     lat.spacing = glm::dvec3(a);
     lat.origin = glm::dvec3(-1.0 - p * a);
     lat.dims = glm::ivec3(cubes + 1, cubes + 1, 2 * cubes + 1);
+    if (auto e = checkSize(lat); !e)
+        return fail(e.error());
     return lat;
 }
 

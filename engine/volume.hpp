@@ -34,6 +34,10 @@ double marschnerLobb(glm::dvec3 p);
 // 2a = 2.83 T), so reconstruction inside the domain never touches the lattice border.
 inline constexpr double kSyntheticPadCC = 4.0;
 
+// Most samples a volume may have: shared code indexes them with 32-bit ints, and 2^30 float samples
+// are 4 GiB.
+inline constexpr std::size_t kMaxSamples = std::size_t(1) << 30;
+
 // Lattice for the synthetic resolution N over [-1,1]^3: CC spacing T = 2/N with samples at
 // -1 + T*i; BCC cube side a = sqrt(2)*T with primary points at -1 + a*i. Padded by kSyntheticPadCC.
 // bccScale multiplies a (1 gives the equivalent BCC; 2^(1/3)/sqrt(2) gives the CC sample density).

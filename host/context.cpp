@@ -139,6 +139,14 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
     ici.ppEnabledExtensionNames = exts.data();
     // Chained so that messages from instance creation itself are caught too.
     ici.pNext = opts.validation ? &dbg : nullptr;
+    const VkValidationFeatureEnableEXT syncFeature = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+    VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+    features.enabledValidationFeatureCount = 1;
+    features.pEnabledValidationFeatures = &syncFeature;
+    if (opts.validation && opts.synchronizationValidation) {
+        features.pNext = ici.pNext;
+        ici.pNext = &features;
+    }
     if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->instance_); r != VK_SUCCESS)
         return fail(r == VK_ERROR_INCOMPATIBLE_DRIVER ? "no Vulkan driver found (Debian: mesa-vulkan-drivers)"
                                                       : vk::describe("vkCreateInstance", r));

@@ -16,6 +16,7 @@ namespace bccray {
 struct ContextOptions
 {
     bool validation = false;   // enable VK_LAYER_KHRONOS_validation and count its messages
+    bool synchronizationValidation = false; // with validation: also check barriers (slower)
     std::string device;        // "" (best available), an index, or a name substring
 };
 

@@ -28,6 +28,7 @@ VulkanSession* vulkan()
     std::call_once(g_once, [] {
         ContextOptions o;
         o.validation = true;
+        o.synchronizationValidation = true;
         auto s = VulkanSession::open(o);
         if (s)
             g_session = std::make_unique<VulkanSession>(std::move(*s));

@@ -9,7 +9,8 @@
 
 namespace bccray::test {
 
-// The process-wide Vulkan session, created once with the validation layer on. nullptr (after a
+// The process-wide Vulkan session, created once with the validation layer on, synchronisation
+// validation included. nullptr (after a
 // visible "SKIPPED" message) when no device exists; with BCCRAY_REQUIRE_VULKAN=1 in the
 // environment (as in CI) a missing device fails the calling test instead.
 VulkanSession* vulkan();

@@ -102,6 +102,17 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "render --tf /nonexistent/tf.json",
         "render --backend opencl",
         "bogus-subcommand",
+        "render --step 1e40",
+        "render --step 1e-30",
+        "render --threads 100000",
+        "render --res 2048",
+        "render --distance 1e300",
+        "render --backend cpu --validate",
+        "render --grid bcc --interp bilinear --eye 0,0,4 --up 0,1,0 --shear-axis x",
+        "probe --backend cpu --validate --points /dev/null",
+        "accuracy --res 40,1",
+        "accuracy --points 0",
+        "bench --res 1",
     };
     for (const char* args : bad) {
         CAPTURE(args);
@@ -113,11 +124,32 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
     }
 }
 
+TEST_CASE("cli: a directory as output is refused before rendering")
+{
+    const std::string dir = bccray::test::scratchDir("cli-outdir");
+    fs::create_directory(dir + "/out.png");
+    Run r = runBccray("render --backend cpu --size 8x8 -o '" + dir + "/out.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(fs::is_directory(dir + "/out.png"));
+    for (const auto& e : fs::directory_iterator(dir))
+        CHECK_MESSAGE(e.path().filename().string().find(".tmp") == std::string::npos, e.path());
+}
+
+TEST_CASE("cli: accuracy checks its arguments before printing anything")
+{
+    const std::string dir = bccray::test::scratchDir("cli-accuracy");
+    Run r = runBccray("accuracy --backend cpu --res 40,1", dir);
+    CHECK(r.code == 2);
+    CHECK(r.out.empty());
+}
+
 TEST_CASE("cli: malformed transfer function files")
 {
     const std::string dir = bccray::test::scratchDir("cli-tf");
     const char* bodies[] = {"", "[", "{}", "[]", "[[0,1,1,1]]", "[[0,1,1,1,2]]", "[[1,0,0,0,0],[0,0,0,0,0]]",
-                            "[[0,\"a\",0,0,0]]"};
+                            "[[0,\"a\",0,0,0]]", "[[-1e300,1,1,1,0.5],[1e300,1,1,1,0.5]]",
+                            "[[0,1,1,1,0.5],[1e-30,1,1,1,0.5]]"};
     int i = 0;
     for (const char* body : bodies) {
         CAPTURE(body);
@@ -226,19 +258,26 @@ TEST_CASE("cli: probe prints one value per point, in order, with 9 significant d
         const std::size_t last = r.out.rfind("0.600000024\n");
         CHECK(last == r.out.size() - 12);
     }
-    // stdin works the same way.
+    // stdin works the same way; blank lines at the end are fine.
+    writeFile(pts, "0 0 0\n0.25 -0.5 0.125\n  1e-1\t0.2 -0.3 \n0 0 0\n\n  \n");
     Run r = runBccray("probe --grid bcc --interp barycentric --res 8 --backend cpu < '" + pts + "'", dir);
     CHECK(r.code == 0);
     CHECK(lines(r.out) == 4);
+    // Points far outside the lattice give finite border values, not garbage.
+    writeFile(pts, "1e30 0 0\n-3e9 0 0\n0 0 1e20\n");
+    r = runBccray("probe --grid bcc --interp sheared --res 8 --backend cpu --points '" + pts + "'", dir);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("nan") == std::string::npos);
+    CHECK(r.out.find("inf") == std::string::npos);
 }
 
 TEST_CASE("cli: probe rejects malformed points with the line number, and plane-locked schemes")
 {
     const std::string dir = bccray::test::scratchDir("cli-probe-bad");
     const char* bodies[] = {"0 0 0\n1 2\n", "0 0 0\n0 0 0\n1 2 3 4\n", "x y z\n", "0 0 nan\n", "0 0 0\n\n1 1 1\n",
-                            "0,0,0\n"};
-    const char* lineNo[] = {":2:", ":3:", ":1:", ":1:", ":2:", ":1:"};
-    for (int i = 0; i < 6; ++i) {
+                            "0,0,0\n", "1e39 0 0\n"};
+    const char* lineNo[] = {":2:", ":3:", ":1:", ":1:", ":2:", ":1:", ":1:"};
+    for (int i = 0; i < 7; ++i) {
         CAPTURE(bodies[i]);
         const std::string pts = dir + "/p" + std::to_string(i) + ".txt";
         writeFile(pts, bodies[i]);

@@ -241,3 +241,45 @@ TEST_CASE("a volume beyond one storage binding is refused with the limit named")
     MESSAGE(gv.error());
     test::checkValidationClean();
 }
+
+TEST_CASE("adaptive refinement at the deepest level bisects every interval fully")
+{
+    // A threshold no pair of samples stays under: every interval between two samples is bisected
+    // BCC_MAX_REFINE_DEPTH times, so a ray of n samples takes 2^D (n - 1) + 1. This fills the
+    // refinement stack to its last slot.
+    auto vol = synthMarschnerLobb(Grid::BCC, 16);
+    REQUIRE(vol.ok());
+    RenderSettings rs;
+    rs.width = 24;
+    rs.height = 20;
+    rs.step = 1.0;
+    rs.ert = 1.0; // every ray runs to the end of the box
+    rs.camera = orbitCamera(*vol, OrbitView{});
+    const TransferFunction tf = TransferFunction::defaultPreset();
+    auto plain = prepareFrame(*vol, tf, rs, Scheme::BCCSheared);
+    REQUIRE(plain.ok());
+    rs.adaptiveThreshold = 1e-30;
+    rs.adaptiveDepth = BCC_MAX_REFINE_DEPTH;
+    auto deep = prepareFrame(*vol, tf, rs, Scheme::BCCSheared);
+    REQUIRE(deep.ok());
+    const RenderOutput a = renderCpu(*vol, *plain, Scheme::BCCSheared);
+    const RenderOutput b = renderCpu(*vol, *deep, Scheme::BCCSheared);
+    std::size_t checked = 0;
+    for (std::size_t i = 0; i < a.samples.size(); ++i) {
+        if (a.samples[i] < 2)
+            continue;
+        CAPTURE(i);
+        CHECK(b.samples[i] == (1u << BCC_MAX_REFINE_DEPTH) * (a.samples[i] - 1u) + 1u);
+        ++checked;
+    }
+    CHECK(checked > 100);
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    auto gpu = renderVulkan(*vk, *vol, *deep, Scheme::BCCSheared);
+    REQUIRE(gpu.ok());
+    test::checkValidationClean();
+    const test::ImageDiff d = test::compareImages(gpu->output, b);
+    CHECK(d.maxFloat == 0.0f);
+    CHECK(d.samplesEqual);
+}

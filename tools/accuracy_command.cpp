@@ -31,8 +31,12 @@ int runAccuracy(const AccuracyOptions& o)
         return error(kExitUsage, dir.error());
     if (glm::length(*dir) == 0.0)
         return error(kExitUsage, "--view-dir must not be zero");
-    if (o.points == 0)
-        return error(kExitUsage, "--points must be positive");
+    if (o.points == 0 || o.points > 100000000)
+        return error(kExitUsage, "--points must lie in 1..100000000");
+    for (int N : o.res)
+        for (Grid g : {Grid::CC, Grid::BCC})
+            if (auto lat = syntheticLattice(g, N, g == Grid::BCC ? bccSameSamplesScale() : 1.0); !lat)
+                return error(kExitUsage, "--res: " + lat.error());
     std::unique_ptr<VulkanSession> session;
     if (o.backend.vulkan()) {
         auto s = o.backend.open();

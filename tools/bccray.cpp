@@ -1,5 +1,7 @@
 // bccray - headless raycaster for BCC and CC volumes.
 #include <cstdio>
+#include <exception>
+#include <new>
 
 #include <CLI/CLI.hpp>
 
@@ -30,6 +32,12 @@ int main(int argc, char** argv)
     } catch (const CLI::ParseError& e) {
         std::fprintf(stderr, "bccray: error: %s (see bccray --help)\n", e.what());
         return kExitUsage;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "bccray: error: out of memory\n");
+        return kExitFailure;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bccray: error: %s\n", e.what());
+        return kExitFailure;
     }
     return exitCode;
 }

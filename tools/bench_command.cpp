@@ -90,8 +90,12 @@ int runBench(const BenchOptions& o)
     auto size = parseSize("--size", o.size);
     if (!size)
         return error(kExitUsage, size.error());
-    if (o.repeat < 1 || o.points == 0 || !(o.truthStep > 0.0))
-        return error(kExitUsage, "--repeat, --points and --truth-step must be positive");
+    if (o.repeat < 1 || o.repeat > 1000 || o.points == 0 || o.points > 100000000 || !(o.truthStep >= 1e-3))
+        return error(kExitUsage, "--repeat must lie in 1..1000, --points in 1..1e8, --truth-step at least 0.001");
+    for (int N : o.res)
+        for (Grid g : {Grid::CC, Grid::BCC})
+            if (auto lat = syntheticLattice(g, N, g == Grid::BCC ? bccSameSamplesScale() : 1.0); !lat)
+                return error(kExitUsage, "--res: " + lat.error());
     std::error_code ec;
     std::filesystem::create_directories(o.out, ec);
     if (ec)

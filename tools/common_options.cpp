@@ -45,8 +45,17 @@ void BackendOptions::add(CLI::App& cmd)
         ->check(CLI::IsMember({"vulkan", "cpu"}))
         ->capture_default_str();
     cmd.add_option("--device", device, "Vulkan device: index or name substring (default: best available)");
-    cmd.add_option("--threads", threads, "CPU backend threads (0: all cores)")->capture_default_str();
+    cmd.add_option("--threads", threads, "CPU backend threads (0: all cores)")
+        ->check(CLI::Range(0, 256))
+        ->capture_default_str();
     cmd.add_flag("--validate", validate, "Enable the Khronos validation layer; exit 3 on any message");
+}
+
+Result<void> BackendOptions::check() const
+{
+    if (validate && !vulkan())
+        return fail("--validate applies to the Vulkan backend only");
+    return {};
 }
 
 Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const

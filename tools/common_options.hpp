@@ -45,6 +45,8 @@ struct BackendOptions
 
     void add(CLI::App& cmd);
     bool vulkan() const { return backend == "vulkan"; }
+    // Contradictions between the flags.
+    Result<void> check() const;
     // Opens the Vulkan session (with validation if asked).
     Result<std::unique_ptr<VulkanSession>> open() const;
 };

@@ -14,9 +14,10 @@ done
 for interp in nearest bilinear bilinear-mid trilinear barycentric sheared; do
   render --grid bcc --interp "$interp" --res 40 --size 256x256 -o "$out/ml40_bcc_${interp}.png"
 done
-# Figure 8: the view picks stack axis z with signs ++ (azimuth 30, elevation 35 looks down -z);
-# forcing x, or z with the opposite orientation, shears the cells across the rays.
-common="--grid bcc --interp sheared --res 70 --size 256x256"
+# Figure 8: seen from azimuth 30, elevation 60 the view picks stack axis z with signs ++ (the view
+# runs along (-0.43, -0.25, -0.87)); forcing x, or z with the opposite orientation, shears the
+# cells across the rays.
+common="--grid bcc --interp sheared --res 70 --size 256x256 --elevation 60"
 "$build/bccray" render $common -o "$out/ml70_sheared_view.png"
 "$build/bccray" render $common --shear-axis x -o "$out/ml70_sheared_axis_x.png"
 "$build/bccray" render $common --shear-sign -- -o "$out/ml70_sheared_sign_flipped.png"

@@ -34,14 +34,14 @@ const char* skipSpace(const char* p, const char* end)
     return p;
 }
 
-// Parses "x y z" (whitespace separated, finite); returns false on anything else.
+// Parses "x y z" (whitespace separated, finite in single precision); false on anything else.
 bool parsePoint(const char* p, const char* end, glm::vec3* out)
 {
     for (int c = 0; c < 3; ++c) {
         p = skipSpace(p, end);
         double v = 0.0;
         auto [next, ec] = std::from_chars(p, end, v);
-        if (ec != std::errc() || next == p || !std::isfinite(v))
+        if (ec != std::errc() || next == p || !std::isfinite(float(v)))
             return false;
         if (next < end && *next != ' ' && *next != '\t' && *next != '\r')
             return false;
@@ -61,16 +61,26 @@ Result<std::vector<glm::vec3>> readPoints(const std::string& path)
     char* line = nullptr;
     std::size_t cap = 0;
     ssize_t len;
-    std::size_t lineNo = 0;
-    std::string bad;
+    std::size_t lineNo = 0, blankSince = 0; // blank lines are allowed at the end only
+    bool bad = false;
+    std::string text;
     while ((len = ::getline(&line, &cap, f)) >= 0) {
         ++lineNo;
         const char* end = line + len;
         if (end > line && end[-1] == '\n')
             --end;
+        if (skipSpace(line, end) == end) {
+            if (!blankSince)
+                blankSince = lineNo;
+            continue;
+        }
         glm::vec3 p;
-        if (!parsePoint(line, end, &p)) {
-            bad = std::string(line, std::size_t(std::min<std::ptrdiff_t>(end - line, 60)));
+        if (blankSince || !parsePoint(line, end, &p)) {
+            if (blankSince)
+                lineNo = blankSince;
+            for (const char* c = line; c < end && text.size() < 60; ++c)
+                text += (*c >= 32 && *c < 127) ? *c : '?';
+            bad = true;
             break;
         }
         pts.push_back(p);
@@ -78,8 +88,9 @@ Result<std::vector<glm::vec3>> readPoints(const std::string& path)
     const bool readError = std::ferror(f) != 0;
     std::free(line);
     const std::string where = path == "-" ? "stdin" : path;
-    if (!bad.empty() || (lineNo > 0 && pts.size() != lineNo))
-        return fail(where + ":" + std::to_string(lineNo) + ": expected three finite numbers 'x y z', got '" + bad + "'");
+    if (bad)
+        return fail(where + ":" + std::to_string(lineNo) + ": expected three numbers 'x y z' (finite in single precision), got '" +
+                    (blankSince == lineNo ? std::string() : text) + "'");
     if (readError)
         return fail("reading " + where + " failed");
     return pts;
@@ -90,6 +101,8 @@ int runProbe(const ProbeOptions& o)
     auto scheme = o.volume.scheme();
     if (!scheme)
         return error(kExitUsage, scheme.error());
+    if (auto c = o.backend.check(); !c)
+        return error(kExitUsage, c.error());
     if (planeLocked(*scheme))
         return error(kExitUsage, "interp '" + std::string(interpName(*scheme)) +
                                      "' is plane-locked (it samples only on planes along a ray) and cannot be probed");

@@ -52,6 +52,8 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
     auto schemeResult = o.volume.scheme();
     if (!schemeResult)
         return error(kExitUsage, schemeResult.error());
+    if (auto c = o.backend.check(); !c)
+        return error(kExitUsage, c.error());
     const Scheme scheme = *schemeResult;
     auto size = parseSize("--size", o.size);
     if (!size)

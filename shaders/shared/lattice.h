@@ -11,11 +11,15 @@
 //   origin + a*(i + 1/2, j + 1/2, (k-1)/2 + 1/2).
 // Indices outside the stored range are clamped to it (constant extension at the border).
 
+// Coordinates are clamped to a few cells beyond the lattice (NaN to the low end), so that floor()
+// and the int conversions of the schemes stay defined for any input; every such point reads border
+// samples only.
 BCC_INLINE vec3 worldToLattice(vec3 p)
 {
     precise vec3 d = p - vec3(P.latticeOrigin.x, P.latticeOrigin.y, P.latticeOrigin.z);
     precise vec3 q = d * vec3(P.latticeScale.x, P.latticeScale.y, P.latticeScale.z);
-    return q;
+    float hi = 2.0f * float(max(max(P.lattice.x, P.lattice.y), P.lattice.z)) + 8.0f;
+    return vec3(clampOrLow(q.x, -8.0f, hi), clampOrLow(q.y, -8.0f, hi), clampOrLow(q.z, -8.0f, hi));
 }
 
 BCC_INLINE float fetchCC(ivec3 c)

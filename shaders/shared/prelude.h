@@ -89,6 +89,13 @@ BCC_INLINE vec3 normalize3(vec3 v)
     return vec3(v.x / len, v.y / len, v.z / len);
 }
 
+// clamp() that maps NaN to lo (GLSL's and glm's clamp pass NaN through, and a NaN converted to
+// int is undefined).
+BCC_INLINE float clampOrLow(float x, float lo, float hi)
+{
+    return x > lo ? (x < hi ? x : hi) : lo;
+}
+
 BCC_INLINE float maxComponent(vec3 v)
 {
     return max(max(v.x, v.y), v.z);

@@ -39,7 +39,7 @@ BCC_INLINE vec4 classify(float value, int level)
 {
     float last = P.tfDomain.z - 1.0f;
     precise float x = (value - P.tfDomain.x) * P.tfDomain.y;
-    x = clamp(x, 0.0f, last);
+    x = clampOrLow(x, 0.0f, last); // NaN classifies as the first entry (no out-of-range read)
     float fx = min(floor(x), last - 1.0f);
     int i = int(fx) + level * int(P.tfDomain.z);
     precise float t = x - fx;
