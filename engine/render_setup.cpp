@@ -33,21 +33,23 @@ static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
 // std430 layout of the parameter block as the shaders see it: 16-byte members, no padding.
 #define BCC_CHECK_OFFSET(member, index) static_assert(offsetof(sh::RenderParams, member) == 16 * (index))
 BCC_CHECK_OFFSET(eye, 0);
-BCC_CHECK_OFFSET(rayOrigin, 1);
-BCC_CHECK_OFFSET(rayDx, 2);
-BCC_CHECK_OFFSET(rayDy, 3);
-BCC_CHECK_OFFSET(boxMin, 4);
-BCC_CHECK_OFFSET(boxMax, 5);
-BCC_CHECK_OFFSET(latticeOrigin, 6);
-BCC_CHECK_OFFSET(latticeScale, 7);
-BCC_CHECK_OFFSET(lattice, 8);
-BCC_CHECK_OFFSET(shear, 9);
-BCC_CHECK_OFFSET(background, 10);
-BCC_CHECK_OFFSET(tfDomain, 11);
-BCC_CHECK_OFFSET(sampling, 12);
-BCC_CHECK_OFFSET(image, 13);
+BCC_CHECK_OFFSET(startDx, 1);
+BCC_CHECK_OFFSET(startDy, 2);
+BCC_CHECK_OFFSET(rayOrigin, 3);
+BCC_CHECK_OFFSET(rayDx, 4);
+BCC_CHECK_OFFSET(rayDy, 5);
+BCC_CHECK_OFFSET(boxMin, 6);
+BCC_CHECK_OFFSET(boxMax, 7);
+BCC_CHECK_OFFSET(latticeOrigin, 8);
+BCC_CHECK_OFFSET(latticeScale, 9);
+BCC_CHECK_OFFSET(lattice, 10);
+BCC_CHECK_OFFSET(shear, 11);
+BCC_CHECK_OFFSET(background, 12);
+BCC_CHECK_OFFSET(tfDomain, 13);
+BCC_CHECK_OFFSET(sampling, 14);
+BCC_CHECK_OFFSET(image, 15);
 #undef BCC_CHECK_OFFSET
-static_assert(sizeof(sh::RenderParams) == 16 * 14);
+static_assert(sizeof(sh::RenderParams) == 16 * 16);
 
 double planeStepOf(Scheme s)
 {
@@ -261,10 +263,21 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     const int entriesPerLevel = int(fr.tf.entries.size()) / levels;
 
     sh::RenderParams& P = fr.params;
-    P.eye = v4(cam.eye);
-    P.rayOrigin = v4(f - hw * r + hh * u);
-    P.rayDx = v4((2.0 * hw / s.width) * r);
-    P.rayDy = v4((-2.0 * hh / s.height) * u);
+    // The ray through pixel point (x, y) has the unnormalised direction d(x, y) = corner + x*dx + y*dy,
+    // whose component along f is 1. It starts at eye + d0*d(x, y), on the plane at depth d0 along f:
+    // in front of the whole box, so nothing is clipped away, and near it, so positions stay small
+    // in float whatever the camera's distance (d0 = 0 when the eye is close or inside).
+    const glm::dvec3 corner = f - hw * r + hh * u;
+    const glm::dvec3 dx = (2.0 * hw / s.width) * r;
+    const glm::dvec3 dy = (-2.0 * hh / s.height) * u;
+    const double depth = glm::dot(vol.boxCenter() - cam.eye, f) - 1.01 * vol.boundingRadius();
+    const double d0 = depth > 4.0 * vol.boundingRadius() ? depth : 0.0;
+    P.eye = v4(cam.eye + d0 * corner);
+    P.startDx = v4(d0 * dx);
+    P.startDy = v4(d0 * dy);
+    P.rayOrigin = v4(corner);
+    P.rayDx = v4(dx);
+    P.rayDy = v4(dy);
     P.boxMin = v4(vol.boxMin, fr.stepWorld);
     P.boxMax = v4(vol.boxMax, s.ert >= 1.0 ? 2.0 : s.ert);
     P.latticeOrigin = v4(vol.lattice.origin);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "image.hpp"
 #include "support.hpp"
 
 using namespace bccray;
@@ -282,4 +283,41 @@ TEST_CASE("adaptive refinement at the deepest level bisects every interval fully
     const test::ImageDiff d = test::compareImages(gpu->output, b);
     CHECK(d.maxFloat == 0.0f);
     CHECK(d.samplesEqual);
+}
+
+TEST_CASE("a distant camera loses no precision: 10^6 bounding radii frames like 10^3")
+{
+    // Rays start on a plane just in front of the volume, so float positions stay small. The two
+    // framings differ only by the remaining perspective (1e-3 of the view angle); before rays were
+    // restarted the 1e6 view differed by a mean of ~20 in 8 bits, at 1e3 by ~1.
+    auto vol = synthMarschnerLobb(Grid::BCC, 20);
+    REQUIRE(vol.ok());
+    const TransferFunction tf = TransferFunction::defaultPreset();
+    RenderOutput img[2];
+    const double dist[2] = {1e3, 1e6};
+    for (int i = 0; i < 2; ++i) {
+        OrbitView ov;
+        ov.distance = dist[i];
+        ov.fovDeg = 2.0 * std::atan(std::tan(15.0 * 3.14159265358979323846 / 180.0) * 3.0 / dist[i]) * 180.0 /
+                    3.14159265358979323846;
+        RenderSettings rs;
+        rs.width = rs.height = 48;
+        rs.camera = orbitCamera(*vol, ov);
+        auto frame = prepareFrame(*vol, tf, rs, Scheme::BCCSheared);
+        REQUIRE_MESSAGE(frame.ok(), frame.error());
+        img[i] = renderCpu(*vol, *frame, Scheme::BCCSheared);
+        if (VulkanSession* vk = test::vulkan(); vk && i == 1) {
+            auto gpu = renderVulkan(*vk, *vol, *frame, Scheme::BCCSheared);
+            REQUIRE(gpu.ok());
+            test::checkValidationClean();
+            CHECK(test::compareImages(gpu->output, img[i]).maxFloat == 0.0f);
+        }
+    }
+    const auto a = toRgba8(img[0].pixels), b = toRgba8(img[1].pixels);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i)
+        sum += std::abs(int(a[i]) - int(b[i]));
+    const double mean = sum / double(a.size());
+    MESSAGE("mean 8-bit difference between 1e3 and 1e6 bounding radii: " << mean);
+    CHECK(mean < 2.0);
 }

@@ -65,16 +65,10 @@ int runAccuracy(const AccuracyOptions& o)
             for (Scheme s : allSchemes()) {
                 if (schemeGrid(s) != v.grid || planeLocked(s))
                     continue;
-                std::vector<float> values;
-                if (session) {
-                    auto r = probeVulkan(*session, *vol, params, s, pts);
-                    if (!r)
-                        return error(kExitFailure, r.error());
-                    values = std::move(*r);
-                } else {
-                    values = probeCpu(*vol, params, s, pts, o.backend.threads);
-                }
-                const ReconstructionError e = reconstructionError(pts, values);
+                auto values = probeValues(session.get(), *vol, params, s, pts, o.backend.threads);
+                if (!values)
+                    return error(kExitFailure, values.error());
+                const ReconstructionError e = reconstructionError(pts, *values);
                 std::printf("| %s | %s | %d | %zu | %s | %.5f | %.5f |\n", std::string(gridName(v.grid)).c_str(), v.label,
                             N, vol->samplesInBox(), std::string(interpName(s)).c_str(), e.rms, e.max);
                 std::fflush(stdout);

@@ -181,7 +181,7 @@ int runBench(const BenchOptions& o)
         const RenderOutput& truth = truths[job.res];
 
         // Plane-rate steps of free schemes: the step the plane scheme of this lattice uses.
-        rs.step = job.step == 0.0 ? 0.5 : job.step; // plane-locked schemes ignore it
+        rs.step = job.step > 0.0 ? job.step : 0.5; // plane-locked schemes ignore it
         if (job.step < 0.0) {
             const Scheme ref = job.lattice.grid == Grid::CC ? (job.step == -1.0 ? Scheme::CCBilinear : Scheme::CCBilinearMid)
                                                             : (job.step == -1.0 ? Scheme::BCCBilinear : Scheme::BCCBilinearMid);
@@ -198,16 +198,10 @@ int runBench(const BenchOptions& o)
         if (!reconErrors.count(key)) {
             progress(done, jobs.size(), "reconstruction error " + key);
             const auto params = probeParams(*vol, frame->shear);
-            std::vector<float> values;
-            if (session) {
-                auto v = probeVulkan(*session, *vol, params, job.scheme, pts);
-                if (!v)
-                    return error(kExitFailure, v.error());
-                values = std::move(*v);
-            } else {
-                values = probeCpu(*vol, params, job.scheme, pts, o.threads);
-            }
-            reconErrors[key] = reconstructionError(pts, values);
+            auto values = probeValues(session.get(), *vol, params, job.scheme, pts, o.threads);
+            if (!values)
+                return error(kExitFailure, values.error());
+            reconErrors[key] = reconstructionError(pts, *values);
         }
 
         BenchRow row;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "cpu_raycaster.hpp"
+
 namespace bccray::cli {
 
 int error(int code, const std::string& message)
@@ -67,6 +69,14 @@ Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
     if (!s)
         return fail(s.error());
     return std::make_unique<VulkanSession>(std::move(*s));
+}
+
+Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const sh::RenderParams& params,
+                                       Scheme scheme, const std::vector<glm::vec3>& points, int threads)
+{
+    if (session)
+        return probeVulkan(*session, vol, params, scheme, points);
+    return probeCpu(vol, params, scheme, points, threads);
 }
 
 Timing summarize(std::vector<double> ms)

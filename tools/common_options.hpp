@@ -51,6 +51,10 @@ struct BackendOptions
     Result<std::unique_ptr<VulkanSession>> open() const;
 };
 
+// Values of `scheme` at `points`: on the session's device if there is one, else on the CPU.
+Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const sh::RenderParams& params,
+                                       Scheme scheme, const std::vector<glm::vec3>& points, int threads);
+
 // Median, min and max of repeated timings.
 struct Timing
 {

@@ -124,20 +124,17 @@ int runProbe(const ProbeOptions& o)
         return error(kExitUsage, pts.error());
     const sh::RenderParams params = probeParams(*vol, shearFrameWithOverrides(*dir, rs));
 
-    std::vector<float> values;
     std::unique_ptr<VulkanSession> session;
     if (o.backend.vulkan()) {
         auto s = o.backend.open();
         if (!s)
             return error(kExitFailure, s.error());
         session = std::move(*s);
-        auto v = probeVulkan(*session, *vol, params, *scheme, *pts);
-        if (!v)
-            return error(kExitFailure, v.error());
-        values = std::move(*v);
-    } else {
-        values = probeCpu(*vol, params, *scheme, *pts, o.backend.threads);
     }
+    auto probed = probeValues(session.get(), *vol, params, *scheme, *pts, o.backend.threads);
+    if (!probed)
+        return error(kExitFailure, probed.error());
+    const std::vector<float>& values = *probed;
     if (int v = validationStatus(session.get(), "no values written"); v != kExitOk)
         return v;
     std::string out;

@@ -35,7 +35,11 @@ BCC_NAMESPACE_BEGIN
 
 struct RenderParams
 {
-    vec4 eye;          // xyz: camera position (world)
+    vec4 eye;          // xyz: where the ray through the corner of pixel (0,0) starts (world), w: unused
+    vec4 startDx;      // xyz: start increment per pixel in x, w: unused (0)
+    vec4 startDy;      // xyz: start increment per pixel in y, w: unused (0)
+                       // Rays start on a plane just in front of the volume (the eye itself when it
+                       // is near), so that a distant camera loses no precision in float.
     vec4 rayOrigin;    // xyz: unnormalised direction through the corner of pixel (0,0), w: unused (0)
     vec4 rayDx;        // xyz: direction increment per pixel in x, w: unused (0)
     vec4 rayDy;        // xyz: direction increment per pixel in y, w: unused (0)

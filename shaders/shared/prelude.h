@@ -76,6 +76,25 @@ BCC_INLINE float iweighted4(float wa, float fa, float wb, float fb, float wc, fl
     return r;
 }
 
+// Bilinear interpolation of a square's corners v(u, v) at t: along u first, then v.
+BCC_INLINE float ibilerp(float v00, float v10, float v01, float v11, float tu, float tv)
+{
+    precise float x0 = ilerp(v00, v10, tu);
+    precise float x1 = ilerp(v01, v11, tu);
+    precise float r = ilerp(x0, x1, tv);
+    return r;
+}
+
+// Trilinear interpolation of a cube's corners v(x, y, z) at t: x first, then y, then z.
+BCC_INLINE float itrilerp(float v000, float v100, float v010, float v110, float v001, float v101, float v011,
+                          float v111, vec3 t)
+{
+    precise float y0 = ibilerp(v000, v100, v010, v110, t.x, t.y);
+    precise float y1 = ibilerp(v001, v101, v011, v111, t.x, t.y);
+    precise float r = ilerp(y0, y1, t.z);
+    return r;
+}
+
 BCC_INLINE float dot3(vec3 a, vec3 b)
 {
     precise float r = (a.x * b.x + a.y * b.y) + a.z * b.z;

@@ -8,7 +8,9 @@
 //
 // Sample positions are fixed in space, independent of where a ray enters the box, so that a
 // skipped stretch can resume on the same positions:
-//  - free-step schemes sample at t = n*step along the normalised ray from the eye, every integer n;
+//  - free-step schemes sample at t = n*step along the normalised ray from its start (the eye, or
+//    for a distant camera the point where the ray crosses a plane just in front of the volume),
+//    every integer n;
 //  - plane-locked schemes sample where the ray crosses the planes q_A = n*h of the stack along
 //    axis A (h = 1 every plane, 1/2 with intermediate planes), with q_A set exactly.
 // Adaptive refinement (P.sampling.x > 0): where two consecutive samples differ by more than the
@@ -122,7 +124,7 @@ BCC_INLINE March refine(March m, vec3 eye, vec3 dir, float ta, float va, float t
 
 BCC_INLINE RayResult castRay(int px, int py)
 {
-    vec3 eye = xyz(P.eye);
+    precise vec3 eye = xyz(P.eye) + (float(px) + 0.5f) * xyz(P.startDx) + (float(py) + 0.5f) * xyz(P.startDy);
     vec3 dir = pixelRay(px, py);
     vec2 sx = slab(eye.x, dir.x, P.boxMin.x, P.boxMax.x);
     vec2 sy = slab(eye.y, dir.y, P.boxMin.y, P.boxMax.y);

@@ -32,10 +32,7 @@ BCC_INLINE float bccPlaneBilinear(int axis, int m, float qb, float qc)
     float v10 = fetchBCC(unpermute(axis, m, b0 + 2, c0));
     float v01 = fetchBCC(unpermute(axis, m, b0, c0 + 2));
     float v11 = fetchBCC(unpermute(axis, m, b0 + 2, c0 + 2));
-    precise float x0 = ilerp(v00, v10, tu);
-    precise float x1 = ilerp(v01, v11, tu);
-    precise float r = ilerp(x0, x1, tv);
-    return r;
+    return ibilerp(v00, v10, v01, v11, tu, tv);
 }
 
 // Planes of the stack along `axis` (paper section 3.1; plane spacing a/2): bilinear in the two
@@ -92,14 +89,7 @@ BCC_INLINE float reconBCCTrilinear(vec3 q)
     float v101 = bccFittedCorner(c + ivec3(1, 0, 1));
     float v011 = bccFittedCorner(c + ivec3(0, 1, 1));
     float v111 = bccFittedCorner(c + ivec3(1, 1, 1));
-    precise float x00 = ilerp(v000, v100, t.x);
-    precise float x10 = ilerp(v010, v110, t.x);
-    precise float x01 = ilerp(v001, v101, t.x);
-    precise float x11 = ilerp(v011, v111, t.x);
-    precise float y0 = ilerp(x00, x10, t.y);
-    precise float y1 = ilerp(x01, x11, t.y);
-    precise float r = ilerp(y0, y1, t.z);
-    return r;
+    return itrilerp(v000, v100, v010, v110, v001, v101, v011, v111, t);
 }
 
 // Barycentric interpolation on the Delaunay tetrahedralization (paper section 3.3). Every
@@ -185,8 +175,5 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     precise float e10 = ilerp(v100, v101, tw);
     precise float e01 = ilerp(v010, v011, tw);
     precise float e11 = ilerp(v110, v111, tw);
-    precise float s0 = ilerp(e00, e10, tu);
-    precise float s1 = ilerp(e01, e11, tu);
-    precise float r = ilerp(s0, s1, tv);
-    return r;
+    return ibilerp(e00, e10, e01, e11, tu, tv);
 }

@@ -21,14 +21,7 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
     float v101 = fetchCC(c + ivec3(1, 0, 1));
     float v011 = fetchCC(c + ivec3(0, 1, 1));
     float v111 = fetchCC(c + ivec3(1, 1, 1));
-    precise float x00 = ilerp(v000, v100, t.x);
-    precise float x10 = ilerp(v010, v110, t.x);
-    precise float x01 = ilerp(v001, v101, t.x);
-    precise float x11 = ilerp(v011, v111, t.x);
-    precise float y0 = ilerp(x00, x10, t.y);
-    precise float y1 = ilerp(x01, x11, t.y);
-    precise float r = ilerp(y0, y1, t.z);
-    return r;
+    return itrilerp(v000, v100, v010, v110, v001, v101, v011, v111, t);
 }
 
 // Bilinear interpolation in slice m of the stack along `axis`, at in-plane coordinates (qb, qc)
@@ -45,10 +38,7 @@ BCC_INLINE float ccSliceBilinear(int axis, int m, float qb, float qc)
     float v10 = fetchCC(unpermute(axis, m, ib + 1, ic));
     float v01 = fetchCC(unpermute(axis, m, ib, ic + 1));
     float v11 = fetchCC(unpermute(axis, m, ib + 1, ic + 1));
-    precise float x0 = ilerp(v00, v10, tb);
-    precise float x1 = ilerp(v01, v11, tb);
-    precise float r = ilerp(x0, x1, tc);
-    return r;
+    return ibilerp(v00, v10, v01, v11, tb, tc);
 }
 
 // Slices of the stack along `axis` (paper section 3.1): bilinear in the two slices around q,
