@@ -1,5 +1,6 @@
 #include "bench_command.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -152,8 +153,14 @@ int runBench(const BenchOptions& o)
             }
         }
 
+    // --quick times the paired reference and the fetch-bound kernel 3 times instead of --repeat.
+    const int refRepeats = o.quick ? std::min(o.repeat, 3) : o.repeat;
     std::vector<BenchRow> rows;
     std::map<int, RenderOutput> truths;
+    // Per resolution: CC trilinear at step 0.5, rendered alternately with every configuration so
+    // that time ratios hold even when the machine's speed drifts during the run.
+    std::map<int, Volume> refVolumes;
+    std::map<int, Frame> refFrames;
     std::map<std::string, ReconstructionError> reconErrors;
     std::size_t done = 0;
     for (const Job& job : jobs) {
@@ -177,8 +184,17 @@ int runBench(const BenchOptions& o)
             if (!tframe)
                 return error(kExitUsage, tframe.error());
             truths[job.res] = renderAnalytic(*ccVol, *tframe, &marschnerLobb, o.threads);
+            RenderSettings refSettings = rs;
+            refSettings.step = 0.5;
+            auto rf = prepareFrame(*ccVol, tf, refSettings, Scheme::CCTrilinear);
+            if (!rf)
+                return error(kExitUsage, rf.error());
+            refFrames[job.res] = *rf;
+            refVolumes[job.res] = std::move(*ccVol);
         }
         const RenderOutput& truth = truths[job.res];
+        const Volume& refVol = refVolumes[job.res];
+        const Frame& refFrame = refFrames[job.res];
 
         // Plane-rate steps of free schemes: the step the plane scheme of this lattice uses.
         rs.step = job.step > 0.0 ? job.step : 0.5; // plane-locked schemes ignore it
@@ -219,36 +235,58 @@ int runBench(const BenchOptions& o)
                                  std::to_string(row.step).substr(0, 5);
         if (session) {
             progress(done, jobs.size(), what + " (vulkan)");
-            auto r = renderVulkan(*session, *vol, *frame, job.scheme, o.repeat);
-            if (!r)
-                return error(kExitFailure, r.error());
+            std::vector<double> ms, wall, refMs;
+            RenderOutput out;
+            for (int i = 0; i < o.repeat; ++i) {
+                if (i < refRepeats) {
+                    auto rr = renderVulkan(*session, refVol, refFrame, Scheme::CCTrilinear, 1);
+                    if (!rr)
+                        return error(kExitFailure, rr.error());
+                    refMs.push_back(rr->renderMs.front());
+                }
+                auto r = renderVulkan(*session, *vol, *frame, job.scheme, 1);
+                if (!r)
+                    return error(kExitFailure, r.error());
+                ms.push_back(r->renderMs.front());
+                wall.push_back(r->wallMs.front());
+                out = std::move(r->output);
+            }
             Frame fb = *frame;
             fb.fetchBound = true;
-            auto f = renderVulkan(*session, *vol, fb, job.scheme, o.repeat);
+            auto f = renderVulkan(*session, *vol, fb, job.scheme, refRepeats);
             if (!f)
                 return error(kExitFailure, f.error());
             BenchRow v = row;
             v.backend = "vulkan";
             v.device = deviceName;
-            const Timing t = summarize(r->renderMs);
+            const Timing t = summarize(ms);
             v.renderMs = t.median;
             v.renderMsMin = t.min;
             v.renderMsMax = t.max;
-            v.wallMs = summarize(r->wallMs).median;
+            v.wallMs = summarize(wall).median;
+            v.refMs = summarize(refMs).median;
             v.fetchBoundMs = summarize(f->renderMs).median;
-            v.samples = r->output.totalSamples();
-            v.imageRmse = rmse(r->output, truth);
+            v.samples = out.totalSamples();
+            v.imageRmse = rmse(out, truth);
             v.imagePsnr = psnr(v.imageRmse);
             rows.push_back(v);
         }
         if (useCpu) {
             progress(done, jobs.size(), what + " (cpu)");
-            std::vector<double> ms;
+            std::vector<double> ms, refMs;
             RenderOutput out;
+            auto since = [](std::chrono::steady_clock::time_point t1) {
+                return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+            };
             for (int i = 0; i < o.repeat; ++i) {
-                const auto t1 = std::chrono::steady_clock::now();
+                auto t1 = std::chrono::steady_clock::now();
+                if (i < refRepeats) {
+                    (void)renderCpu(refVol, refFrame, Scheme::CCTrilinear, o.threads);
+                    refMs.push_back(since(t1));
+                }
+                t1 = std::chrono::steady_clock::now();
                 out = renderCpu(*vol, *frame, job.scheme, o.threads);
-                ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
+                ms.push_back(since(t1));
             }
             BenchRow c = row;
             c.backend = "cpu";
@@ -257,6 +295,7 @@ int runBench(const BenchOptions& o)
             c.renderMs = c.wallMs = t.median;
             c.renderMsMin = t.min;
             c.renderMsMax = t.max;
+            c.refMs = summarize(refMs).median;
             c.samples = out.totalSamples();
             c.imageRmse = rmse(out, truth);
             c.imagePsnr = psnr(c.imageRmse);
@@ -293,7 +332,8 @@ void addBenchCommand(CLI::App& app, int* exitCode)
     CLI::App* cmd = app.add_subcommand(
         "bench", "Run time against error: every scheme, step and budget on Marschner-Lobb, both backends");
     cmd->add_flag("--quick", o->quick,
-                  "Steps 0.5 and plane-locked only, ground truth at step 0.1, Vulkan only unless --backend says");
+                  "Steps 0.5 and plane-locked only, ground truth at step 0.1, reference and fetch-bound timed 3 times, "
+                  "Vulkan only unless --backend says");
     cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
     auto* be = cmd->add_option("--backend", o->backend, "vulkan, cpu or both")
                    ->check(CLI::IsMember({"vulkan", "cpu", "both"}))

@@ -29,6 +29,11 @@ std::string title(const std::string& lattice)
     return lattice;
 }
 
+double timeRatio(const BenchRow& r)
+{
+    return r.refMs > 0.0 ? r.renderMs / r.refMs : 0.0;
+}
+
 double msamplesPerS(const BenchRow& r)
 {
     return r.renderMs > 0.0 ? double(r.samples) / r.renderMs / 1e3 : 0.0;
@@ -65,14 +70,14 @@ std::string csv(const std::vector<BenchRow>& rows)
 {
     std::ostringstream o;
     o << "grid,lattice,interp,res,lattice_samples,stored_samples,step,step_label,backend,device,render_ms,"
-         "render_ms_min,render_ms_max,wall_ms,fetch_bound_ms,samples,msamples_per_s,rms,max_err,image_rmse,"
-         "image_psnr\n";
+         "render_ms_min,render_ms_max,wall_ms,fetch_bound_ms,cc_trilinear_ms,time_vs_cc_trilinear,samples,"
+         "msamples_per_s,rms,max_err,image_rmse,image_psnr\n";
     for (const BenchRow& r : rows)
         o << r.grid << ',' << r.lattice << ',' << r.interp << ',' << r.res << ',' << r.latticeSamples << ','
           << r.storedSamples << ',' << fmt("%.5f", r.step) << ',' << r.stepLabel << ',' << r.backend << ','
           << csvField(r.device) << ',' << fmt("%.3f", r.renderMs) << ',' << fmt("%.3f", r.renderMsMin) << ','
           << fmt("%.3f", r.renderMsMax) << ',' << fmt("%.3f", r.wallMs) << ',' << fmt("%.3f", r.fetchBoundMs) << ','
-          << r.samples << ',' << fmt("%.2f", msamplesPerS(r)) << ',' << fmt("%.6f", r.rms) << ','
+          << fmt("%.3f", r.refMs) << ',' << fmt("%.4f", timeRatio(r)) << ',' << r.samples << ',' << fmt("%.2f", msamplesPerS(r)) << ',' << fmt("%.6f", r.rms) << ','
           << fmt("%.6f", r.maxErr) << ',' << fmt("%.6f", r.imageRmse) << ',' << fmt("%.3f", r.imagePsnr) << '\n';
     return o.str();
 }
@@ -100,6 +105,8 @@ std::string json(const BenchMeta& m, const std::vector<BenchRow>& rows)
                              {"render_ms_max", r.renderMsMax},
                              {"wall_ms", r.wallMs},
                              {"fetch_bound_ms", r.fetchBoundMs},
+                             {"cc_trilinear_ms", r.refMs},
+                             {"time_vs_cc_trilinear", timeRatio(r)},
                              {"samples", r.samples},
                              {"msamples_per_s", msamplesPerS(r)},
                              {"rms", r.rms},
@@ -128,7 +135,8 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
       << "Steps (sample rates) in units of T = 2/N for every lattice of resolution N. RMS/max: reconstruction against "
       << "the analytic function at " << m.points << " random points (seed " << m.seed << "). Image RMSE/PSNR: float "
       << "RGB against the analytic function raymarched at step " << m.truthStep << ". Fetch-bound: the same render "
-      << "with the scheme's fetches and no interpolation arithmetic.\n";
+      << "with the scheme's fetches and no interpolation arithmetic. Time ratios: against CC trilinear at step 0.5 "
+      << "of the same N, timed alternately with each configuration (robust to drift of the machine's speed).\n";
     std::vector<int> resList;
     std::vector<std::string> backends;
     for (const BenchRow& r : rows) {
@@ -161,7 +169,8 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
                   << " | " << fmt("%.2f", r->imagePsnr) << " |\n";
         }
     // Equal budgets: every scheme at step 0.5 (plane-locked ones at their own step) against CC
-    // trilinear at step 0.5 of the same resolution and backend.
+    // trilinear at step 0.5 of the same resolution and backend; times are paired (each row's
+    // reference was timed alternately with it).
     for (const std::string& be : backends)
         for (int N : resList) {
             const BenchRow* ref = find(rows, N, "cc", "trilinear", be, 0.5);
@@ -173,7 +182,7 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
                 if (r.res != N || r.backend != be || !(r.stepLabel == "locked" || std::abs(r.step - 0.5) < 1e-9))
                     continue;
                 o << "| " << title(r.lattice) << " | " << r.interp << " | " << fmt("%.3f", r.step) << " | "
-                  << fmt("%.2f", r.renderMs / ref->renderMs) << " | " << fmt("%.2f", r.rms / ref->rms) << " | "
+                  << fmt("%.2f", timeRatio(r)) << " | " << fmt("%.2f", r.rms / ref->rms) << " | "
                   << fmt("%.2f", r.imageRmse / ref->imageRmse) << " |\n";
             }
         }

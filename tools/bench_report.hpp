@@ -21,6 +21,7 @@ struct BenchRow
     std::string backend, device;
     double renderMs = 0.0, renderMsMin = 0.0, renderMsMax = 0.0, wallMs = 0.0;
     double fetchBoundMs = 0.0; // Vulkan only: the fetch-bound reference kernel
+    double refMs = 0.0;        // CC trilinear at step 0.5, same resolution, timed alternately with this row
     std::uint64_t samples = 0;
     double rms = 0.0, maxErr = 0.0;        // reconstruction against the analytic function
     double imageRmse = 0.0, imagePsnr = 0.0; // image against the analytic ground-truth render
