@@ -532,6 +532,10 @@ TEST_CASE("kernels: convergence on Marschner-Lobb")
             double maxPathDiff = 0.0;
             for (std::size_t i = 0; i < pts.size(); ++i)
                 maxPathDiff = std::max(maxPathDiff, std::abs(double(probed[i]) - direct[i]));
+            // Bound: the float world -> lattice conversion moves a point by at most ~2^-23 |q| <= 3e-5
+            // lattice units (|q| < 260 here); the reconstruction's slope is at most the largest sample
+            // difference per lattice unit (< 1 for ML in [0, 1]); plus 2e-6 interpolation rounding.
+            // 1e-4 covers both with a margin of about 3.
             CHECK(maxPathDiff < 1e-4);
             MESSAGE(gridName(g) << " N=" << N << " (" << vol->lattice.dims.x << "x" << vol->lattice.dims.y << "x"
                                 << vol->lattice.dims.z << ", " << str(frame->shear) << "): probeCpu RMS "
