@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <iterator>
 #include <cmath>
 #include <numbers>
@@ -190,6 +191,9 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         return fail("volume data does not match its lattice");
     if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384)
         return fail("image size must be between 1x1 and 16384x16384");
+    if (std::int64_t(s.width) * s.height > (std::int64_t(1) << 26))
+        return fail("image of " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                    " exceeds the limit of 2^26 pixels (8192x8192)");
     if (!(std::isfinite(s.step) && s.step >= 1e-3 && s.step <= 1e3))
         return fail("step must lie between 0.001 and 1000 equivalent CC voxels");
     if (!(s.ert > 0.0) || !std::isfinite(s.ert))

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "spirv.hpp"
 #include "vk_util.hpp"
@@ -42,6 +43,15 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
     r->h_ = handles;
     vkGetPhysicalDeviceProperties(handles.physicalDevice, &r->props_);
     vkGetPhysicalDeviceMemoryProperties(handles.physicalDevice, &r->mem_);
+    {
+        std::uint32_t n = 0;
+        vkGetPhysicalDeviceQueueFamilyProperties(handles.physicalDevice, &n, nullptr);
+        std::vector<VkQueueFamilyProperties> fams(n);
+        vkGetPhysicalDeviceQueueFamilyProperties(handles.physicalDevice, &n, fams.data());
+        if (handles.queueFamily >= n)
+            return fail("queue family " + std::to_string(handles.queueFamily) + " does not exist on this device");
+        r->timestampBits_ = fams[handles.queueFamily].timestampValidBits;
+    }
 
     // Host-visible coherent memory for every buffer, device-local where the device has both
     // (lavapipe, integrated GPUs and resizable BAR); staging copies for discrete GPUs come with
@@ -489,7 +499,9 @@ Result<double> Renderer::renderMilliseconds(const GpuFrame& f) const
                                        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT);
     if (e != VK_SUCCESS)
         return fail(vk::describe("vkGetQueryPoolResults", e));
-    return double(ts[1] - ts[0]) * double(props_.limits.timestampPeriod) * 1e-6;
+    // Only timestampValidBits of a timestamp are meaningful; the difference wraps within them.
+    const std::uint64_t mask = timestampBits_ >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << timestampBits_) - 1;
+    return double((ts[1] - ts[0]) & mask) * double(props_.limits.timestampPeriod) * 1e-6;
 }
 
 } // namespace bccray

@@ -151,6 +151,7 @@ private:
     VkPhysicalDeviceProperties props_{};
     VkPhysicalDeviceMemoryProperties mem_{};
     std::uint32_t memoryType_ = 0;
+    std::uint32_t timestampBits_ = 0; // timestampValidBits of the queue family
     Kernel raycast_, probe_;
     int liveObjects_ = 0; // volumes, frames and probes not yet destroyed: must be 0 at destruction
 };

@@ -103,6 +103,7 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "render --backend opencl",
         "bogus-subcommand",
         "render --step 1e40",
+        "render --backend cpu --size 16384x16384",
         "render --step 1e-30",
         "render --threads 100000",
         "render --res 2048",
