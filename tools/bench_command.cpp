@@ -37,6 +37,7 @@ struct BenchOptions
     std::size_t points = 1000000;
     std::uint64_t seed = 1;
     double truthStep = 0.05;
+    std::string reportFrom; // regenerate the report from a results.json instead of measuring
 };
 
 struct LatticeVariant
@@ -85,8 +86,25 @@ void progress(std::size_t done, std::size_t total, const std::string& what)
     std::fflush(stderr);
 }
 
+int runReport(const BenchOptions& o)
+{
+    BenchMeta meta;
+    auto rows = readBenchRows(o.reportFrom, &meta);
+    if (!rows)
+        return error(kExitUsage, rows.error());
+    std::error_code ec;
+    std::filesystem::create_directories(o.out, ec);
+    if (ec)
+        return error(kExitUsage, "cannot create output directory '" + o.out + "': " + ec.message());
+    if (auto w = writeBenchReport(o.out, meta, *rows); !w)
+        return error(kExitFailure, w.error());
+    return kExitOk;
+}
+
 int runBench(const BenchOptions& o)
 {
+    if (!o.reportFrom.empty())
+        return runReport(o);
     const auto t0 = std::chrono::steady_clock::now();
     auto size = parseSize("--size", o.size);
     if (!size)
@@ -347,6 +365,8 @@ void addBenchCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--points", o->points, "Random points for the reconstruction error")->capture_default_str();
     cmd->add_option("--seed", o->seed, "Seed of the points")->capture_default_str();
     auto* ts = cmd->add_option("--truth-step", o->truthStep, "Step of the ground-truth render")->capture_default_str();
+    cmd->add_option("--report-from", o->reportFrom,
+                    "Write tables and plot to --out from an earlier run's results.json, measuring nothing");
     cmd->callback([o, exitCode, be, ts] {
         if (o->quick) {
             if (be->count() == 0)

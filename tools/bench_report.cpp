@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -187,12 +188,14 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
             }
         }
     for (const std::string& be : backends) {
-        o << "\n## Pareto fronts (time against image RMSE, all resolutions), " << be << "\n\n";
+        o << "\n## Pareto fronts (time against image RMSE, all resolutions), " << be << "\n\n"
+          << "Times are the paired ratio to CC trilinear times that reference's median over the run, "
+             "which takes the machine's drift out.\n\n";
         for (const auto& t : kLatticeTitles) {
             o << "- " << t[1] << ":";
             for (std::size_t i : paretoFront(rows, t[0], be))
                 o << " " << rows[i].interp << " N=" << rows[i].res << " step " << fmt("%.3f", rows[i].step) << " ("
-                  << fmt("%.0f", rows[i].renderMs) << " ms, " << fmt("%.4f", rows[i].imageRmse) << ");";
+                  << fmt("%.0f", steadyMs(rows, rows[i])) << " ms, " << fmt("%.4f", rows[i].imageRmse) << ");";
             o << "\n";
         }
     }
@@ -210,8 +213,10 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
                          "set output '" + dir + "/time_vs_error.png.tmp'\n"
                          "set title 'bccray bench: Marschner-Lobb, " + std::to_string(m.width) + "x" +
                          std::to_string(m.height) + ", " + m.device + " (" + be + ")' noenhanced\n"
-                         "set xlabel 'render time (ms, median)'\nset ylabel 'image RMSE against the analytic render'\n"
-                         "set logscale xy\nset grid\nset key top right\n"
+                         "set xlabel 'render time (ms; paired with CC trilinear, drift removed)'\n"
+                         "set ylabel 'image RMSE against the analytic render'\n"
+                         "set logscale y\nset ytics add (0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.15, 0.2, 0.3)\n"
+                         "set grid\nset key top right\n"
                          "set autoscale xfix\nset autoscale yfix\n"
                          "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
     const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c"};
@@ -221,9 +226,9 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
         std::string pts, front;
         for (const BenchRow& r : rows)
             if (r.lattice == t[0] && r.backend == be)
-                pts += fmt("%.4f", r.renderMs) + " " + fmt("%.6f", r.imageRmse) + "\n";
+                pts += fmt("%.4f", steadyMs(rows, r)) + " " + fmt("%.6f", r.imageRmse) + "\n";
         for (std::size_t i : paretoFront(rows, t[0], be))
-            front += fmt("%.4f", rows[i].renderMs) + " " + fmt("%.6f", rows[i].imageRmse) + "\n";
+            front += fmt("%.4f", steadyMs(rows, rows[i])) + " " + fmt("%.6f", rows[i].imageRmse) + "\n";
         if (pts.empty())
             continue;
         const std::string pf = dir + "/plot_" + t[0] + ".dat", ff = dir + "/front_" + t[0] + ".dat";
@@ -255,16 +260,33 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
 
 } // namespace
 
+double steadyMs(const std::vector<BenchRow>& rows, const BenchRow& r)
+{
+    std::vector<double> refs;
+    for (const BenchRow& o : rows)
+        if (o.backend == r.backend && o.res == r.res && o.refMs > 0.0)
+            refs.push_back(o.refMs);
+    if (refs.empty() || r.refMs <= 0.0)
+        return r.renderMs;
+    std::sort(refs.begin(), refs.end());
+    const std::size_t n = refs.size();
+    const double median = n % 2 ? refs[n / 2] : 0.5 * (refs[n / 2 - 1] + refs[n / 2]);
+    return r.renderMs / r.refMs * median;
+}
+
 std::vector<std::size_t> paretoFront(const std::vector<BenchRow>& rows, const std::string& lattice,
                                      const std::string& backend)
 {
     std::vector<std::size_t> idx;
+    std::vector<double> ms(rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i)
-        if (rows[i].lattice == lattice && rows[i].backend == backend)
+        if (rows[i].lattice == lattice && rows[i].backend == backend) {
             idx.push_back(i);
+            ms[i] = steadyMs(rows, rows[i]);
+        }
     std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
-        if (rows[a].renderMs != rows[b].renderMs)
-            return rows[a].renderMs < rows[b].renderMs;
+        if (ms[a] != ms[b])
+            return ms[a] < ms[b];
         return rows[a].imageRmse < rows[b].imageRmse;
     });
     std::vector<std::size_t> front;
@@ -275,6 +297,54 @@ std::vector<std::size_t> paretoFront(const std::vector<BenchRow>& rows, const st
             best = rows[i].imageRmse;
         }
     return front;
+}
+
+Result<std::vector<BenchRow>> readBenchRows(const std::string& path, BenchMeta* meta)
+{
+    std::ifstream in(path);
+    if (!in)
+        return fail("cannot open '" + path + "'");
+    try {
+        const nlohmann::json j = nlohmann::json::parse(in);
+        const auto& m = j.at("meta");
+        meta->device = m.at("device").get<std::string>();
+        meta->width = m.at("width").get<int>();
+        meta->height = m.at("height").get<int>();
+        meta->repeats = m.at("repeats").get<int>();
+        meta->points = m.at("points").get<std::size_t>();
+        meta->seed = m.at("seed").get<std::uint64_t>();
+        meta->truthStep = m.at("truth_step").get<double>();
+        meta->quick = m.at("quick").get<bool>();
+        std::vector<BenchRow> rows;
+        for (const auto& r : j.at("rows")) {
+            BenchRow b;
+            b.grid = r.at("grid").get<std::string>();
+            b.lattice = r.at("lattice").get<std::string>();
+            b.interp = r.at("interp").get<std::string>();
+            b.res = r.at("res").get<int>();
+            b.latticeSamples = r.at("lattice_samples").get<std::size_t>();
+            b.storedSamples = r.at("stored_samples").get<std::size_t>();
+            b.step = r.at("step").get<double>();
+            b.stepLabel = r.at("step_label").get<std::string>();
+            b.backend = r.at("backend").get<std::string>();
+            b.device = r.at("device").get<std::string>();
+            b.renderMs = r.at("render_ms").get<double>();
+            b.renderMsMin = r.at("render_ms_min").get<double>();
+            b.renderMsMax = r.at("render_ms_max").get<double>();
+            b.wallMs = r.at("wall_ms").get<double>();
+            b.fetchBoundMs = r.at("fetch_bound_ms").get<double>();
+            b.refMs = r.at("cc_trilinear_ms").get<double>();
+            b.samples = r.at("samples").get<std::uint64_t>();
+            b.rms = r.at("rms").get<double>();
+            b.maxErr = r.at("max_err").get<double>();
+            b.imageRmse = r.at("image_rmse").get<double>();
+            b.imagePsnr = r.at("image_psnr").get<double>();
+            rows.push_back(std::move(b));
+        }
+        return rows;
+    } catch (const nlohmann::json::exception& e) {
+        return fail(path + ": not a bccray bench results.json: " + e.what());
+    }
 }
 
 Result<void> writeBenchReport(const std::string& dir, const BenchMeta& meta, const std::vector<BenchRow>& rows)

@@ -37,10 +37,18 @@ struct BenchMeta
     bool quick = false;
 };
 
-// Indices of the rows on the Pareto front of (renderMs, imageRmse) among `rows` with the given
+// A row's time with the machine's drift taken out: its paired ratio to CC trilinear times the
+// median of that reference over the run (same backend and resolution). The plot and the Pareto
+// fronts use it; the tables keep the raw medians too.
+double steadyMs(const std::vector<BenchRow>& rows, const BenchRow& r);
+
+// Indices of the rows on the Pareto front of (steadyMs, imageRmse) among `rows` with the given
 // lattice and backend: no other such row is at least as fast and at least as accurate.
 std::vector<std::size_t> paretoFront(const std::vector<BenchRow>& rows, const std::string& lattice,
                                      const std::string& backend);
+
+// Reads the rows and meta of a results.json written by writeBenchReport.
+Result<std::vector<BenchRow>> readBenchRows(const std::string& path, BenchMeta* meta);
 
 Result<void> writeBenchReport(const std::string& dir, const BenchMeta& meta, const std::vector<BenchRow>& rows);
 
