@@ -315,3 +315,40 @@ TEST_CASE("cli: plane-locked render reports the step it used and notes an ignore
     j = nlohmann::json::parse(r.out);
     CHECK(j["step"].get<double>() == doctest::Approx(std::sqrt(0.125)).epsilon(1e-9));
 }
+
+TEST_CASE("cli: bench writes every output with the required columns, and --report-from rewrites them")
+{
+    const std::string dir = bccray::test::scratchDir("cli-bench");
+    const bool vk = bccray::test::vulkan() != nullptr;
+    const std::string backend = vk ? "both --validate" : "cpu";
+    Run r = runBccray("bench --quick --res 8 --size 24x24 --repeat 1 --points 2000 --backend " + backend + " --out '" +
+                          dir + "/b'",
+                      dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    for (const char* f : {"results.csv", "results.json", "tables.md", "time_vs_error.png"})
+        CHECK_MESSAGE(fs::exists(dir + "/b/" + f), f);
+    std::FILE* f = std::fopen((dir + "/b/results.json").c_str(), "r");
+    REQUIRE(f);
+    std::string text;
+    char buf[4096];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
+        text.append(buf, n);
+    std::fclose(f);
+    const auto j = nlohmann::json::parse(text);
+    // 3 lattices: CC 4 schemes, BCC 6 schemes twice; one step each in --quick; per backend.
+    CHECK(j["rows"].size() == std::size_t((4 + 6 + 6) * (vk ? 2 : 1)));
+    for (const auto& row : j["rows"]) {
+        for (const char* key : {"grid", "interp", "res", "lattice_samples", "step", "backend", "device", "render_ms",
+                                "render_ms_min", "render_ms_max", "samples", "msamples_per_s", "rms", "max_err",
+                                "image_rmse", "image_psnr"})
+            CHECK_MESSAGE(row.contains(key), key);
+        CHECK(row["rms"].get<double>() > 0.0);
+        CHECK(row["image_rmse"].get<double>() > 0.0);
+        CHECK(row["samples"].get<long long>() > 0);
+    }
+    Run again = runBccray("bench --report-from '" + dir + "/b/results.json' --out '" + dir + "/c'", dir);
+    REQUIRE_MESSAGE(again.code == 0, again.err);
+    CHECK(fs::exists(dir + "/c/time_vs_error.png"));
+    CHECK(fs::file_size(dir + "/c/results.csv") == fs::file_size(dir + "/b/results.csv"));
+}
