@@ -18,6 +18,10 @@ namespace {
 constexpr std::uint32_t kRaycastBindings = 5; // params, volume, transfer function, pixels, counts
 constexpr std::uint32_t kProbeBindings = 4;   // params, volume, points, values
 constexpr std::uint32_t kMaxBindings = 5;
+// The volume is a uniform texel buffer (R32_SFLOAT) in both kernels: texelFetch is faster than a
+// storage-buffer load on lavapipe, and maxTexelBufferElements (2^27 there) exceeds
+// maxStorageBufferRange (128 MiB).
+constexpr std::uint32_t kVolumeBinding = 1;
 constexpr std::uint32_t kGroupSize = 8;       // local_size_x/y of shaders/raycast.comp
 constexpr std::uint32_t kProbeGroupSize = 64; // local_size_x of shaders/probe.comp
 
@@ -89,7 +93,7 @@ Result<void> Renderer::createKernel(Kernel& k)
     VkDescriptorSetLayoutBinding b[kMaxBindings]{};
     for (std::uint32_t i = 0; i < k.bindings; ++i) {
         b[i].binding = i;
-        b[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        b[i].descriptorType = i == kVolumeBinding ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
         b[i].descriptorCount = 1;
         b[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     }
@@ -186,14 +190,15 @@ Result<VkPipeline> Renderer::pipeline(Scheme scheme, const Frame& frame)
     return kernelPipeline(raycast_, scheme, variantOf(frame));
 }
 
-Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkDescriptorPool* pool,
-                                   VkDescriptorSet* set, const char* n)
+Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkBufferView volumeView,
+                                   VkDescriptorPool* pool, VkDescriptorSet* set, const char* n)
 {
-    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings};
+    const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1},
+                                        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1}};
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
-    dpi.poolSizeCount = 1;
-    dpi.pPoolSizes = &ps;
+    dpi.poolSizeCount = 2;
+    dpi.pPoolSizes = ps;
     if (VkResult e = vkCreateDescriptorPool(h_.device, &dpi, nullptr, pool); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateDescriptorPool", e));
     name(VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool, n);
@@ -207,13 +212,18 @@ Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buff
     VkDescriptorBufferInfo infos[kMaxBindings];
     VkWriteDescriptorSet writes[kMaxBindings];
     for (std::uint32_t i = 0; i < k.bindings; ++i) {
-        infos[i] = {buffers[i]->buffer, 0, VK_WHOLE_SIZE};
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstSet = *set;
         writes[i].dstBinding = i;
         writes[i].descriptorCount = 1;
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &infos[i];
+        if (i == kVolumeBinding) {
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+            writes[i].pTexelBufferView = &volumeView;
+        } else {
+            infos[i] = {buffers[i]->buffer, 0, VK_WHOLE_SIZE};
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+            writes[i].pBufferInfo = &infos[i];
+        }
     }
     vkUpdateDescriptorSets(h_.device, k.bindings, writes, 0, nullptr);
     return {};
@@ -228,13 +238,13 @@ Renderer::~Renderer()
     destroyKernel(probe_);
 }
 
-Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n)
+Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBufferUsageFlags usage)
 {
     GpuBuffer b;
     b.size = size < 16 ? 16 : size;
     VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     bci.size = b.size;
-    bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    bci.usage = usage;
     bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     if (VkResult e = vkCreateBuffer(h_.device, &bci, nullptr, &b.buffer); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateBuffer", e));
@@ -274,23 +284,41 @@ void Renderer::destroyBuffer(GpuBuffer& b)
 
 Result<GpuVolume> Renderer::createVolume(const Volume& vol)
 {
-    const VkDeviceSize bytes = VkDeviceSize(vol.data.size()) * sizeof(float);
-    const VkDeviceSize limit = props_.limits.maxStorageBufferRange;
-    if (bytes > limit)
-        return fail("volume needs " + std::to_string(bytes >> 20) + " MiB in one storage buffer, more than this device's maxStorageBufferRange (" +
-                    std::to_string(limit >> 20) + " MiB)");
-    auto buf = createBuffer(bytes, "bccray.volume");
+    const VkDeviceSize count = VkDeviceSize(vol.data.size());
+    const VkDeviceSize limit = props_.limits.maxTexelBufferElements;
+    if (count > limit)
+        return fail("volume has " + std::to_string(count) + " samples, more than this device's maxTexelBufferElements (" +
+                    std::to_string(limit) + ")");
+    VkFormatProperties fp{};
+    vkGetPhysicalDeviceFormatProperties(h_.physicalDevice, VK_FORMAT_R32_SFLOAT, &fp);
+    if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+        return fail("the device cannot read R32_SFLOAT uniform texel buffers");
+    auto buf = createBuffer(count * sizeof(float), "bccray.volume", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     if (!buf)
         return fail(buf.error());
-    std::memcpy(buf->mapped, vol.data.data(), std::size_t(bytes));
+    std::memcpy(buf->mapped, vol.data.data(), std::size_t(count * sizeof(float)));
+    GpuVolume v{*buf, VK_NULL_HANDLE, vol.lattice};
+    VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+    vci.buffer = v.samples.buffer;
+    vci.format = VK_FORMAT_R32_SFLOAT;
+    vci.offset = 0;
+    vci.range = VK_WHOLE_SIZE;
+    if (VkResult e = vkCreateBufferView(h_.device, &vci, nullptr, &v.view); e != VK_SUCCESS) {
+        destroyBuffer(v.samples);
+        return fail(vk::describe("vkCreateBufferView", e));
+    }
+    name(VK_OBJECT_TYPE_BUFFER_VIEW, v.view, "bccray.volume.view");
     ++liveObjects_;
-    return GpuVolume{*buf, vol.lattice};
+    return v;
 }
 
 void Renderer::destroyVolume(GpuVolume& v)
 {
     if (!v.samples.buffer)
         return;
+    if (v.view)
+        vkDestroyBufferView(h_.device, v.view, nullptr);
+    v.view = VK_NULL_HANDLE;
     destroyBuffer(v.samples);
     --liveObjects_;
 }
@@ -333,8 +361,8 @@ Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame,
     std::memcpy(f.params.mapped, &frame.params, sizeof(sh::RenderParams));
     std::memcpy(f.tf.mapped, frame.tf.entries.data(), frame.tf.entries.size() * sizeof(glm::vec4));
 
-    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, &vol.samples, &f.tf, &f.pixels, &f.counts};
-    if (auto e = allocateSet(raycast_, bufs, &f.pool, &f.set, "bccray.frame.set"); !e)
+    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts};
+    if (auto e = allocateSet(raycast_, bufs, vol.view, &f.pool, &f.set, "bccray.frame.set"); !e)
         return fails(e.error());
 
     if (timestamps) {
@@ -426,8 +454,8 @@ Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderPar
         *b.dst = *made;
     }
     std::memcpy(p.params.mapped, &params, sizeof(sh::RenderParams));
-    const GpuBuffer* set[kProbeBindings] = {&p.params, &vol.samples, &p.points, &p.values};
-    if (auto e = allocateSet(probe_, set, &p.pool, &p.set, "bccray.probe.set"); !e)
+    const GpuBuffer* set[kProbeBindings] = {&p.params, nullptr, &p.points, &p.values};
+    if (auto e = allocateSet(probe_, set, vol.view, &p.pool, &p.set, "bccray.probe.set"); !e)
         return fails(e.error());
     return p;
 }

@@ -1,4 +1,4 @@
-// renderer.hpp - the Vulkan backend: volumes and transfer functions as storage buffers, one
+// renderer.hpp - the Vulkan backend: volumes as texel buffers, transfer functions as storage buffers, one
 // compute pipeline per reconstruction scheme, renders recorded into a caller's command buffer.
 //
 // The renderer never creates, submits to or owns the instance, device or queue it is given; they
@@ -40,10 +40,12 @@ struct GpuBuffer
     void* mapped = nullptr;
 };
 
-// A volume resident on the device. Destroy with Renderer::destroyVolume.
+// A volume resident on the device: float32 samples read through an R32_SFLOAT texel-buffer view.
+// Destroy with Renderer::destroyVolume.
 struct GpuVolume
 {
     GpuBuffer samples;
+    VkBufferView view = VK_NULL_HANDLE;
     Lattice lattice;
 };
 
@@ -85,7 +87,7 @@ public:
     // exist yet (createFrame does it otherwise).
     Result<VkPipeline> pipeline(Scheme scheme, const Frame& frame);
 
-    // Uploads the samples. Fails with the limit's name if the volume exceeds one storage binding.
+    // Uploads the samples. Fails with the limit's name if the volume exceeds one texel buffer.
     Result<GpuVolume> createVolume(const Volume& vol);
     void destroyVolume(GpuVolume& v);
 
@@ -140,9 +142,11 @@ private:
     Result<void> createKernel(Kernel& k);
     void destroyKernel(Kernel& k);
     Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant);
-    Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkDescriptorPool* pool,
-                             VkDescriptorSet* set, const char* name);
-    Result<GpuBuffer> createBuffer(VkDeviceSize size, const char* name);
+    // Binding 1 is the volume's texel buffer (volumeView); the others are buffers[i].
+    Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkBufferView volumeView,
+                             VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);
+    Result<GpuBuffer> createBuffer(VkDeviceSize size, const char* name,
+                                   VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     void destroyBuffer(GpuBuffer& b);
     template <class T>
     void name(VkObjectType type, T handle, const char* n) const;

@@ -14,11 +14,12 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 // P.image.x: points in the batch.
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-layout(std430, set = 0, binding = 1) readonly buffer VolumeBuffer { float voxels[]; };
+// The volume as an R32_SFLOAT texel buffer: texelFetch returns the stored float exactly.
+layout(set = 0, binding = 1) uniform samplerBuffer voxels;
 layout(std430, set = 0, binding = 2) readonly buffer PointBuffer { vec4 points[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer ValueBuffer { float values[]; };
 
-float fetchVoxel(int index) { return voxels[index]; }
+float fetchVoxel(int index) { return texelFetch(voxels, index).r; }
 int stackAxis() { return P.shear.x; }
 
 #include "shared/lattice.h"

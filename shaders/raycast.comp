@@ -21,12 +21,13 @@ layout(constant_id = 2) const bool kFetchOnly = false;
 #endif
 
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-layout(std430, set = 0, binding = 1) readonly buffer VolumeBuffer { float voxels[]; };
+// The volume as an R32_SFLOAT texel buffer: texelFetch returns the stored float exactly.
+layout(set = 0, binding = 1) uniform samplerBuffer voxels;
 layout(std430, set = 0, binding = 2) readonly buffer TransferBuffer { vec4 tfTable[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer ImageBuffer { vec4 pixels[]; };
 layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint sampleCounts[]; };
 
-float fetchVoxel(int index) { return voxels[index]; }
+float fetchVoxel(int index) { return texelFetch(voxels, index).r; }
 vec4 fetchTF(int entry) { return tfTable[entry]; }
 
 int activeScheme() { return BCC_SCHEME; }

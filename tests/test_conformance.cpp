@@ -221,24 +221,24 @@ TEST_CASE("conformance: probe, vulkan == cpu bit for bit")
     }
 }
 
-TEST_CASE("a volume beyond one storage binding is refused with the limit named")
+TEST_CASE("a volume beyond one texel buffer is refused with the limit named")
 {
     VulkanSession* vk = test::vulkan();
     if (!vk)
         return;
-    const VkDeviceSize limit = vk->context->properties().limits.maxStorageBufferRange;
-    if (limit >= (VkDeviceSize(1) << 31)) {
-        MESSAGE("SKIPPED: maxStorageBufferRange is " << limit << " bytes; the test volume would be too large");
+    const VkDeviceSize limit = vk->context->properties().limits.maxTexelBufferElements;
+    if (limit >= (VkDeviceSize(1) << 28)) {
+        MESSAGE("SKIPPED: maxTexelBufferElements is " << limit << "; the test volume would be too large");
         return;
     }
     Volume vol;
     vol.lattice.grid = Grid::CC;
-    const int n = int(std::cbrt(double(limit / sizeof(float)))) + 2;
+    const int n = int(std::cbrt(double(limit))) + 2;
     vol.lattice.dims = glm::ivec3(n);
     vol.data.assign(vol.lattice.sampleCount(), 0.0f);
     auto gv = vk->renderer->createVolume(vol);
     REQUIRE_FALSE(gv.ok());
-    CHECK(gv.error().find("maxStorageBufferRange") != std::string::npos);
+    CHECK(gv.error().find("maxTexelBufferElements") != std::string::npos);
     MESSAGE(gv.error());
     test::checkValidationClean();
 }
