@@ -124,7 +124,8 @@ private:
     static constexpr std::uint32_t kVariantFetchBound = 6;
     static constexpr std::uint32_t kVariantCount = 12;
 
-    // One compute shader compiled per scheme, all with the same bindings (storage buffers 0..n-1),
+    // One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers, and
+    // the volume texel buffer at 1),
     // each specialised into up to kVariantCount pipelines, made on first use.
     struct Kernel
     {
