@@ -25,6 +25,16 @@ constexpr std::uint32_t kVolumeBinding = 1;
 constexpr std::uint32_t kGroupSize = 8;       // local_size_x/y of shaders/raycast.comp
 constexpr std::uint32_t kProbeGroupSize = 64; // local_size_x of shaders/probe.comp
 
+// Compute-shader writes -> host reads: the exit barrier of every recorded dispatch.
+void recordHostReadBarrier(VkCommandBuffer cmd)
+{
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
+}
+
 } // namespace
 
 template <class T>
@@ -406,11 +416,7 @@ void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup)
     vkCmdDispatch(cmd, gx, gy, 1);
     if (timed)
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, f.timestamps, 1);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
+    recordHostReadBarrier(cmd);
 }
 
 std::size_t Renderer::maxProbeBatch() const
@@ -493,11 +499,7 @@ void Renderer::recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.pipelines[std::size_t(p.scheme)][0]);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.layout, 0, 1, &p.set, 0, nullptr);
     vkCmdDispatch(cmd, gx, gy, 1);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
+    recordHostReadBarrier(cmd);
 }
 
 const float* Renderer::probeValues(const GpuProbe& p) const

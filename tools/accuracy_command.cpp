@@ -37,13 +37,10 @@ int runAccuracy(const AccuracyOptions& o)
         for (Grid g : {Grid::CC, Grid::BCC})
             if (auto lat = syntheticLattice(g, N, g == Grid::BCC ? bccSameSamplesScale() : 1.0); !lat)
                 return error(kExitUsage, "--res: " + lat.error());
-    std::unique_ptr<VulkanSession> session;
-    if (o.backend.vulkan()) {
-        auto s = o.backend.open();
-        if (!s)
-            return error(kExitFailure, s.error());
-        session = std::move(*s);
-    }
+    auto opened = o.backend.openIfVulkan();
+    if (!opened)
+        return error(kExitFailure, opened.error());
+    std::unique_ptr<VulkanSession> session = std::move(*opened);
     const auto pts = randomDomainPoints(o.points, o.seed);
     const ShearFrame shear = shearFrameFor(*dir);
     std::printf("| grid | lattice | N | samples in [-1,1]^3 | interp | RMS error | max error |\n");

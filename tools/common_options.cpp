@@ -92,6 +92,30 @@ Timing summarize(std::vector<double> ms)
     return t;
 }
 
+Result<std::unique_ptr<VulkanSession>> BackendOptions::openIfVulkan() const
+{
+    if (!vulkan())
+        return std::unique_ptr<VulkanSession>();
+    return open();
+}
+
+void ShearOptions::add(CLI::App& cmd)
+{
+    cmd.add_option("--shear-axis", axis,
+                   "Force the stack/shear axis of sheared and plane schemes (default: from the view)")
+        ->check(CLI::IsMember({"x", "y", "z"}));
+    cmd.add_option("--shear-sign", sign, "Force the shear signs of the next two axes (cyclic order): ++, +-, -+ or --")
+        ->check(CLI::IsMember({"++", "+-", "-+", "--"}));
+}
+
+void ShearOptions::apply(RenderSettings& rs) const
+{
+    if (!axis.empty())
+        rs.shearAxis = int(axis[0] - 'x');
+    if (!sign.empty())
+        rs.shearSigns = glm::ivec2(sign[0] == '+' ? 1 : -1, sign[1] == '+' ? 1 : -1);
+}
+
 int validationStatus(const VulkanSession* s, const char* what)
 {
     if (!s)

@@ -49,6 +49,17 @@ struct BackendOptions
     Result<void> check() const;
     // Opens the Vulkan session (with validation if asked).
     Result<std::unique_ptr<VulkanSession>> open() const;
+    // open() for the Vulkan backend; a null session (and success) for the CPU backend.
+    Result<std::unique_ptr<VulkanSession>> openIfVulkan() const;
+};
+
+// --shear-axis and --shear-sign: a forced stack/shear frame (the paper's Figure 8).
+struct ShearOptions
+{
+    std::string axis, sign;
+
+    void add(CLI::App& cmd);
+    void apply(RenderSettings& rs) const;
 };
 
 // Values of `scheme` at `points`: on the session's device if there is one, else on the CPU.

@@ -24,7 +24,7 @@ struct ProbeOptions
     BackendOptions backend;
     std::string points = "-";
     std::string viewDir = "0,0,1";
-    std::string shearAxis, shearSign;
+    ShearOptions shear;
 };
 
 const char* skipSpace(const char* p, const char* end)
@@ -112,10 +112,7 @@ int runProbe(const ProbeOptions& o)
     if (glm::length(*dir) == 0.0)
         return error(kExitUsage, "--view-dir must not be zero");
     RenderSettings rs;
-    if (!o.shearAxis.empty())
-        rs.shearAxis = int(o.shearAxis[0] - 'x');
-    if (!o.shearSign.empty())
-        rs.shearSigns = glm::ivec2(o.shearSign[0] == '+' ? 1 : -1, o.shearSign[1] == '+' ? 1 : -1);
+    o.shear.apply(rs);
     auto vol = o.volume.load();
     if (!vol)
         return error(kExitUsage, vol.error());
@@ -124,13 +121,10 @@ int runProbe(const ProbeOptions& o)
         return error(kExitUsage, pts.error());
     const sh::RenderParams params = probeParams(*vol, shearFrameWithOverrides(*dir, rs));
 
-    std::unique_ptr<VulkanSession> session;
-    if (o.backend.vulkan()) {
-        auto s = o.backend.open();
-        if (!s)
-            return error(kExitFailure, s.error());
-        session = std::move(*s);
-    }
+    auto opened = o.backend.openIfVulkan();
+    if (!opened)
+        return error(kExitFailure, opened.error());
+    std::unique_ptr<VulkanSession> session = std::move(*opened);
     auto probed = probeValues(session.get(), *vol, params, *scheme, *pts, o.backend.threads);
     if (!probed)
         return error(kExitFailure, probed.error());
@@ -161,9 +155,7 @@ void addProbeCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--points", o->points, "File of points, one 'x y z' per line; - for stdin")->capture_default_str();
     cmd->add_option("--view-dir", o->viewDir, "Ray direction x,y,z that view-dependent schemes (sheared) assume")
         ->capture_default_str();
-    cmd->add_option("--shear-axis", o->shearAxis, "Force the shear axis")->check(CLI::IsMember({"x", "y", "z"}));
-    cmd->add_option("--shear-sign", o->shearSign, "Force the shear signs: ++, +-, -+ or --")
-        ->check(CLI::IsMember({"++", "+-", "-+", "--"}));
+    o->shear.add(*cmd);
     cmd->callback([o, exitCode] { *exitCode = runProbe(*o); });
 }
 

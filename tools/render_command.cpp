@@ -32,8 +32,7 @@ struct RenderOptions
     std::string output = "bccray.png";
     bool stats = false;
     int repeat = 1;
-    std::string shearAxis;
-    std::string shearSign;
+    ShearOptions shear;
     double adaptive = 0.0;
     int adaptiveDepth = 3;
 };
@@ -80,10 +79,7 @@ int runRender(const RenderOptions& o, const CLI::App& cmd)
     rs.background = *bg;
     rs.adaptiveThreshold = o.adaptive;
     rs.adaptiveDepth = o.adaptiveDepth;
-    if (!o.shearAxis.empty())
-        rs.shearAxis = int(o.shearAxis[0] - 'x');
-    if (!o.shearSign.empty())
-        rs.shearSigns = glm::ivec2(o.shearSign[0] == '+' ? 1 : -1, o.shearSign[1] == '+' ? 1 : -1);
+    o.shear.apply(rs);
     if (planeLocked(scheme) && cmd.count("--step"))
         std::fprintf(stderr, "bccray: note: --step is ignored by plane-locked scheme '%s'\n",
                      std::string(interpName(scheme)).c_str());
@@ -209,12 +205,7 @@ void addRenderCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--ert", o->ert, "Early ray termination opacity (1 disables)")->capture_default_str();
     cmd->add_option("--background", o->background, "Background colour r,g,b in [0,1]")->capture_default_str();
     cmd->add_option("-o,--output", o->output, "Output PNG")->capture_default_str();
-    cmd->add_option("--shear-axis", o->shearAxis,
-                    "Force the stack/shear axis of sheared and plane schemes (default: from the view)")
-        ->check(CLI::IsMember({"x", "y", "z"}));
-    cmd->add_option("--shear-sign", o->shearSign,
-                    "Force the shear signs of the next two axes (cyclic order): ++, +-, -+ or --")
-        ->check(CLI::IsMember({"++", "+-", "-+", "--"}));
+    o->shear.add(*cmd);
     cmd->add_option("--adaptive", o->adaptive,
                     "Adaptive depth sampling: bisect where consecutive samples differ by more than this (0: off)")
         ->capture_default_str();
