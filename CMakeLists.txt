@@ -38,27 +38,44 @@ file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR})
 # Index = BCC_SCHEME_* in shaders/shared/params.h.
 set(BCCRAY_SCHEMES cc_trilinear bcc_sheared cc_nearest cc_bilinear cc_bilinear_mid bcc_nearest bcc_bilinear
   bcc_bilinear_mid bcc_trilinear bcc_barycentric)
+# Feature sets of the render shader: mode (0 dvr, 1 mip, 2 iso), shading, pre-classification.
+# Index = the feature set (host/renderer.cpp: featureSetOf; BCC_FEATURE_SET_COUNT in params.h).
+set(BCCRAY_FEATURE_SETS "0 0 0" "0 1 0" "0 0 1" "0 1 1" "1 0 0" "2 0 0" "2 1 0")
 set(BCCRAY_SPIRV_HEADERS)
 set(BCCRAY_SPIRV_INCLUDES "")
 set(BCCRAY_SPIRV_RAYCAST_CASES "")
 set(BCCRAY_SPIRV_PROBE_CASES "")
-foreach(shader raycast probe)
-  string(TOUPPER ${shader} SHADER)
-  set(index 0)
-  foreach(scheme IN LISTS BCCRAY_SCHEMES)
-    set(out ${BCCRAY_GEN_DIR}/${shader}_${scheme}.spv.h)
-    add_custom_command(
-      OUTPUT ${out}
-      COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -DBCC_SCHEME=${index} -I${BCCRAY_SHADER_DIR}
-              --vn bccray_spirv_${shader}_${scheme} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
-      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHARED_HEADERS}
-      COMMENT "glslang: ${shader}.comp (${scheme})"
-      VERBATIM)
-    list(APPEND BCCRAY_SPIRV_HEADERS ${out})
-    string(APPEND BCCRAY_SPIRV_INCLUDES "#include \"${shader}_${scheme}.spv.h\"\n")
-    string(APPEND BCCRAY_SPIRV_${SHADER}_CASES "    case ${index}: return bccray_spirv_${shader}_${scheme};\n")
-    math(EXPR index "${index} + 1")
+# -Os: glslang's optimiser inlines and removes the unused code; lavapipe then compiles a pipeline
+# several times faster, and the code runs faster.
+function(bccray_spirv shader variant defines)
+  set(out ${BCCRAY_GEN_DIR}/${shader}_${variant}.spv.h)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${GLSLANG_VALIDATOR} -V -Os --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
+            --vn bccray_spirv_${shader}_${variant} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
+    DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHARED_HEADERS}
+    COMMENT "glslang: ${shader}.comp (${variant})"
+    VERBATIM)
+  set(BCCRAY_SPIRV_HEADERS ${BCCRAY_SPIRV_HEADERS} ${out} PARENT_SCOPE)
+  set(BCCRAY_SPIRV_INCLUDES "${BCCRAY_SPIRV_INCLUDES}#include \"${shader}_${variant}.spv.h\"\n" PARENT_SCOPE)
+endfunction()
+set(index 0)
+foreach(scheme IN LISTS BCCRAY_SCHEMES)
+  bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}")
+  string(APPEND BCCRAY_SPIRV_PROBE_CASES "    case ${index}: return bccray_spirv_probe_${scheme};\n")
+  set(fs 0)
+  foreach(features IN LISTS BCCRAY_FEATURE_SETS)
+    separate_arguments(f UNIX_COMMAND "${features}")
+    list(GET f 0 mode)
+    list(GET f 1 shading)
+    list(GET f 2 preclass)
+    bccray_spirv(raycast ${scheme}_f${fs}
+      "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}")
+    math(EXPR caseIndex "${index} * 16 + ${fs}")
+    string(APPEND BCCRAY_SPIRV_RAYCAST_CASES "    case ${caseIndex}: return bccray_spirv_raycast_${scheme}_f${fs};\n")
+    math(EXPR fs "${fs} + 1")
   endforeach()
+  math(EXPR index "${index} + 1")
 endforeach()
 configure_file(host/spirv.cpp.in ${BCCRAY_GEN_DIR}/spirv.cpp @ONLY)
 

@@ -11,17 +11,45 @@ class CpuKernel
 {
 public:
     RenderParams P{};
-    const float* voxels = nullptr;
+    const void* voxels = nullptr;
+    int voxelType = BCC_VOXEL_FLOAT32;
     const vec4* tfTable = nullptr;
     int scheme = 0;
     double (*analytic)(glm::dvec3) = nullptr; // ground truth instead of the scheme (free-step only)
+    int channel = -1; // pre-classification: see selectChannel()
+    int channelLevel = 0;
 
-    float fetchVoxel(int index) const { return voxels[index]; }
+    float rawVoxel(int index) const
+    {
+        switch (voxelType) {
+        case BCC_VOXEL_UINT8: return float(static_cast<const std::uint8_t*>(voxels)[index]);
+        case BCC_VOXEL_UINT16: return float(static_cast<const std::uint16_t*>(voxels)[index]);
+        case BCC_VOXEL_INT16: return float(static_cast<const std::int16_t*>(voxels)[index]);
+        default: return static_cast<const float*>(voxels)[index];
+        }
+    }
     vec4 fetchTF(int entry) const { return tfTable[entry]; }
+
+#include "shared/classify.h"
+
+    void selectChannel(int c, int level)
+    {
+        channel = c;
+        channelLevel = level;
+    }
+    float fetchVoxel(int index)
+    {
+        const float v = rawVoxel(index);
+        return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
+    }
 
     int activeScheme() const { return scheme; }
     bool adaptiveEnabled() const { return P.sampling.x > 0.0f; }
     int stackAxis() const { return P.shear.x; }
+    int renderMode() const { return P.features.x; }
+    bool shadingEnabled() const { return P.features.y != 0; }
+    bool preclassEnabled() const { return P.features.z != 0; }
+    bool jitterEnabled() const { return P.jitter.x != 0; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
@@ -31,6 +59,14 @@ public:
     float reconstruct(vec3 q) { return reconstructScheme(scheme, q); }
     float sampleVolume(vec3 p) { return reconstruct(worldToLattice(p)); }
     float sampleWorld(vec3 p) { return analytic ? float(analytic(glm::dvec3(p))) : sampleVolume(p); }
+    // Gradients of the ground truth use the same central differences, of the function itself.
+    float reconstructAt(vec3 q)
+    {
+        if (!analytic)
+            return reconstruct(q);
+        const glm::dvec3 p = glm::dvec3(P.latticeOrigin) + glm::dvec3(q) / glm::dvec3(P.latticeScale);
+        return float(analytic(p));
+    }
 
 #include "shared/raymarch.h"
 };
@@ -45,7 +81,8 @@ sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme)
 {
     sh::CpuKernel k;
     k.P = frame.params;
-    k.voxels = vol.data.data();
+    k.voxels = vol.bytes();
+    k.voxelType = voxelCode(vol.type());
     k.tfTable = frame.tf.entries.data();
     k.scheme = int(scheme);
     return k;
@@ -119,7 +156,8 @@ std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, S
         pool.emplace_back([&, t] {
             sh::CpuKernel k;
             k.P = params;
-            k.voxels = vol.data.data();
+            k.voxels = vol.bytes();
+            k.voxelType = voxelCode(vol.type());
             k.scheme = int(scheme);
             for (std::size_t i = t * n / nt; i < (t + 1) * n / nt; ++i)
                 values[i] = k.sampleVolume(worldPoints[i]);
@@ -141,7 +179,8 @@ float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearF
     sh::CpuKernel k;
     k.P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
     k.P.shear = glm::ivec4(shear.axis, shear.signB, shear.signC, 0);
-    k.voxels = vol.data.data();
+    k.voxels = vol.bytes();
+    k.voxelType = voxelCode(vol.type());
     k.scheme = int(scheme);
     return k.reconstruct(q);
 }

@@ -49,8 +49,14 @@ BCC_CHECK_OFFSET(background, 12);
 BCC_CHECK_OFFSET(tfDomain, 13);
 BCC_CHECK_OFFSET(sampling, 14);
 BCC_CHECK_OFFSET(image, 15);
+BCC_CHECK_OFFSET(shading, 16);
+BCC_CHECK_OFFSET(surface, 17);
+BCC_CHECK_OFFSET(features, 18);
+BCC_CHECK_OFFSET(jitter, 19);
 #undef BCC_CHECK_OFFSET
-static_assert(sizeof(sh::RenderParams) == 16 * 16);
+static_assert(sizeof(sh::RenderParams) == 16 * 20);
+
+constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
 double planeStepOf(Scheme s)
 {
@@ -71,6 +77,31 @@ bool finite3(glm::dvec3 v)
 }
 
 } // namespace
+
+int voxelCode(VoxelType t)
+{
+    switch (t) {
+    case VoxelType::UInt8: return BCC_VOXEL_UINT8;
+    case VoxelType::UInt16: return BCC_VOXEL_UINT16;
+    case VoxelType::Int16: return BCC_VOXEL_INT16;
+    case VoxelType::Float32: return BCC_VOXEL_FLOAT32;
+    }
+    return BCC_VOXEL_FLOAT32;
+}
+
+std::string_view modeName(RenderMode m)
+{
+    const int i = int(m);
+    return i >= 0 && i < 3 ? kModeNames[i] : "?";
+}
+
+std::optional<RenderMode> modeFromName(std::string_view name)
+{
+    for (int i = 0; i < 3; ++i)
+        if (kModeNames[i] == name)
+            return RenderMode(i);
+    return std::nullopt;
+}
 
 Grid schemeGrid(Scheme s)
 {
@@ -187,8 +218,28 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     if (schemeGrid(scheme) != vol.lattice.grid)
         return fail("scheme '" + std::string(interpName(scheme)) + "' needs a " +
                     std::string(gridName(schemeGrid(scheme))) + " volume");
-    if (vol.data.size() != vol.lattice.sampleCount() || vol.data.empty())
+    if (vol.sampleCount() != vol.lattice.sampleCount() || vol.sampleCount() == 0)
         return fail("volume data does not match its lattice");
+    const Shading& sh = s.shading;
+    if (s.mode != RenderMode::DVR && s.mode != RenderMode::MIP && s.mode != RenderMode::ISO)
+        return fail("unknown render mode");
+    for (double k : {sh.ambient, sh.diffuse, sh.specular})
+        if (!(std::isfinite(k) && k >= 0.0 && k <= 10.0))
+            return fail("ambient, diffuse and specular coefficients must lie in [0, 10]");
+    if (sh.shininess < 1 || sh.shininess > 1024)
+        return fail("shininess must be an integer in 1..1024");
+    if (s.preclassify && s.mode != RenderMode::DVR)
+        return fail("pre-classification applies to dvr mode only");
+    if (s.adaptiveThreshold > 0.0 && s.mode != RenderMode::DVR)
+        return fail("adaptive sampling applies to dvr mode only");
+    if (s.mode == RenderMode::ISO && !(std::isfinite(s.isoValue) && std::abs(s.isoValue) < 1e30))
+        return fail("isovalue must be a finite number");
+    for (int c = 0; c < 3; ++c)
+        if (!(s.isoColor[c] >= 0.0 && s.isoColor[c] <= 1.0))
+            return fail("surface colour components must lie in [0, 1]");
+    if (s.jitterSeed && planeLocked(scheme))
+        return fail("jitter applies to free-step schemes only: '" + std::string(interpName(scheme)) +
+                    "' samples on the lattice's planes");
     if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384)
         return fail("image size must be between 1x1 and 16384x16384");
     if (std::int64_t(s.width) * s.height > (std::int64_t(1) << 26))
@@ -258,7 +309,10 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     const bool adaptive = s.adaptiveThreshold > 0.0;
     const int levels = adaptive ? s.adaptiveDepth + 1 : 1;
     for (int level = 0; level < levels; ++level) {
-        TfTable t = tf.tabulate(fr.stepCC / double(1 << level));
+        // mip and iso show one sample's classification: its opacity is the table's own, as for a
+        // step of one unit.
+        const double stepUnits = s.mode == RenderMode::DVR ? fr.stepCC / double(1 << level) : 1.0;
+        TfTable t = tf.tabulate(stepUnits);
         if (level == 0)
             fr.tf = t;
         else
@@ -293,6 +347,11 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     P.sampling = glm::vec4(float(s.adaptiveThreshold), adaptive ? float(s.adaptiveDepth) : 0.0f,
                            float(planeStep > 0.0 ? planeStep : 1.0), 0.0f);
     P.image = glm::ivec4(s.width, s.height, s.maxSteps, 0);
+    P.shading = glm::vec4(float(sh.ambient), float(sh.diffuse), float(sh.specular), float(sh.shininess));
+    P.surface = glm::vec4(float(s.isoValue), glm::vec3(s.isoColor));
+    // mip shows one value per ray: there is no surface to shade.
+    P.features = glm::ivec4(int(s.mode), sh.enabled && s.mode != RenderMode::MIP ? 1 : 0, s.preclassify ? 1 : 0, voxelCode(vol.type()));
+    P.jitter = glm::ivec4(s.jitterSeed ? 1 : 0, s.jitterSeed ? int(*s.jitterSeed) : 0, 0, 0);
     return fr;
 }
 

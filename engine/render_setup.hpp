@@ -2,6 +2,7 @@
 // handed unchanged to either backend (so both see bit-identical inputs).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 #include <string>
@@ -42,6 +43,29 @@ std::string schemeNames(Grid grid);
 Result<Scheme> findScheme(Grid grid, std::string_view interp);
 // The default scheme of a grid: trilinear on CC, sheared trilinear on BCC.
 Scheme defaultScheme(Grid grid);
+
+// BCC_VOXEL_* of a voxel type (RenderParams.features.w; the shaders' kVoxelType).
+int voxelCode(VoxelType t);
+
+enum class RenderMode
+{
+    DVR = BCC_MODE_DVR, // direct volume rendering: composite the classified samples front to back
+    MIP = BCC_MODE_MIP, // maximum intensity projection: the largest value along the ray, classified
+    ISO = BCC_MODE_ISO, // the first crossing of an isovalue, refined and shaded
+};
+std::string_view modeName(RenderMode m); // "dvr", "mip", "iso"
+std::optional<RenderMode> modeFromName(std::string_view name);
+
+// Blinn-Phong under a headlight (the light at the eye); the normal is the gradient of the scheme's
+// reconstruction by central differences (one lattice unit apart on each axis).
+struct Shading
+{
+    bool enabled = true;
+    double ambient = 0.25;
+    double diffuse = 0.65;
+    double specular = 0.3;
+    int shininess = 24; // an integer exponent (1..1024): powers by squaring are exact on both backends
+};
 
 struct Camera
 {
@@ -96,6 +120,16 @@ struct RenderSettings
     // at most adaptiveDepth times.
     double adaptiveThreshold = 0.0;
     int adaptiveDepth = 3;
+    RenderMode mode = RenderMode::DVR;
+    Shading shading;
+    // dvr only: classify the lattice samples, then interpolate opacity-weighted colour and opacity
+    // (instead of interpolating values, then classifying).
+    bool preclassify = false;
+    double isoValue = 0.5;                     // iso mode
+    glm::dvec3 isoColor{0.85, 0.82, 0.75};     // iso mode: surface colour
+    // Jittered ray starts: each ray's samples shift by a per-pixel pseudo-random fraction of the
+    // step, the same for a seed (free-step schemes only).
+    std::optional<std::uint32_t> jitterSeed;
 };
 
 struct Frame

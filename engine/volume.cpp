@@ -8,15 +8,90 @@
 
 namespace bccray {
 
+std::string_view voxelTypeName(VoxelType t)
+{
+    switch (t) {
+    case VoxelType::UInt8: return "uint8";
+    case VoxelType::UInt16: return "uint16";
+    case VoxelType::Int16: return "int16";
+    case VoxelType::Float32: return "float32";
+    }
+    return "?";
+}
+
+std::optional<VoxelType> voxelTypeFromName(std::string_view name)
+{
+    for (VoxelType t : kVoxelTypes)
+        if (voxelTypeName(t) == name)
+            return t;
+    return std::nullopt;
+}
+
+std::size_t voxelBytes(VoxelType t)
+{
+    switch (t) {
+    case VoxelType::UInt8: return 1;
+    case VoxelType::UInt16:
+    case VoxelType::Int16: return 2;
+    case VoxelType::Float32: return 4;
+    }
+    return 0;
+}
+
+VoxelType Volume::type() const
+{
+    switch (samples.index()) {
+    case 1: return VoxelType::UInt8;
+    case 2: return VoxelType::UInt16;
+    case 3: return VoxelType::Int16;
+    default: return VoxelType::Float32;
+    }
+}
+
+std::size_t Volume::sampleCount() const
+{
+    return std::visit([](const auto& v) { return v.size(); }, samples);
+}
+
+std::size_t Volume::byteSize() const
+{
+    return sampleCount() * voxelBytes(type());
+}
+
+const void* Volume::bytes() const
+{
+    return std::visit([](const auto& v) { return static_cast<const void*>(v.data()); }, samples);
+}
+
+double Volume::value(std::size_t i) const
+{
+    return std::visit([i](const auto& v) { return double(v[i]); }, samples);
+}
+
+void Volume::allocate(VoxelType t)
+{
+    const std::size_t n = lattice.sampleCount();
+    switch (t) {
+    case VoxelType::UInt8: samples = std::vector<std::uint8_t>(n); break;
+    case VoxelType::UInt16: samples = std::vector<std::uint16_t>(n); break;
+    case VoxelType::Int16: samples = std::vector<std::int16_t>(n); break;
+    case VoxelType::Float32: samples = std::vector<float>(n); break;
+    }
+}
+
 void Volume::updateRange()
 {
-    if (data.empty()) {
-        minValue = maxValue = 0.0f;
-        return;
-    }
-    auto [lo, hi] = std::minmax_element(data.begin(), data.end());
-    minValue = *lo;
-    maxValue = *hi;
+    std::visit(
+        [this](const auto& v) {
+            if (v.empty()) {
+                minValue = maxValue = 0.0f;
+                return;
+            }
+            auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+            minValue = float(*lo);
+            maxValue = float(*hi);
+        },
+        samples);
 }
 
 std::size_t Volume::samplesInBox() const
@@ -104,7 +179,7 @@ Result<Volume> synthMarschnerLobb(Grid grid, int N, double bccScale)
     vol.lattice = *lat;
     vol.boxMin = glm::dvec3(-1.0);
     vol.boxMax = glm::dvec3(1.0);
-    vol.data.resize(vol.lattice.sampleCount());
+    auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
     const int nz = vol.lattice.dims.z;
     const unsigned nt = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
     std::vector<std::thread> pool;
@@ -114,7 +189,7 @@ Result<Volume> synthMarschnerLobb(Grid grid, int N, double bccScale)
                 for (int j = 0; j < vol.lattice.dims.y; ++j)
                     for (int i = 0; i < vol.lattice.dims.x; ++i) {
                         const glm::ivec3 idx(i, j, k);
-                        vol.data[vol.lattice.linearIndex(idx)] =
+                        data[vol.lattice.linearIndex(idx)] =
                             float(marschnerLobb(vol.lattice.position(idx)));
                     }
         });

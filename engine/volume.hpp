@@ -1,7 +1,11 @@
-// volume.hpp - a scalar volume on one lattice, float32 samples in one flat array in the lattice's
-// linear order, plus the world box that is rendered.
+// volume.hpp - a scalar volume on one lattice: samples of one voxel type in one flat array in the
+// lattice's linear order, plus the world box that is rendered.
 #pragma once
 
+#include <cstdint>
+#include <optional>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include "lattice.hpp"
@@ -9,14 +13,46 @@
 
 namespace bccray {
 
+// Voxel types a volume keeps in memory and on the device; values are the stored numbers
+// themselves (no normalisation), converted to float exactly at fetch.
+enum class VoxelType
+{
+    UInt8,
+    UInt16,
+    Int16,
+    Float32,
+};
+
+std::string_view voxelTypeName(VoxelType t); // "uint8", "uint16", "int16", "float32"
+std::optional<VoxelType> voxelTypeFromName(std::string_view name);
+std::size_t voxelBytes(VoxelType t);
+inline constexpr VoxelType kVoxelTypes[] = {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Int16,
+                                            VoxelType::Float32};
+
+// The samples of a volume in their own type; the alternative's index is not the VoxelType (float
+// comes first so that a default Volume holds floats).
+using VoxelArray =
+    std::variant<std::vector<float>, std::vector<std::uint8_t>, std::vector<std::uint16_t>, std::vector<std::int16_t>>;
+
 struct Volume
 {
     Lattice lattice;
-    std::vector<float> data;   // lattice.sampleCount() samples, index lattice.linearIndex()
+    VoxelArray samples;        // lattice.sampleCount() samples, index lattice.linearIndex()
     glm::dvec3 boxMin{0.0};    // rendered region (world); for synthetic volumes the function's domain
     glm::dvec3 boxMax{0.0};
     float minValue = 0.0f;     // range of data, set by updateRange()
     float maxValue = 0.0f;
+
+    VoxelType type() const;
+    std::size_t sampleCount() const;
+    std::size_t byteSize() const;       // of the stored samples
+    const void* bytes() const;          // the stored samples, byteSize() bytes
+    double value(std::size_t i) const;  // sample i, converted
+    // The float32 samples; throws std::bad_variant_access for another voxel type.
+    std::vector<float>& floats() { return std::get<std::vector<float>>(samples); }
+    const std::vector<float>& floats() const { return std::get<std::vector<float>>(samples); }
+    // Replaces the samples by lattice.sampleCount() zeros of type t.
+    void allocate(VoxelType t);
 
     void updateRange();
     // Stored samples inside the rendered box (for synthetic volumes: the samples that represent the

@@ -18,7 +18,7 @@ namespace {
 constexpr std::uint32_t kRaycastBindings = 5; // params, volume, transfer function, pixels, counts
 constexpr std::uint32_t kProbeBindings = 4;   // params, volume, points, values
 constexpr std::uint32_t kMaxBindings = 5;
-// The volume is a uniform texel buffer (R32_SFLOAT) in both kernels: texelFetch is faster than a
+// The volume is a uniform texel buffer (R8/R16/R32_UINT) in both kernels: texelFetch is faster than a
 // storage-buffer load on lavapipe, and maxTexelBufferElements (2^27 there) exceeds
 // maxStorageBufferRange (128 MiB).
 constexpr std::uint32_t kVolumeBinding = 1;
@@ -86,11 +86,10 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
 
     r->raycast_.name = "raycast";
     r->raycast_.bindings = kRaycastBindings;
-    r->raycast_.variants = kVariantCount;
     r->raycast_.spirv = &raycastSpirv;
     r->probe_.name = "probe";
     r->probe_.bindings = kProbeBindings;
-    r->probe_.spirv = &probeSpirv;
+    r->probe_.spirv = [](int scheme, int) { return probeSpirv(scheme); };
     if (auto e = r->createKernel(r->raycast_); !e)
         return fail(e.error());
     if (auto e = r->createKernel(r->probe_); !e)
@@ -124,10 +123,8 @@ Result<void> Renderer::createKernel(Kernel& k)
 
 void Renderer::destroyKernel(Kernel& k)
 {
-    for (auto& variants : k.pipelines)
-        for (VkPipeline& p : variants)
-            if (p)
-                vkDestroyPipeline(h_.device, p, nullptr);
+    for (auto& entry : k.pipelines)
+        vkDestroyPipeline(h_.device, entry.second, nullptr);
     if (k.layout)
         vkDestroyPipelineLayout(h_.device, k.layout, nullptr);
     if (k.setLayout)
@@ -135,64 +132,95 @@ void Renderer::destroyKernel(Kernel& k)
     k = Kernel{};
 }
 
-std::uint32_t Renderer::variantOf(const Frame& frame)
+std::uint32_t Renderer::Variant::key() const
 {
-    return (frame.params.sampling.x > 0.0f ? kVariantAdaptive : 0u) +
-           kVariantAxisUnit * std::uint32_t(frame.params.shear.x) + (frame.fetchBound ? kVariantFetchBound : 0u);
+    return std::uint32_t(adaptive) | std::uint32_t(stackAxis) << 1 | std::uint32_t(fetchBound) << 3 |
+           std::uint32_t(voxelType) << 4 | std::uint32_t(mode) << 6 | std::uint32_t(shading) << 8 |
+           std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10;
 }
 
-Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant)
+int Renderer::Variant::featureSet() const
 {
-    const std::size_t s = std::size_t(scheme);
-    if (s >= k.pipelines.size() || variant >= k.variants)
-        return fail("unknown scheme " + std::to_string(s) + " or variant " + std::to_string(variant));
-    VkPipeline& slot = k.pipelines[s][variant];
-    if (slot)
-        return slot;
+    if (mode == BCC_MODE_DVR)
+        return (shading ? 1 : 0) + (preclass ? 2 : 0);
+    if (preclass)
+        return -1;
+    if (mode == BCC_MODE_MIP)
+        return shading ? -1 : 4;
+    return shading ? 6 : 5;
+}
+
+Renderer::Variant Renderer::variantOf(const Frame& frame)
+{
+    const sh::RenderParams& P = frame.params;
+    Variant v;
+    v.adaptive = P.sampling.x > 0.0f;
+    v.stackAxis = P.shear.x;
+    v.fetchBound = frame.fetchBound;
+    v.voxelType = P.features.w;
+    v.mode = P.features.x;
+    v.shading = P.features.y != 0;
+    v.preclass = P.features.z != 0;
+    v.jitter = P.jitter.x != 0;
+    return v;
+}
+
+Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant)
+{
+    const int s = int(scheme);
+    if (s < 0 || s >= kSchemeCount || variant.stackAxis < 0 || variant.stackAxis > 2 || variant.voxelType < 0 ||
+        variant.voxelType > BCC_VOXEL_FLOAT32 || variant.mode < 0 || variant.mode > BCC_MODE_ISO)
+        return fail("unknown scheme " + std::to_string(s) + " or pipeline variant");
+    const auto slotKey = std::make_pair(s, variant.key());
+    if (auto it = k.pipelines.find(slotKey); it != k.pipelines.end())
+        return it->second;
     // Created on first use: a run pays only for the schemes and features it uses.
-    const auto code = k.spirv(int(s));
+    const auto code = k.spirv(s, variant.featureSet());
     if (code.empty())
-        return fail("no SPIR-V embedded for scheme " + std::to_string(s));
+        return fail("no SPIR-V embedded for scheme " + std::to_string(s) + " with these features");
     VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     smi.codeSize = code.size_bytes();
     smi.pCode = code.data();
     VkShaderModule module = VK_NULL_HANDLE;
     if (VkResult e = vkCreateShaderModule(h_.device, &smi, nullptr, &module); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateShaderModule", e));
-    struct
-    {
-        VkBool32 adaptive;
-        std::int32_t stackAxis;
-        VkBool32 fetchBound;
-    } constants{(variant & kVariantAdaptive) ? VK_TRUE : VK_FALSE,
-                std::int32_t((variant % kVariantFetchBound) / kVariantAxisUnit),
-                variant >= kVariantFetchBound ? VK_TRUE : VK_FALSE};
-    const VkSpecializationMapEntry entries[3] = {{0, offsetof(decltype(constants), adaptive), sizeof(VkBool32)},
-                                                 {1, offsetof(decltype(constants), stackAxis), sizeof(std::int32_t)},
-                                                 {2, offsetof(decltype(constants), fetchBound), sizeof(VkBool32)}};
+    // constant_id i is constants[i] (ids a kernel does not declare are ignored).
+    // Ids 4..6 are compile-time feature sets now; their entries are ignored.
+    const std::int32_t constants[8] = {variant.adaptive ? 1 : 0, variant.stackAxis,
+                                       variant.fetchBound ? 1 : 0, variant.voxelType, variant.mode,
+                                       variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
+                                       variant.jitter ? 1 : 0};
+    VkSpecializationMapEntry entries[8];
+    for (std::uint32_t i = 0; i < 8; ++i)
+        entries[i] = {i, std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
     VkSpecializationInfo spec{};
-    spec.mapEntryCount = 3;
+    spec.mapEntryCount = 8;
     spec.pMapEntries = entries;
     spec.dataSize = sizeof(constants);
-    spec.pData = &constants;
+    spec.pData = constants;
     VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
     cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     cpi.stage.module = module;
     cpi.stage.pName = "main";
-    cpi.stage.pSpecializationInfo = k.variants > 1 ? &spec : nullptr;
+    cpi.stage.pSpecializationInfo = &spec;
     cpi.layout = k.layout;
-    VkResult e = vkCreateComputePipelines(h_.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &slot);
+    VkPipeline pipe = VK_NULL_HANDLE;
+    VkResult e = vkCreateComputePipelines(h_.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &pipe);
     vkDestroyShaderModule(h_.device, module, nullptr);
-    if (e != VK_SUCCESS) {
-        slot = VK_NULL_HANDLE;
+    if (e != VK_SUCCESS)
         return fail(vk::describe("vkCreateComputePipelines", e));
-    }
+    k.pipelines.emplace(slotKey, pipe);
+    static constexpr const char* kVoxelNames[] = {"uint8", "uint16", "int16", "float32"};
+    static constexpr const char* kModeNames[] = {"dvr", "mip", "iso"};
     const std::string n = std::string("bccray.") + k.name + "." + std::string(gridName(schemeGrid(scheme))) + "." +
-                          std::string(interpName(scheme)) + ".axis" + std::to_string(constants.stackAxis) +
-                          (constants.adaptive ? ".adaptive" : "") + (constants.fetchBound ? ".fetchbound" : "");
-    name(VK_OBJECT_TYPE_PIPELINE, slot, n.c_str());
-    return slot;
+                          std::string(interpName(scheme)) + "." + kVoxelNames[variant.voxelType] + "." +
+                          kModeNames[variant.mode] + ".axis" + std::to_string(variant.stackAxis) +
+                          (variant.adaptive ? ".adaptive" : "") + (variant.fetchBound ? ".fetchbound" : "") +
+                          (variant.shading ? ".shaded" : "") + (variant.preclass ? ".preclass" : "") +
+                          (variant.jitter ? ".jitter" : "");
+    name(VK_OBJECT_TYPE_PIPELINE, pipe, n.c_str());
+    return pipe;
 }
 
 Result<VkPipeline> Renderer::pipeline(Scheme scheme, const Frame& frame)
@@ -294,23 +322,28 @@ void Renderer::destroyBuffer(GpuBuffer& b)
 
 Result<GpuVolume> Renderer::createVolume(const Volume& vol)
 {
-    const VkDeviceSize count = VkDeviceSize(vol.data.size());
+    const VkDeviceSize count = VkDeviceSize(vol.sampleCount());
+    if (count == 0 || count != vol.lattice.sampleCount())
+        return fail("volume data does not match its lattice");
     const VkDeviceSize limit = props_.limits.maxTexelBufferElements;
     if (count > limit)
         return fail("volume has " + std::to_string(count) + " samples, more than this device's maxTexelBufferElements (" +
                     std::to_string(limit) + ")");
+    const std::size_t bytes = vol.byteSize();
+    const VkFormat format = bytes == count ? VK_FORMAT_R8_UINT : bytes == 2 * count ? VK_FORMAT_R16_UINT : VK_FORMAT_R32_UINT;
     VkFormatProperties fp{};
-    vkGetPhysicalDeviceFormatProperties(h_.physicalDevice, VK_FORMAT_R32_SFLOAT, &fp);
+    vkGetPhysicalDeviceFormatProperties(h_.physicalDevice, format, &fp);
     if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
-        return fail("the device cannot read R32_SFLOAT uniform texel buffers");
-    auto buf = createBuffer(count * sizeof(float), "bccray.volume", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+        return fail("the device cannot read " + std::string(voxelTypeName(vol.type())) +
+                    " samples from a uniform texel buffer");
+    auto buf = createBuffer(bytes, "bccray.volume", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     if (!buf)
         return fail(buf.error());
-    std::memcpy(buf->mapped, vol.data.data(), std::size_t(count * sizeof(float)));
-    GpuVolume v{*buf, VK_NULL_HANDLE, vol.lattice};
+    std::memcpy(buf->mapped, vol.bytes(), bytes);
+    GpuVolume v{*buf, VK_NULL_HANDLE, vol.lattice, vol.type()};
     VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
     vci.buffer = v.samples.buffer;
-    vci.format = VK_FORMAT_R32_SFLOAT;
+    vci.format = format;
     vci.offset = 0;
     vci.range = VK_WHOLE_SIZE;
     if (VkResult e = vkCreateBufferView(h_.device, &vci, nullptr, &v.view); e != VK_SUCCESS) {
@@ -335,10 +368,15 @@ void Renderer::destroyVolume(GpuVolume& v)
 
 Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps)
 {
-    if (auto p = pipeline(scheme, frame); !p)
+    if (voxelCode(vol.type) != frame.params.features.w)
+        return fail("the frame was prepared for " + std::to_string(frame.params.features.w) +
+                    "-coded voxels, the volume holds " + std::string(voxelTypeName(vol.type)));
+    auto p = pipeline(scheme, frame);
+    if (!p)
         return fail(p.error());
     GpuFrame f;
-    f.variant = variantOf(frame);
+    f.variant = variantOf(frame).key();
+    f.pipeline = *p;
     f.width = frame.params.image.x;
     f.height = frame.params.image.y;
     f.scheme = scheme;
@@ -409,7 +447,7 @@ void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup)
         vkCmdResetQueryPool(cmd, f.timestamps, 0, 2);
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, f.timestamps, 0);
     }
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raycast_.pipelines[std::size_t(f.scheme)][f.variant]);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, f.pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raycast_.layout, 0, 1, &f.set, 0, nullptr);
     const std::uint32_t gx = warmup ? 1 : (std::uint32_t(f.width) + kGroupSize - 1) / kGroupSize;
     const std::uint32_t gy = warmup ? 1 : (std::uint32_t(f.height) + kGroupSize - 1) / kGroupSize;
@@ -432,12 +470,16 @@ std::size_t Renderer::maxProbeBatch() const
 Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderParams& params, Scheme scheme,
                                        std::size_t capacity)
 {
-    if (auto p = kernelPipeline(probe_, scheme, 0); !p)
-        return fail(p.error());
+    Variant pv;
+    pv.voxelType = voxelCode(vol.type);
+    auto pipe = kernelPipeline(probe_, scheme, pv);
+    if (!pipe)
+        return fail(pipe.error());
     if (capacity == 0 || capacity > maxProbeBatch())
         return fail("probe batch of " + std::to_string(capacity) + " points is outside 1.." + std::to_string(maxProbeBatch()));
     GpuProbe p;
     p.scheme = scheme;
+    p.pipeline = *pipe;
     p.capacity = capacity;
     p.live = true;
     ++liveObjects_;
@@ -496,7 +538,7 @@ void Renderer::recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const
     const std::uint32_t gy = gx == 0 ? 0 : (groups + gx - 1) / gx;
     if (groups == 0)
         return;
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.pipelines[std::size_t(p.scheme)][0]);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.layout, 0, 1, &p.set, 0, nullptr);
     vkCmdDispatch(cmd, gx, gy, 1);
     recordHostReadBarrier(cmd);

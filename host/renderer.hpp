@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 
@@ -40,13 +41,15 @@ struct GpuBuffer
     void* mapped = nullptr;
 };
 
-// A volume resident on the device: float32 samples read through an R32_SFLOAT texel-buffer view.
+// A volume resident on the device: the samples in their own voxel type, read through an
+// R8_UINT, R16_UINT or R32_UINT texel-buffer view (shaders/shared/voxel.h decodes them).
 // Destroy with Renderer::destroyVolume.
 struct GpuVolume
 {
     GpuBuffer samples;
     VkBufferView view = VK_NULL_HANDLE;
     Lattice lattice;
+    VoxelType type = VoxelType::Float32;
 };
 
 // Per-render resources: parameters, transfer-function table, output image and sample counts.
@@ -59,7 +62,8 @@ struct GpuFrame
     VkQueryPool timestamps = VK_NULL_HANDLE;
     int width = 0, height = 0;
     Scheme scheme = Scheme::CCTrilinear;
-    std::uint32_t variant = 0; // the pipeline variant (features the frame uses)
+    std::uint32_t variant = 0; // the pipeline variant (features the frame uses, Renderer::variantOf)
+    VkPipeline pipeline = VK_NULL_HANDLE;
     bool live = false;         // created and not yet destroyed
 };
 
@@ -72,6 +76,7 @@ struct GpuProbe
     std::size_t capacity = 0; // points per batch
     std::size_t count = 0;    // points in the current batch
     Scheme scheme = Scheme::CCTrilinear;
+    VkPipeline pipeline = VK_NULL_HANDLE;
     bool live = false;
 };
 
@@ -117,32 +122,40 @@ public:
     Result<double> renderMilliseconds(const GpuFrame& f) const;
 
 private:
-    // A raycast pipeline variant: the specialisation constants of raycast.comp, as
-    // variant = adaptive + 2 * stackAxis + 6 * fetchBound.
-    static constexpr std::uint32_t kVariantAdaptive = 1;
-    static constexpr std::uint32_t kVariantAxisUnit = 2;
-    static constexpr std::uint32_t kVariantFetchBound = 6;
-    static constexpr std::uint32_t kVariantCount = 12;
+    // A pipeline variant: the values of the specialisation constants (shaders/raycast.comp), one
+    // field of bits each.
+    struct Variant
+    {
+        bool adaptive = false;
+        int stackAxis = 2;
+        bool fetchBound = false;
+        int voxelType = BCC_VOXEL_FLOAT32;
+        int mode = BCC_MODE_DVR;
+        bool shading = false;
+        bool preclass = false;
+        bool jitter = false;
+
+        std::uint32_t key() const;
+        int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it
+    };
 
     // One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers, and
-    // the volume texel buffer at 1),
-    // each specialised into up to kVariantCount pipelines, made on first use.
+    // the volume texel buffer at 1), each specialised into pipelines on first use.
     struct Kernel
     {
         const char* name = "";
         std::uint32_t bindings = 0;
-        std::uint32_t variants = 1;
-        std::span<const std::uint32_t> (*spirv)(int scheme) = nullptr;
+        std::span<const std::uint32_t> (*spirv)(int scheme, int featureSet) = nullptr;
         VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
         VkPipelineLayout layout = VK_NULL_HANDLE;
-        std::array<std::array<VkPipeline, kVariantCount>, kSchemeCount> pipelines{};
+        std::map<std::pair<int, std::uint32_t>, VkPipeline> pipelines; // (scheme, variant key)
     };
-    static std::uint32_t variantOf(const Frame& frame);
+    static Variant variantOf(const Frame& frame);
 
     Renderer() = default;
     Result<void> createKernel(Kernel& k);
     void destroyKernel(Kernel& k);
-    Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, std::uint32_t variant);
+    Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant);
     // Binding 1 is the volume's texel buffer (volumeView); the others are buffers[i].
     Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkBufferView volumeView,
                              VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);

@@ -6,8 +6,10 @@
 
 namespace bccray {
 
-// SPIR-V of shaders/raycast.comp compiled with -DBCC_SCHEME=scheme; empty for an unknown scheme.
-std::span<const std::uint32_t> raycastSpirv(int scheme);
+// SPIR-V of shaders/raycast.comp compiled with -DBCC_SCHEME=scheme and the feature set's
+// BCC_MODE, BCC_SHADING, BCC_PRECLASS (CMakeLists.txt: BCCRAY_FEATURE_SETS); empty for an unknown
+// scheme or feature set.
+std::span<const std::uint32_t> raycastSpirv(int scheme, int featureSet);
 // The same for shaders/probe.comp.
 std::span<const std::uint32_t> probeSpirv(int scheme);
 

@@ -5,8 +5,12 @@
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
+// The voxel type (BCC_VOXEL_*); the same constant id as in raycast.comp.
+layout(constant_id = 3) const int kVoxelType = 3;
+
 #include "shared/prelude.h"
 #include "shared/params.h"
+#include "shared/voxel.h"
 
 #ifndef BCC_SCHEME
 #error "BCC_SCHEME must be defined"
@@ -14,12 +18,12 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 // P.image.x: points in the batch.
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-// The volume as an R32_SFLOAT texel buffer: texelFetch returns the stored float exactly.
-layout(set = 0, binding = 1) uniform samplerBuffer voxels;
+// The volume as an unsigned-integer texel buffer of its voxel type's width (see shared/voxel.h).
+layout(set = 0, binding = 1) uniform usamplerBuffer voxels;
 layout(std430, set = 0, binding = 2) readonly buffer PointBuffer { vec4 points[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer ValueBuffer { float values[]; };
 
-float fetchVoxel(int index) { return texelFetch(voxels, index).r; }
+float fetchVoxel(int index) { return decodeVoxel(texelFetch(voxels, index).r, kVoxelType); }
 int stackAxis() { return P.shear.x; }
 
 #include "shared/lattice.h"

@@ -61,10 +61,10 @@ inline Volume randomVolume(Grid g, glm::ivec3 dims, std::uint64_t seed)
     Volume vol;
     vol.lattice.grid = g;
     vol.lattice.dims = dims;
-    vol.data.resize(vol.lattice.sampleCount());
+    vol.allocate(VoxelType::Float32);
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (float& v : vol.data)
+    for (float& v : vol.floats())
         v = float(u(rng));
     vol.updateRange();
     return vol;
@@ -98,7 +98,7 @@ inline double at(const Volume& vol, glm::ivec3 h)
             return 0.0;
         }
     return double(
-        vol.data[(std::size_t(idx.z) * std::size_t(n.y) + std::size_t(idx.y)) * std::size_t(n.x) + std::size_t(idx.x)]);
+        vol.floats()[(std::size_t(idx.z) * std::size_t(n.y) + std::size_t(idx.y)) * std::size_t(n.x) + std::size_t(idx.x)]);
 }
 
 // Largest stored lattice coordinate per axis.

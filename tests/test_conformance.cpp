@@ -235,7 +235,7 @@ TEST_CASE("a volume beyond one texel buffer is refused with the limit named")
     vol.lattice.grid = Grid::CC;
     const int n = int(std::cbrt(double(limit))) + 2;
     vol.lattice.dims = glm::ivec3(n);
-    vol.data.assign(vol.lattice.sampleCount(), 0.0f);
+    vol.floats().assign(vol.lattice.sampleCount(), 0.0f);
     auto gv = vk->renderer->createVolume(vol);
     REQUIRE_FALSE(gv.ok());
     CHECK(gv.error().find("maxTexelBufferElements") != std::string::npos);

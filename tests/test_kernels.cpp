@@ -67,10 +67,10 @@ Volume randomVolume(Grid g, glm::ivec3 dims, std::uint64_t seed)
     Volume vol;
     vol.lattice.grid = g;
     vol.lattice.dims = dims;
-    vol.data.resize(vol.lattice.sampleCount());
+    vol.allocate(VoxelType::Float32);
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (float& v : vol.data)
+    for (float& v : vol.floats())
         v = float(u(rng));
     vol.updateRange();
     return vol;
@@ -132,7 +132,7 @@ OracleValue oracleCC(const Volume& vol, glm::dvec3 q)
         double w = 1.0;
         for (int a = 0; a < 3; ++a)
             w *= dd[a] ? t[a] : 1.0 - t[a];
-        r.value += w * double(vol.data[idx]);
+        r.value += w * double(vol.floats()[idx]);
     }
     return r;
 }
@@ -206,7 +206,7 @@ OracleValue oracleBCC(const Volume& vol, ShearFrame f, glm::dvec3 q)
         double w = 1.0;
         for (int a = 0; a < 3; ++a)
             w *= ((d >> a) & 1) ? t[a] : 1.0 - t[a];
-        r.value += w * double(vol.data[idx]);
+        r.value += w * double(vol.floats()[idx]);
     }
     return r;
 }
@@ -302,7 +302,7 @@ TEST_CASE("kernels: exact at every interior lattice point")
         const Volume vol = volumeFor(c);
         INFO(c.name << ", " << str(c.shear));
         std::size_t tested = 0, wrong = 0;
-        for (std::size_t l = 0; l < vol.data.size(); ++l) {
+        for (std::size_t l = 0; l < vol.sampleCount(); ++l) {
             const glm::ivec3 idx = vol.lattice.indexOf(l);
             const int odd = idx.z & 1;
             const glm::ivec3 h = c.scheme == Scheme::CCTrilinear
@@ -313,13 +313,13 @@ TEST_CASE("kernels: exact at every interior lattice point")
                 continue;
             ++tested;
             const float got = reconstructAtLattice(vol, c.scheme, glm::vec3(q), c.shear);
-            if (got != vol.data[l] && wrong++ < 5) {
+            if (got != vol.floats()[l] && wrong++ < 5) {
                 INFO("q = " << str(q) << ", index " << l);
-                CHECK(got == vol.data[l]);
+                CHECK(got == vol.floats()[l]);
             }
         }
         CHECK(wrong == 0);
-        CHECK(tested > vol.data.size() / 3);
+        CHECK(tested > vol.sampleCount() / 3);
     }
 }
 
@@ -331,13 +331,13 @@ TEST_CASE("kernels: linear precision")
     for (const Case& c : allCases()) {
         Volume vol = volumeFor(c);
         INFO(c.name << ", " << str(c.shear));
-        for (std::size_t l = 0; l < vol.data.size(); ++l) {
+        for (std::size_t l = 0; l < vol.sampleCount(); ++l) {
             const glm::ivec3 idx = vol.lattice.indexOf(l);
             const int odd = idx.z & 1;
             const glm::dvec3 h = c.scheme == Scheme::CCTrilinear
                                      ? glm::dvec3(idx)
                                      : glm::dvec3(2 * idx.x + odd, 2 * idx.y + odd, idx.z);
-            vol.data[l] = float(c0 + glm::dot(g, h));
+            vol.floats()[l] = float(c0 + glm::dot(g, h));
         }
         vol.updateRange();
         const double M = maxAbs(vol);

@@ -279,20 +279,20 @@ TEST_CASE("synthetic volume: samples equal marschnerLobb(position) in float")
             auto r = synthMarschnerLobb(g, N);
             REQUIRE(r.ok());
             const Volume& vol = *r;
-            REQUIRE(vol.data.size() == vol.lattice.sampleCount());
+            REQUIRE(vol.sampleCount() == vol.lattice.sampleCount());
             CHECK(vol.boxMin == glm::dvec3(-1.0));
             CHECK(vol.boxMax == glm::dvec3(1.0));
             std::size_t bad = 0;
             float lo = 1e30f, hi = -1e30f;
-            for (std::size_t l = 0; l < vol.data.size(); ++l) {
+            for (std::size_t l = 0; l < vol.sampleCount(); ++l) {
                 const float expect = float(marschnerLobb(vol.lattice.position(vol.lattice.indexOf(l))));
-                if (vol.data[l] != expect) {
+                if (vol.floats()[l] != expect) {
                     if (bad == 0)
-                        FAIL_CHECK("sample " << l << " is " << vol.data[l] << ", expected " << expect);
+                        FAIL_CHECK("sample " << l << " is " << vol.floats()[l] << ", expected " << expect);
                     ++bad;
                 }
-                lo = std::min(lo, vol.data[l]);
-                hi = std::max(hi, vol.data[l]);
+                lo = std::min(lo, vol.floats()[l]);
+                hi = std::max(hi, vol.floats()[l]);
             }
             CHECK(bad == 0);
             CHECK(vol.minValue == lo);

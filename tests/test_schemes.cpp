@@ -33,7 +33,7 @@ TEST_CASE("schemes: exact at every interior lattice point")
                     }
                 }
         CHECK(wrong == 0);
-        CHECK(tested > int(vol.data.size()) / 4);
+        CHECK(tested > int(vol.sampleCount()) / 4);
     }
 }
 
@@ -45,7 +45,7 @@ TEST_CASE("schemes: nearest neighbour against every candidate lattice point")
         const Volume& vol = volumeFor(c.grid);
         const bool bcc = c.grid == Grid::BCC;
         INFO(c.name);
-        std::vector<float> sorted(vol.data);
+        std::vector<float> sorted(vol.floats());
         std::sort(sorted.begin(), sorted.end());
         gUnstored = 0;
         auto pts = randomPoints(vol.lattice, 10000, 0.0, 11);
@@ -216,7 +216,7 @@ TEST_CASE("schemes: linear precision")
                     const glm::ivec3 h(x, y, z);
                     if (c.grid == Grid::CC || isBCC(h)) {
                         const glm::ivec3 i = c.grid == Grid::CC ? h : glm::ivec3(x >> 1, y >> 1, z);
-                        vol.data[(std::size_t(i.z) * std::size_t(vol.lattice.dims.y) + std::size_t(i.y)) *
+                        vol.floats()[(std::size_t(i.z) * std::size_t(vol.lattice.dims.y) + std::size_t(i.y)) *
                                      std::size_t(vol.lattice.dims.x) +
                                  std::size_t(i.x)] = float(c0 + glm::dot(g, glm::dvec3(h)));
                     }

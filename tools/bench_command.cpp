@@ -191,6 +191,9 @@ int runBench(const BenchOptions& o)
         rs.height = size->y;
         rs.camera = orbitCamera(*vol, paperView());
         rs.unitLength = T; // every lattice of resolution N steps and absorbs in units of T = 2/N
+        // Unshaded: the times and errors are the reconstruction's (shading adds six reconstructions
+        // per visible sample, the same for every scheme).
+        rs.shading.enabled = false;
 
         // Ground truth for this resolution: the analytic function on the same rays.
         if (!truths.count(job.res)) {

@@ -25,6 +25,24 @@
 #define BCC_SCHEME_BCC_BARYCENTRIC 9
 #define BCC_SCHEME_COUNT 10
 
+// Voxel types (the volume's texel buffer is read as unsigned words and decoded, see voxel.h).
+#define BCC_VOXEL_UINT8 0
+#define BCC_VOXEL_UINT16 1
+#define BCC_VOXEL_INT16 2
+#define BCC_VOXEL_FLOAT32 3
+
+// Render modes (RenderParams.features.x).
+#define BCC_MODE_DVR 0
+#define BCC_MODE_MIP 1
+#define BCC_MODE_ISO 2
+
+// Feature sets the render shader is compiled for: (mode, shading, pre-classification) each.
+// Order = BCCRAY_FEATURE_SETS in CMakeLists.txt.
+#define BCC_FEATURE_SET_COUNT 7
+
+// Bisection steps that refine an isosurface crossing between two free-step samples.
+#define BCC_ISO_BISECTIONS 10
+
 // Deepest adaptive refinement: a sample interval is bisected at most this many times.
 #define BCC_MAX_REFINE_DEPTH 4
 
@@ -56,6 +74,12 @@ struct RenderParams
     vec4 sampling;     // x: adaptive threshold (0: off), y: refinement depth, z: plane step of
                        // plane-locked schemes in lattice units (1 or 1/2), w: unused (0)
     ivec4 image;       // x: width, y: height, z: maximum steps per ray, w: unused (0)
+    vec4 shading;      // Blinn-Phong with a headlight: x: ambient, y: diffuse, z: specular,
+                       // w: shininess (an integer, 1..1024)
+    vec4 surface;      // x: isovalue (iso mode), yzw: surface colour (iso mode)
+    ivec4 features;    // x: mode (BCC_MODE_*), y: shading (0/1), z: pre-classification (0/1),
+                       // w: voxel type (BCC_VOXEL_*)
+    ivec4 jitter;      // x: jittered ray starts (0/1), y: seed (bits), zw: unused (0)
 };
 
 BCC_NAMESPACE_END

@@ -13,6 +13,7 @@
 #define BCCRAY_SHARED_PRELUDE_H
 
 #ifdef __cplusplus
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <glm/glm.hpp>

@@ -1,26 +1,35 @@
-// raymarch.h - one ray per pixel: clip to the box, march the scheme's sample positions, refine
-// adaptively, classify, and composite front to back. Shared by GLSL and C++; no include guard
-// (see lattice.h).
+// raymarch.h - one ray per pixel: clip to the box, march the scheme's sample positions, and
+// composite front to back (dvr, with adaptive refinement, shading and pre- or post-classification),
+// take the maximum (mip), or find the first isosurface crossing (iso). Shared by GLSL and C++; no
+// include guard (see lattice.h).
 //
-// The including side supplies `int activeScheme()`, `bool adaptiveEnabled()` and `int stackAxis()`
+// The including side supplies `int activeScheme()`, `bool adaptiveEnabled()`, `int stackAxis()`,
+// `int renderMode()`, `bool shadingEnabled()`, `bool preclassEnabled()`, `bool jitterEnabled()`
 // (constants in a shader, so unused paths compile out), `float sampleWorld(vec3)` (the scheme at a
-// world position; the CPU side can substitute the analytic function for ground truth), `vec4 fetchTF(int)` and the parameter block `P`, and includes lattice.h, the recon_*.h headers and schemes.h first.
+// world position; the CPU side can substitute the analytic function for ground truth),
+// `float reconstructAt(vec3)` (the same at lattice coordinates), `void selectChannel(int, int)`
+// (what fetchVoxel() returns: the value for channel -1, else channel c of the pre-classified,
+// opacity-weighted sample at a refinement level; see classify.h), `vec4 fetchTF(int)` and the
+// parameter block `P`, and includes classify.h, lattice.h, the recon_*.h headers and schemes.h first.
 //
 // Sample positions are fixed in space, independent of where a ray enters the box, so that a
 // skipped stretch can resume on the same positions:
-//  - free-step schemes sample at t = n*step along the normalised ray from its start (the eye, or
-//    for a distant camera the point where the ray crosses a plane just in front of the volume),
-//    every integer n;
+//  - free-step schemes sample at t = (n + j)*step along the normalised ray from its start (the eye,
+//    or for a distant camera the point where the ray crosses a plane just in front of the volume),
+//    every integer n; j = 0, or with jitter a per-pixel pseudo-random fraction in [0, 1);
 //  - plane-locked schemes sample where the ray crosses the planes q_A = n*h of the stack along
 //    axis A (h = 1 every plane, 1/2 with intermediate planes), with q_A set exactly.
 // Adaptive refinement (P.sampling.x > 0): where two consecutive samples differ by more than the
 // threshold, the interval between them is bisected, recursively to P.sampling.y levels; a sample at
 // level L stands for a step of step/2^L and classifies with the table for that step.
+// Shading (Blinn-Phong, headlight): the normal is the gradient of the same reconstruction by
+// central differences one lattice unit apart on each axis; lighting is two-sided.
 
 struct RayResult
 {
     vec4 color;    // rgb: composited over the background, a: accumulated opacity
-    uint samples;  // reconstructions evaluated
+    uint samples;  // sample positions evaluated along the ray (gradients and pre-classified
+                   // channels are extra reconstructions at those positions)
 };
 
 struct March
@@ -35,28 +44,116 @@ BCC_INLINE vec3 xyz(vec4 v)
     return vec3(v.x, v.y, v.z);
 }
 
-// Post-classification: the transfer-function table holds rgb and the step-corrected opacity, one
-// block of P.tfDomain.z entries per refinement level.
-BCC_INLINE vec4 classify(float value, int level)
+// Lattice coordinates of the point at t on the ray.
+BCC_INLINE vec3 latticeAt(vec3 eye, vec3 dir, float t)
 {
-    float last = P.tfDomain.z - 1.0f;
-    precise float x = (value - P.tfDomain.x) * P.tfDomain.y;
-    x = clampOrLow(x, 0.0f, last); // NaN classifies as the first entry (no out-of-range read)
-    float fx = min(floor(x), last - 1.0f);
-    int i = int(fx) + level * int(P.tfDomain.z);
-    precise float t = x - fx;
-    vec4 lo = fetchTF(i);
-    vec4 hi = fetchTF(i + 1);
-    return vec4(lerpf(lo.x, hi.x, t), lerpf(lo.y, hi.y, t), lerpf(lo.z, hi.z, t), lerpf(lo.w, hi.w, t));
+    precise vec3 p = eye + t * dir;
+    return worldToLattice(p);
 }
 
-BCC_INLINE March composite(March m, float value, int level)
+// Gradient of the reconstruction at lattice coordinates q, in world units: central differences one
+// lattice unit apart (CC: one voxel; BCC: half a cube side, the spacing of its planes). One loop
+// over the six neighbours, so that a shader inlines the scheme once here.
+BCC_INLINE vec3 gradientAt(vec3 q)
 {
+    float f[6];
+    for (int i = 0; i < 6; ++i) {
+        vec3 qi = q;
+        qi[i >> 1] = qi[i >> 1] + ((i & 1) == 0 ? 1.0f : -1.0f);
+        f[i] = reconstructAt(qi);
+    }
+    precise float gx = (f[0] - f[1]) * (0.5f * P.latticeScale.x);
+    precise float gy = (f[2] - f[3]) * (0.5f * P.latticeScale.y);
+    precise float gz = (f[4] - f[5]) * (0.5f * P.latticeScale.z);
+    return vec3(gx, gy, gz);
+}
+
+// x^n for an integer n >= 0, by squaring (no pow(): its rounding differs between backends).
+BCC_INLINE float powi(float x, int n)
+{
+    precise float r = 1.0f;
+    precise float b = x;
+    int e = n;
+    while (e > 0) {
+        if ((e & 1) != 0)
+            r = r * b;
+        b = b * b;
+        e = e >> 1;
+    }
+    return r;
+}
+
+// Blinn-Phong under a headlight (light and viewer along -dir, so the half vector is the light
+// direction): rgb*(ka + kd*|n.l|) + ks*|n.l|^shininess*specWeight. Where the gradient vanishes
+// there is no normal and rgb is returned unshaded.
+BCC_INLINE vec3 shade(vec3 rgb, float specWeight, vec3 grad, vec3 dir)
+{
+    float len2 = dot3(grad, grad);
+    if (!(len2 > 0.0f) || !(len2 < 3.0e38f))
+        return rgb;
+    vec3 n = normalize3(grad);
+    float ndl = min(abs(dot3(n, dir)), 1.0f);
+    precise float diffuse = P.shading.x + P.shading.y * ndl;
+    precise float spec = P.shading.z * powi(ndl, int(P.shading.w)) * specWeight;
+    precise vec3 r = rgb * diffuse + vec3(spec, spec, spec);
+    return r;
+}
+
+// Channel c (0..2: opacity-weighted colour, 3: opacity) of the pre-classified samples,
+// reconstructed at q.
+BCC_INLINE float reconstructChannel(vec3 q, int c, int level)
+{
+    selectChannel(c, level);
+    float v = reconstructAt(q);
+    selectChannel(-1, 0);
+    return v;
+}
+
+// Composites the sample of value `value` at lattice coordinates q (a sample of refinement level
+// `level`; the table and the pre-classified opacity are corrected for its step).
+BCC_INLINE March composite(March m, float value, vec3 q, vec3 dir, int level)
+{
+    if (preclassEnabled()) {
+        // Interpolated opacity-weighted colour and opacity (opacity first: no colour where it is
+        // clear); one loop, so that a shader inlines the scheme once here.
+        vec4 c = vec4(0.0f, 0.0f, 0.0f, 0.0f);
+        for (int i = 0; i < 4; ++i) {
+            int ch = (i + 3) & 3;
+            c[ch] = reconstructChannel(q, ch, level);
+            if (!(c.w > 0.0f))
+                return m;
+        }
+        vec3 rgb = xyz(c);
+        if (shadingEnabled())
+            rgb = shade(rgb, c.w, gradientAt(q), dir);
+        precise float w = 1.0f - m.alpha;
+        m.rgb = m.rgb + w * rgb;
+        m.alpha = m.alpha + w * c.w;
+        return m;
+    }
     vec4 c = classify(value, level);
+    if (!(c.w > 0.0f))
+        return m;
+    vec3 rgb = xyz(c);
+    if (shadingEnabled())
+        rgb = shade(rgb, 1.0f, gradientAt(q), dir);
     precise float wgt = (1.0f - m.alpha) * c.w;
-    m.rgb = m.rgb + wgt * xyz(c);
+    m.rgb = m.rgb + wgt * rgb;
     m.alpha = m.alpha + wgt;
     return m;
+}
+
+// Per-pixel pseudo-random fraction in [0, 1) for jittered ray starts (an integer hash of the pixel
+// and the seed: the same bits on every backend).
+BCC_INLINE float jitterFraction(int px, int py)
+{
+    uint h = uint(P.jitter.y) ^ (uint(px) * 0x9E3779B1u) ^ (uint(py) * 0x85EBCA77u);
+    h = h ^ (h >> 16u);
+    h = h * 0x7FEB352Du;
+    h = h ^ (h >> 15u);
+    h = h * 0x846CA68Bu;
+    h = h ^ (h >> 16u);
+    return float(h >> 8u) * (1.0f / 16777216.0f);
 }
 
 // Parametric interval [enter, leave] of the ray o + t*d inside lo <= x <= hi on one axis. A zero
@@ -82,13 +179,14 @@ BCC_INLINE float sampleAt(vec3 eye, vec3 dir, float t)
     return sampleWorld(p);
 }
 
-// Composites the interval (ta, tb] whose end samples are va, vb: the sample vb, or, where the
-// values differ by more than the threshold, the bisected halves in front-to-back order (an
-// explicit stack: shaders have no recursion).
-BCC_INLINE March refine(March m, vec3 eye, vec3 dir, float ta, float va, float tb, float vb)
+// Composites the interval (ta, tb] whose end samples are va, vb (vb at lattice coordinates qb):
+// the sample vb, or, where the values differ by more than the threshold and fewer than maxDepth
+// bisections were made, the bisected halves in front-to-back order (an explicit stack: shaders
+// have no recursion). maxDepth = 0 composites vb alone: the only place a sample is composited, so
+// that a shader inlines shading and pre-classification once.
+BCC_INLINE March refine(March m, vec3 eye, vec3 dir, float ta, float va, float tb, float vb, vec3 qb, int maxDepth)
 {
     float thr = P.sampling.x;
-    int maxDepth = int(P.sampling.y);
     float st0[BCC_MAX_REFINE_DEPTH + 1];
     float sv0[BCC_MAX_REFINE_DEPTH + 1];
     float st1[BCC_MAX_REFINE_DEPTH + 1];
@@ -116,10 +214,37 @@ BCC_INLINE March refine(March m, vec3 eye, vec3 dir, float ta, float va, float t
             st0[top] = a; sv0[top] = fa; st1[top] = tm; sv1[top] = fm; sd[top] = d + 1;
             top += 1;
         } else {
-            m = composite(m, fb, d);
+            vec3 q = qb;
+            if (b != tb && (shadingEnabled() || preclassEnabled()))
+                q = latticeAt(eye, dir, b);
+            m = composite(m, fb, q, dir, d);
         }
     }
     return m;
+}
+
+// The first crossing of the isovalue in (ta, tb], whose end samples are on either side of it:
+// bisection, then the secant in the last interval. Returns (t, samples evaluated).
+BCC_INLINE vec2 refineIso(vec3 eye, vec3 dir, float ta, float sa, float tb, float sb)
+{
+    float iso = P.surface.x;
+    float a = ta;
+    float fa = sa;
+    float b = tb;
+    float fb = sb;
+    for (int i = 0; i < BCC_ISO_BISECTIONS; ++i) {
+        precise float tm = (a + b) * 0.5f;
+        precise float fm = sampleAt(eye, dir, tm) - iso;
+        if ((fm < 0.0f) == (fa < 0.0f)) {
+            a = tm;
+            fa = fm;
+        } else {
+            b = tm;
+            fb = fm;
+        }
+    }
+    precise float t = a + (b - a) * (fa / (fa - fb));
+    return vec2(clamp(t, a, b), float(BCC_ISO_BISECTIONS));
 }
 
 BCC_INLINE RayResult castRay(int px, int py)
@@ -132,8 +257,10 @@ BCC_INLINE RayResult castRay(int px, int py)
     float tNear = max(max(max(sx.x, sy.x), sz.x), 0.0f);
     float tFar = min(min(sx.y, sy.y), sz.y);
     float ert = P.boxMax.w;
-    bool adaptive = adaptiveEnabled();
+    int mode = renderMode();
+    bool adaptive = adaptiveEnabled() && mode == BCC_MODE_DVR;
     bool planes = schemePlaneLocked(activeScheme());
+    bool needQ = shadingEnabled() || preclassEnabled();
     March m;
     m.rgb = vec3(0.0f, 0.0f, 0.0f);
     m.alpha = 0.0f;
@@ -147,6 +274,7 @@ BCC_INLINE RayResult castRay(int px, int py)
     float h = P.sampling.z;
     float qEye = 0.0f;
     float dq = 0.0f;
+    float jit = jitterEnabled() ? jitterFraction(px, py) : 0.0f;
     if (tNear <= tFar) {
         if (planes) {
             // Lattice coordinate along the stack axis: q_A(t) = qEye + t*dq.
@@ -163,37 +291,69 @@ BCC_INLINE RayResult castRay(int px, int py)
             }
         } else {
             float dt = P.boxMin.w;
-            nFirst = ceil(tNear / dt);
-            count = floor(tFar / dt) - nFirst + 1.0f;
+            precise float n0 = tNear / dt - jit;
+            precise float n1 = tFar / dt - jit;
+            nFirst = ceil(n0);
+            count = floor(n1) - nFirst + 1.0f;
         }
     }
     int steps = int(clamp(count, 0.0f, float(P.image.z)));
     float tPrev = 0.0f;
     float vPrev = 0.0f;
+    float vMax = -3.0e38f;
+    bool hit = false;
+    float tHit = 0.0f;
     for (int k = 0; k < steps; ++k) {
         precise float n = nFirst + float(k) * nDir;
         float t;
         float value;
+        vec3 q = vec3(0.0f, 0.0f, 0.0f);
         if (planes) {
             precise float qa = n * h;
             t = (qa - qEye) / dq;
             precise vec3 p = eye + t * dir;
-            vec3 q = worldToLattice(p);
+            q = worldToLattice(p);
             q[axis] = qa;
             value = reconstructScheme(activeScheme(), q);
         } else {
-            t = n * P.boxMin.w;
+            precise float tj = (n + jit) * P.boxMin.w;
+            t = tj;
             value = sampleAt(eye, dir, t);
+            if (needQ)
+                q = latticeAt(eye, dir, t);
         }
         m.samples += 1u;
-        if (adaptive && k > 0)
-            m = refine(m, eye, dir, tPrev, vPrev, t, value);
-        else
-            m = composite(m, value, 0);
-        if (m.alpha >= ert)
-            break;
+        if (mode == BCC_MODE_MIP) {
+            if (value > vMax)
+                vMax = value;
+        } else if (mode == BCC_MODE_ISO) {
+            precise float s = value - P.surface.x;
+            precise float sPrev = vPrev - P.surface.x;
+            if (k > 0 && ((s < 0.0f) != (sPrev < 0.0f))) {
+                vec2 r = refineIso(eye, dir, tPrev, sPrev, t, s);
+                tHit = r.x;
+                m.samples += uint(r.y);
+                hit = true;
+                break;
+            }
+        } else {
+            int depth = adaptive && k > 0 ? int(P.sampling.y) : 0;
+            m = refine(m, eye, dir, tPrev, vPrev, t, value, q, depth);
+            if (m.alpha >= ert)
+                break;
+        }
         tPrev = t;
         vPrev = value;
+    }
+    if (mode == BCC_MODE_MIP && m.samples > 0u) {
+        vec4 c = classify(vMax, 0);
+        m.rgb = xyz(c) * c.w;
+        m.alpha = c.w;
+    }
+    if (mode == BCC_MODE_ISO && hit) {
+        vec3 base = vec3(P.surface.y, P.surface.z, P.surface.w);
+        m.rgb = shadingEnabled() ? shade(base, 1.0f, gradientAt(latticeAt(eye, dir, tHit)), dir) : base;
+        m.alpha = 1.0f;
     }
     precise vec3 rgb = m.rgb + (1.0f - m.alpha) * xyz(P.background);
     RayResult res;
