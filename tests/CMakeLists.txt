@@ -26,6 +26,16 @@ function(bccray_test name label)
     PROPERTIES ENVIRONMENT "${BCCRAY_TEST_ENV}" LABELS "${label}")
 endfunction()
 
+# Engine-only tests: no Vulkan, no shaders (they build without the SPIR-V).
+add_library(bccray_engine_test_main STATIC test_main.cpp)
+target_link_libraries(bccray_engine_test_main PUBLIC bccray_engine doctest::doctest)
+target_compile_definitions(bccray_engine_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}")
+function(bccray_engine_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE bccray_engine_test_main)
+  doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0 PROPERTIES LABELS "${label}")
+endfunction()
+
 bccray_test(test_lattice unit test_lattice.cpp)
 bccray_test(test_kernels unit test_kernels.cpp)
 bccray_test(test_conformance vulkan test_conformance.cpp)
