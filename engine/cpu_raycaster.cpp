@@ -185,4 +185,14 @@ float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearF
     return k.reconstruct(q);
 }
 
+glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear)
+{
+    sh::CpuKernel k;
+    k.P = probeParams(vol, shear);
+    k.voxels = vol.bytes();
+    k.voxelType = voxelCode(vol.type());
+    k.scheme = int(scheme);
+    return k.gradientAt(k.worldToLattice(worldPoint));
+}
+
 } // namespace bccray
