@@ -87,7 +87,8 @@ add_library(bccray_engine STATIC
   engine/render_setup.cpp
   engine/cpu_raycaster.cpp
   engine/image.cpp
-  engine/accuracy.cpp)
+  engine/accuracy.cpp
+  engine/resample.cpp)
 target_include_directories(bccray_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/engine ${BCCRAY_SHADER_DIR})
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
 find_package(Threads REQUIRED)
