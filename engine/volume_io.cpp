@@ -1,0 +1,1099 @@
+#include "volume_io.hpp"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <string_view>
+#include <vector>
+
+#include <sys/stat.h>
+
+#include <nifti/nifti2_io.h>
+#include <teem/nrrd.h>
+#include <zlib.h>
+
+#include "image.hpp"
+
+namespace bccray {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Small helpers
+
+Error fileError(const std::string& path, const std::string& what)
+{
+    return fail(path + ": " + what);
+}
+
+bool endsWithNoCase(std::string_view s, std::string_view suffix)
+{
+    if (s.size() < suffix.size())
+        return false;
+    const std::string_view tail = s.substr(s.size() - suffix.size());
+    for (std::size_t i = 0; i < suffix.size(); ++i)
+        if (std::tolower(static_cast<unsigned char>(tail[i])) != std::tolower(static_cast<unsigned char>(suffix[i])))
+            return false;
+    return true;
+}
+
+std::string dimsText(const std::array<std::int64_t, 3>& d)
+{
+    return std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]);
+}
+
+// Shortest decimal that reads back as the same double.
+std::string numberText(double v)
+{
+    char buf[64];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    return std::string(buf, r.ptr);
+}
+
+std::string vecText(glm::dvec3 v)
+{
+    return numberText(v.x) + " " + numberText(v.y) + " " + numberText(v.z);
+}
+
+// Three space-separated numbers and nothing else.
+std::optional<glm::dvec3> parseVec3(std::string_view s)
+{
+    glm::dvec3 v(0.0);
+    const char* p = s.data();
+    const char* end = s.data() + s.size();
+    for (int c = 0; c < 3; ++c) {
+        while (p < end && (*p == ' ' || *p == '\t'))
+            ++p;
+        const auto r = std::from_chars(p, end, v[c]);
+        if (r.ec != std::errc())
+            return std::nullopt;
+        p = r.ptr;
+    }
+    while (p < end && (*p == ' ' || *p == '\t'))
+        ++p;
+    if (p != end)
+        return std::nullopt;
+    return v;
+}
+
+bool finite3(glm::dvec3 v)
+{
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+struct FileCloser
+{
+    void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
+
+// The input must be a non-empty regular file; returns its size. Checked up front so that a missing
+// file, a directory or an empty file gets a plain message rather than whatever a library makes of it.
+Result<std::uint64_t> inputFileSize(const std::string& path)
+{
+    if (path.empty())
+        return fail("input path is empty");
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0)
+        return fileError(path, errno == ENOENT ? std::string("no such file") : std::strerror(errno));
+    if (S_ISDIR(st.st_mode))
+        return fileError(path, "is a directory, not a volume file");
+    if (!S_ISREG(st.st_mode))
+        return fileError(path, "not a regular file");
+    if (st.st_size == 0)
+        return fileError(path, "empty file");
+    return std::uint64_t(st.st_size);
+}
+
+Result<FilePtr> openInput(const std::string& path)
+{
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f)
+        return fileError(path, std::string("cannot open: ") + std::strerror(errno));
+    return FilePtr(f);
+}
+
+std::uint64_t fileSizeOf(std::FILE* f)
+{
+    struct stat st;
+    if (::fstat(fileno(f), &st) != 0 || st.st_size < 0)
+        return 0;
+    return std::uint64_t(st.st_size);
+}
+
+// Bytes of gzip input that can expand to `bytes`: deflate's densest code is 258 bytes per 2 bits,
+// 1032:1, so a shorter stream is truncated whatever it holds.
+constexpr std::uint64_t kDeflateMaxRatio = 1032;
+
+std::string truncatedText(std::uint64_t expected, std::uint64_t found)
+{
+    return "truncated data (expected " + std::to_string(expected) + " bytes, found " + std::to_string(found) + ")";
+}
+
+// ---------------------------------------------------------------------------------------------
+// File voxel types and conversion to the stored types
+
+enum class FileType
+{
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Float32,
+    Float64,
+};
+
+std::size_t fileTypeBytes(FileType t)
+{
+    switch (t) {
+    case FileType::Int8:
+    case FileType::UInt8: return 1;
+    case FileType::Int16:
+    case FileType::UInt16: return 2;
+    case FileType::Int32:
+    case FileType::UInt32:
+    case FileType::Float32: return 4;
+    case FileType::Float64: return 8;
+    }
+    return 0;
+}
+
+VoxelType storedType(FileType t)
+{
+    switch (t) {
+    case FileType::UInt8: return VoxelType::UInt8;
+    case FileType::UInt16: return VoxelType::UInt16;
+    case FileType::Int8:
+    case FileType::Int16: return VoxelType::Int16;
+    default: return VoxelType::Float32;
+    }
+}
+
+FileType fileTypeOf(VoxelType t)
+{
+    switch (t) {
+    case VoxelType::UInt8: return FileType::UInt8;
+    case VoxelType::UInt16: return FileType::UInt16;
+    case VoxelType::Int16: return FileType::Int16;
+    case VoxelType::Float32: return FileType::Float32;
+    }
+    return FileType::Float32;
+}
+
+void* mutableBytes(VoxelArray& a)
+{
+    return std::visit([](auto& v) { return static_cast<void*>(v.data()); }, a);
+}
+
+VoxelArray makeSamples(VoxelType t, std::size_t n)
+{
+    switch (t) {
+    case VoxelType::UInt8: return std::vector<std::uint8_t>(n);
+    case VoxelType::UInt16: return std::vector<std::uint16_t>(n);
+    case VoxelType::Int16: return std::vector<std::int16_t>(n);
+    case VoxelType::Float32: break;
+    }
+    return std::vector<float>(n);
+}
+
+template <class T>
+T loadAs(const unsigned char* p)
+{
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+// n values of file type t (host byte order) at src, as doubles.
+template <class F>
+void forEachValue(const void* src, std::size_t n, FileType t, F&& f)
+{
+    const auto* p = static_cast<const unsigned char*>(src);
+    const std::size_t b = fileTypeBytes(t);
+    for (std::size_t i = 0; i < n; ++i, p += b) {
+        switch (t) {
+        case FileType::Int8: f(i, double(loadAs<std::int8_t>(p))); break;
+        case FileType::UInt8: f(i, double(*p)); break;
+        case FileType::Int16: f(i, double(loadAs<std::int16_t>(p))); break;
+        case FileType::UInt16: f(i, double(loadAs<std::uint16_t>(p))); break;
+        case FileType::Int32: f(i, double(loadAs<std::int32_t>(p))); break;
+        case FileType::UInt32: f(i, double(loadAs<std::uint32_t>(p))); break;
+        case FileType::Float32: f(i, double(loadAs<float>(p))); break;
+        case FileType::Float64: f(i, loadAs<double>(p)); break;
+        }
+    }
+}
+
+struct Scaling
+{
+    double slope = 1.0, inter = 0.0;
+};
+
+// Samples of the stored type from n file values; with `scale`, float32 of slope*v + inter (in
+// double, rounded once). Types that are kept are copied byte for byte.
+Result<VoxelArray> toSamples(const void* src, std::size_t n, FileType t, const std::optional<Scaling>& scale)
+{
+    const VoxelType out = scale ? VoxelType::Float32 : storedType(t);
+    VoxelArray samples = makeSamples(out, n);
+    if (!scale && fileTypeOf(out) == t) {
+        if (n)
+            std::memcpy(mutableBytes(samples), src, n * fileTypeBytes(t));
+        return samples;
+    }
+    if (out == VoxelType::Int16) { // from int8
+        auto& v = std::get<std::vector<std::int16_t>>(samples);
+        forEachValue(src, n, t, [&](std::size_t i, double x) { v[i] = std::int16_t(x); });
+        return samples;
+    }
+    auto& v = std::get<std::vector<float>>(samples);
+    const double fmax = double(std::numeric_limits<float>::max());
+    bool outOfRange = false;
+    double bad = 0.0;
+    forEachValue(src, n, t, [&](std::size_t i, double x) {
+        const double y = scale ? scale->slope * x + scale->inter : x;
+        if (std::isfinite(y) && std::fabs(y) > fmax && !outOfRange) {
+            outOfRange = true;
+            bad = y;
+        }
+        v[i] = float(y);
+    });
+    if (outOfRange)
+        return fail("value " + numberText(bad) + " is outside float32's range");
+    return samples;
+}
+
+void swapBytes(void* data, std::size_t n, std::size_t width)
+{
+    auto* p = static_cast<unsigned char*>(data);
+    if (width < 2)
+        return;
+    for (std::size_t i = 0; i < n; ++i, p += width)
+        std::reverse(p, p + width);
+}
+
+// `count` file values of type t, delivered by fill(dst) (which returns a problem, or nothing), as
+// samples: straight into them when the type is kept, else through a buffer and converted; byte
+// swapped first when the file's order is not the host's.
+template <class Fill>
+Result<VoxelArray> readSamples(std::size_t count, FileType t, bool swap, const std::optional<Scaling>& scale,
+                               Fill&& fill)
+{
+    const bool direct = !scale && fileTypeOf(storedType(t)) == t;
+    VoxelArray samples;
+    std::vector<unsigned char> buffer;
+    void* dst;
+    if (direct) {
+        samples = makeSamples(storedType(t), count);
+        dst = mutableBytes(samples);
+    } else {
+        buffer.resize(count * fileTypeBytes(t));
+        dst = buffer.data();
+    }
+    if (std::optional<std::string> why = fill(dst))
+        return fail(*why);
+    if (swap)
+        swapBytes(dst, count, fileTypeBytes(t));
+    if (direct)
+        return samples;
+    return toSamples(dst, count, t, scale);
+}
+
+// The header's claim, checked before anything is allocated.
+Result<glm::ivec3> checkDims(const std::array<std::int64_t, 3>& d, std::size_t bytesPerSample)
+{
+    for (int a = 0; a < 3; ++a)
+        if (d[a] < 1)
+            return fail("invalid dimensions " + dimsText(d) + " (each must be at least 1)");
+    for (int a = 0; a < 3; ++a)
+        if (d[a] > kMaxVolumeDim)
+            return fail("dimensions " + dimsText(d) + " exceed the limit of " + std::to_string(kMaxVolumeDim) +
+                        " samples per axis");
+    const std::uint64_t n = std::uint64_t(d[0]) * std::uint64_t(d[1]) * std::uint64_t(d[2]);
+    if (n > kMaxSamples)
+        return fail("dimensions " + dimsText(d) + " (" + std::to_string(n) + " samples) exceed the limit of " +
+                    std::to_string(kMaxSamples) + " samples");
+    if (n * bytesPerSample > kMaxVolumeFileBytes)
+        return fail("dimensions " + dimsText(d) + " (" + std::to_string(n * bytesPerSample) +
+                    " bytes of data) exceed the limit of " + std::to_string(kMaxVolumeFileBytes) + " bytes");
+    return glm::ivec3(int(d[0]), int(d[1]), int(d[2]));
+}
+
+Result<glm::dvec3> checkSpacing(glm::dvec3 s, const char* what)
+{
+    static const char* axes[] = {"x", "y", "z"};
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(s[a]) || s[a] == 0.0)
+            return fail(std::string("invalid ") + what + " " + numberText(s[a]) + " along " + axes[a] +
+                        " (must be finite and non-zero)");
+    return glm::abs(s);
+}
+
+Volume ccVolume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin)
+{
+    Volume vol;
+    vol.lattice.grid = Grid::CC;
+    vol.lattice.dims = dims;
+    vol.lattice.spacing = spacing;
+    vol.lattice.origin = origin;
+    vol.boxMin = vol.lattice.boundsMin();
+    vol.boxMax = vol.lattice.boundsMax();
+    return vol;
+}
+
+// ---------------------------------------------------------------------------------------------
+// gzip (zlib): reading a stream to its end, so that every member's CRC-32 and length are checked
+
+struct InflateOutcome
+{
+    std::uint64_t produced = 0; // decompressed bytes, skipped ones included
+    bool complete = false;      // the last member ended with a valid trailer
+    std::string zlibError;      // the stream is corrupt (or the file unreadable)
+};
+
+// Decompresses the gzip member(s) from f's position to the end of the file: the first `skip`
+// bytes are dropped, the next `size` go to dst (null: counted only), the rest is counted. Bytes
+// after a member that do not start another are ignored, as gzip(1) and zlib's gzread do.
+InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uint64_t size)
+{
+    InflateOutcome out;
+    z_stream zs{};
+    if (inflateInit2(&zs, 15 + 16) != Z_OK) { // 15-bit window, gzip wrapper only
+        out.zlibError = "zlib initialisation failed";
+        return out;
+    }
+    struct End
+    {
+        z_stream* z;
+        ~End() { inflateEnd(z); }
+    } end{&zs};
+    std::vector<unsigned char> in(std::size_t(1) << 16), scratch(std::size_t(1) << 16);
+    constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
+    bool inMember = true;
+    for (;;) {
+        if (zs.avail_in == 0) {
+            const std::size_t got = std::fread(in.data(), 1, in.size(), f);
+            if (got == 0) {
+                if (std::ferror(f))
+                    out.zlibError = "read error";
+                break;
+            }
+            zs.next_in = in.data();
+            zs.avail_in = uInt(got);
+        }
+        if (!inMember) {
+            if (zs.next_in[0] != 0x1f)
+                break; // trailing bytes, not another member
+            inflateReset(&zs);
+            inMember = true;
+        }
+        unsigned char* o;
+        std::uint64_t room;
+        if (out.produced < skip) {
+            o = scratch.data();
+            room = std::min<std::uint64_t>(scratch.size(), skip - out.produced);
+        } else if (dst && out.produced < skip + size) {
+            o = static_cast<unsigned char*>(dst) + (out.produced - skip);
+            room = std::min(kChunk, skip + size - out.produced);
+        } else {
+            o = scratch.data();
+            room = scratch.size();
+        }
+        zs.next_out = o;
+        zs.avail_out = uInt(room);
+        const int rc = inflate(&zs, Z_NO_FLUSH);
+        out.produced += room - zs.avail_out;
+        if (rc == Z_STREAM_END) {
+            inMember = false;
+            continue;
+        }
+        if (rc == Z_OK || rc == Z_BUF_ERROR) // Z_BUF_ERROR: needs input, read at the top
+            continue;
+        out.zlibError = zs.msg ? zs.msg : "zlib error " + std::to_string(rc);
+        break;
+    }
+    out.complete = !inMember && out.zlibError.empty();
+    return out;
+}
+
+// One line for a gzip stream that should hold skip + size bytes, or nothing when it is sound.
+std::optional<std::string> gzipProblem(const InflateOutcome& r, std::uint64_t skip, std::uint64_t size)
+{
+    if (!r.zlibError.empty())
+        return "corrupt gzip data (" + r.zlibError + ")";
+    if (r.produced < skip + size)
+        return truncatedText(size, r.produced > skip ? r.produced - skip : 0);
+    if (!r.complete)
+        return std::string("truncated gzip stream (it ends before its CRC-32 trailer)");
+    return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Teem
+
+// biff keeps errors in process-wide state and Teem has global settings: one Teem user at a time.
+std::mutex& teemMutex()
+{
+    static std::mutex m;
+    return m;
+}
+
+// Teem's quieter while we use it (nrrdStateVerboseIO 1 prints notes on stderr); restored after.
+struct TeemQuiet
+{
+    int saved = nrrdStateVerboseIO;
+    TeemQuiet() { nrrdStateVerboseIO = 0; }
+    ~TeemQuiet() { nrrdStateVerboseIO = saved; }
+};
+
+// biff's report is a multi-line stack of "[nrrd] function: message", outermost first; the root
+// cause is the innermost informative line.
+std::string biffMessage()
+{
+    char* raw = biffGetDone(NRRD);
+    if (!raw)
+        return "unknown Teem error";
+    std::string all(raw);
+    std::free(raw);
+    std::vector<std::string> lines;
+    std::size_t pos = 0;
+    while (pos <= all.size()) {
+        std::size_t nl = all.find('\n', pos);
+        if (nl == std::string::npos)
+            nl = all.size();
+        std::string line = all.substr(pos, nl - pos);
+        pos = nl + 1;
+        if (line.rfind("[nrrd] ", 0) == 0)
+            line.erase(0, 7);
+        // Drop the "function: " prefix.
+        std::size_t i = 0;
+        while (i < line.size() && (std::isalnum(static_cast<unsigned char>(line[i])) || line[i] == '_'))
+            ++i;
+        if (i > 0 && line.compare(i, 2, ": ") == 0)
+            line.erase(0, i + 2);
+        else if (i > 0 && i + 1 == line.size() && line[i] == ':')
+            line.clear();
+        while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
+            line.pop_back();
+        if (!line.empty() && line != "trouble")
+            lines.push_back(line);
+    }
+    if (lines.empty())
+        return "unknown Teem error";
+    return lines.back();
+}
+
+struct NrrdNuker
+{
+    void operator()(Nrrd* n) const { nrrdNuke(n); }
+};
+using NrrdPtr = std::unique_ptr<Nrrd, NrrdNuker>;
+
+struct NrrdNixer // for a Nrrd that wraps memory it does not own
+{
+    void operator()(Nrrd* n) const { nrrdNix(n); }
+};
+using NrrdWrapPtr = std::unique_ptr<Nrrd, NrrdNixer>;
+
+struct NioNixer
+{
+    void operator()(NrrdIoState* nio) const
+    {
+        // keepNrrdDataFileOpen hands us the data file; nrrdIoStateNix does not close it.
+        if (nio->dataFile)
+            std::fclose(nio->dataFile);
+        nrrdIoStateNix(nio);
+    }
+};
+using NioPtr = std::unique_ptr<NrrdIoState, NioNixer>;
+
+std::optional<FileType> fileTypeOfNrrd(int t)
+{
+    switch (t) {
+    case nrrdTypeChar: return FileType::Int8;
+    case nrrdTypeUChar: return FileType::UInt8;
+    case nrrdTypeShort: return FileType::Int16;
+    case nrrdTypeUShort: return FileType::UInt16;
+    case nrrdTypeInt: return FileType::Int32;
+    case nrrdTypeUInt: return FileType::UInt32;
+    case nrrdTypeFloat: return FileType::Float32;
+    case nrrdTypeDouble: return FileType::Float64;
+    default: return std::nullopt;
+    }
+}
+
+int nrrdTypeOf(VoxelType t)
+{
+    switch (t) {
+    case VoxelType::UInt8: return nrrdTypeUChar;
+    case VoxelType::UInt16: return nrrdTypeUShort;
+    case VoxelType::Int16: return nrrdTypeShort;
+    case VoxelType::Float32: break;
+    }
+    return nrrdTypeFloat;
+}
+
+std::optional<std::string> keyValue(const Nrrd* n, const char* key)
+{
+    char* v = nrrdKeyValueGet(n, key); // a copy, ours to free
+    if (!v)
+        return std::nullopt;
+    std::string s(v);
+    std::free(v);
+    return s;
+}
+
+Result<std::optional<glm::dvec3>> keyVec3(const Nrrd* n, const char* key)
+{
+    const auto text = keyValue(n, key);
+    if (!text)
+        return std::optional<glm::dvec3>();
+    const auto v = parseVec3(*text);
+    if (!v || !finite3(*v))
+        return fail(std::string(key) + " is not three finite numbers: '" + *text + "'");
+    return std::optional<glm::dvec3>(*v);
+}
+
+// Spacing per axis as NRRD states it: `spacings`, or the length of the axis's space direction
+// (for an axis-aligned direction, that component itself, so the value read is the value written).
+struct NrrdGeometry
+{
+    glm::dvec3 spacing{1.0};
+    bool spacingGiven = false; // any axis had spacing information
+    glm::dvec3 origin{0.0};
+    bool originGiven = false;
+};
+
+Result<NrrdGeometry> nrrdGeometry(const Nrrd* n)
+{
+    NrrdGeometry g;
+    glm::dvec3 s(1.0);
+    for (unsigned ax = 0; ax < 3; ++ax) {
+        double sp = AIR_NAN;
+        double vec[NRRD_SPACE_DIM_MAX];
+        const int status = nrrdSpacingCalculate(n, ax, &sp, vec);
+        if (status == nrrdSpacingStatusNone)
+            continue; // NRRD's "not known": unit spacing
+        if (status == nrrdSpacingStatusDirection) {
+            int nonZero = 0, which = 0;
+            for (unsigned c = 0; c < n->spaceDim; ++c)
+                if (n->axis[ax].spaceDirection[c] != 0.0) {
+                    ++nonZero;
+                    which = int(c);
+                }
+            if (nonZero == 1)
+                sp = n->axis[ax].spaceDirection[which];
+        } else if (status != nrrdSpacingStatusScalarNoSpace && status != nrrdSpacingStatusScalarWithSpace) {
+            return fail("cannot determine the spacing of axis " + std::to_string(ax));
+        }
+        s[int(ax)] = sp;
+        g.spacingGiven = true;
+    }
+    auto checked = checkSpacing(s, "spacing");
+    if (!checked)
+        return fail(checked.error());
+    g.spacing = *checked;
+    if (n->spaceDim == 3) {
+        const glm::dvec3 o(n->spaceOrigin[0], n->spaceOrigin[1], n->spaceOrigin[2]);
+        if (finite3(o)) {
+            g.origin = o;
+            g.originGiven = true;
+        }
+    }
+    return g;
+}
+
+bool closeTo(glm::dvec3 a, glm::dvec3 b)
+{
+    const double scale = std::max({1.0, glm::length(a), glm::length(b)});
+    return glm::length(a - b) <= 1e-6 * scale;
+}
+
+// The lattice and box from the header: generic NRRD, or the bccray keys.
+Result<Volume> nrrdLattice(const Nrrd* n, glm::ivec3 dims)
+{
+    auto g = nrrdGeometry(n);
+    if (!g)
+        return fail(g.error());
+    Volume vol = ccVolume(dims, g->spacing, g->origin);
+    const auto lattice = keyValue(n, kNrrdKeyLattice);
+    if (lattice && *lattice == "bcc") {
+        const auto layout = keyValue(n, kNrrdKeyLayout);
+        if (!layout)
+            return fail(std::string(kNrrdKeyLattice) + " is bcc but " + kNrrdKeyLayout + " is missing");
+        if (*layout != kNrrdBccLayout)
+            return fail(std::string("unknown ") + kNrrdKeyLayout + " '" + *layout + "' (known: '" + kNrrdBccLayout +
+                        "')");
+        auto side = keyVec3(n, kNrrdKeyCubeSide);
+        if (!side)
+            return fail(side.error());
+        auto origin = keyVec3(n, kNrrdKeyOrigin);
+        if (!origin)
+            return fail(origin.error());
+        if (!*side || !*origin)
+            return fail(std::string("BCC volume without ") + (*side ? kNrrdKeyOrigin : kNrrdKeyCubeSide));
+        auto a = checkSpacing(**side, kNrrdKeyCubeSide);
+        if (!a)
+            return fail(a.error());
+        if (!(**side == *a))
+            return fail(std::string(kNrrdKeyCubeSide) + " must be positive");
+        const glm::dvec3 planes = *a * glm::dvec3(1.0, 1.0, 0.5);
+        if (g->spacingGiven && !closeTo(g->spacing, planes))
+            return fail(std::string(kNrrdKeyCubeSide) + " " + vecText(*a) + " disagrees with the array's spacing " +
+                        vecText(g->spacing) + " (expected a, a, a/2): resampled by another tool?");
+        if (g->originGiven && !closeTo(g->origin, **origin))
+            return fail(std::string(kNrrdKeyOrigin) + " " + vecText(**origin) + " disagrees with the space origin " +
+                        vecText(g->origin) + ": cropped by another tool?");
+        vol.lattice.grid = Grid::BCC;
+        vol.lattice.spacing = *a;
+        vol.lattice.origin = **origin;
+        vol.boxMin = vol.lattice.boundsMin();
+        vol.boxMax = vol.lattice.boundsMax();
+    } else if (lattice && *lattice != "cc") {
+        return fail(std::string("unknown ") + kNrrdKeyLattice + " '" + *lattice + "' (known: cc, bcc)");
+    }
+    auto boxMin = keyVec3(n, kNrrdKeyBoxMin);
+    if (!boxMin)
+        return fail(boxMin.error());
+    auto boxMax = keyVec3(n, kNrrdKeyBoxMax);
+    if (!boxMax)
+        return fail(boxMax.error());
+    if (bool(*boxMin) != bool(*boxMax))
+        return fail(std::string(*boxMin ? kNrrdKeyBoxMax : kNrrdKeyBoxMin) + " is missing");
+    if (*boxMin) {
+        if (glm::any(glm::greaterThan(**boxMin, **boxMax)))
+            return fail(std::string(kNrrdKeyBoxMin) + " " + vecText(**boxMin) + " exceeds " + kNrrdKeyBoxMax + " " +
+                        vecText(**boxMax));
+        vol.boxMin = **boxMin;
+        vol.boxMax = **boxMax;
+    }
+    return vol;
+}
+
+Result<Volume> readNrrdLocked(const std::string& path)
+{
+    auto fileSize = inputFileSize(path);
+    if (!fileSize)
+        return fail(fileSize.error());
+    TeemQuiet quiet;
+
+    // Pass 1: the header only. keepNrrdDataFileOpen leaves the (single) data file open where the
+    // data starts, after any line and (uncompressed) byte skips.
+    NrrdPtr hdr(nrrdNew());
+    NioPtr nio(nrrdIoStateNew());
+    if (!hdr || !nio)
+        return fileError(path, "out of memory");
+    nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
+    nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
+    if (nrrdLoad(hdr.get(), path.c_str(), nio.get()))
+        return fileError(path, biffMessage());
+    if (nio->format != nrrdFormatNRRD)
+        return fileError(path, std::string("not a NRRD file (Teem reads it as ") + nio->format->name + ")");
+    if (hdr->dim != 3)
+        return fileError(path, std::to_string(hdr->dim) + "-D data (a volume is 3-D; vector or multi-channel data " +
+                                   "is not supported)");
+    const auto type = fileTypeOfNrrd(hdr->type);
+    if (!type)
+        return fileError(path, std::string("unsupported voxel type ") + airEnumStr(nrrdType, hdr->type));
+    std::array<std::int64_t, 3> d{};
+    for (int a = 0; a < 3; ++a)
+        d[a] = std::int64_t(std::min<std::size_t>(hdr->axis[a].size, std::size_t(INT64_MAX)));
+    auto dims = checkDims(d, fileTypeBytes(*type));
+    if (!dims)
+        return fileError(path, dims.error());
+    const std::uint64_t count = std::uint64_t(dims->x) * std::uint64_t(dims->y) * std::uint64_t(dims->z);
+    const std::uint64_t bytes = count * fileTypeBytes(*type);
+
+    // Does the data file hold that much? (Teem allocates all of it before reading.)
+    std::FILE* dataFile = nio->dataFile;
+    std::uint64_t dataStart = 0;
+    const NrrdEncoding* enc = nio->encoding;
+    const bool gzip = enc == nrrdEncodingGzip;
+    if (dataFile) {
+        const off_t pos = ftello(dataFile);
+        dataStart = pos > 0 ? std::uint64_t(pos) : 0;
+        const std::uint64_t size = fileSizeOf(dataFile);
+        const std::uint64_t avail = size > dataStart ? size - dataStart : 0;
+        const std::uint64_t skip = gzip && nio->byteSkip > 0 ? std::uint64_t(nio->byteSkip) : 0;
+        if (enc == nrrdEncodingRaw && avail < bytes)
+            return fileError(path, truncatedText(bytes, avail));
+        if (gzip && avail * kDeflateMaxRatio < bytes + skip)
+            return fileError(path, "truncated data (expected " + std::to_string(bytes) + " bytes; a gzip stream of " +
+                                       std::to_string(avail) + " bytes cannot hold them)");
+        if (enc == nrrdEncodingHex && avail < 2 * bytes)
+            return fileError(path, "truncated data (expected " + std::to_string(bytes) + " bytes as " +
+                                       std::to_string(2 * bytes) + " hex digits, found " + std::to_string(avail) +
+                                       " characters)");
+        if (enc == nrrdEncodingAscii && avail + 1 < 2 * count)
+            return fileError(path, "truncated data (expected " + std::to_string(count) + " numbers, found " +
+                                       std::to_string(avail) + " characters)");
+    }
+    auto geometry = nrrdLattice(hdr.get(), *dims);
+    if (!geometry)
+        return fileError(path, geometry.error());
+
+    Volume vol = std::move(*geometry);
+    if (dataFile && (enc == nrrdEncodingRaw || (gzip && nio->byteSkip >= 0))) {
+        // One data file, raw or gzip: the flat array where Teem found it starts, read here straight
+        // into the samples (Teem would read into its own buffer, to be copied). gzip is inflated
+        // to the end of the stream: Teem's gzip reader stops once it has the bytes it needs,
+        // before the trailer - a corrupt stream can decode to wrong samples without an error - and
+        // leaks its stream state when inflating fails.
+        const std::uint64_t skip = gzip ? std::uint64_t(nio->byteSkip) : 0; // in the inflated stream
+        const bool swap = fileTypeBytes(*type) > 1 && nio->endian != airMyEndian();
+        auto samples = readSamples(std::size_t(count), *type, swap, std::nullopt, [&](void* dst) {
+            if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
+                return std::optional<std::string>("cannot seek to the data");
+            if (gzip)
+                return gzipProblem(inflateGzip(dataFile, skip, dst, bytes), skip, bytes);
+            if (std::fread(dst, 1, std::size_t(bytes), dataFile) != bytes)
+                return std::optional<std::string>(std::string("read error: ") + std::strerror(errno));
+            return std::optional<std::string>();
+        });
+        if (!samples)
+            return fileError(path, samples.error());
+        vol.samples = std::move(*samples);
+    } else {
+        // Pass 2: the other encodings (ascii, hex, bzip2), and data split over several files,
+        // decoded (and byte swapped) by Teem.
+        NrrdPtr full(nrrdNew());
+        if (!full)
+            return fileError(path, "out of memory");
+        if (nrrdLoad(full.get(), path.c_str(), nullptr))
+            return fileError(path, biffMessage());
+        if (full->dim != 3 || full->type != hdr->type || nrrdElementNumber(full.get()) != count || !full->data)
+            return fileError(path, "changed while being read");
+        auto samples = toSamples(full->data, std::size_t(count), *type, std::nullopt);
+        if (!samples)
+            return fileError(path, samples.error());
+        vol.samples = std::move(*samples);
+    }
+    vol.updateRange();
+    return vol;
+}
+
+// ---------------------------------------------------------------------------------------------
+// nifticlib
+
+std::mutex& niftiMutex() // nifti_set_debug_level is process-wide
+{
+    static std::mutex m;
+    return m;
+}
+
+struct NiftiFreer
+{
+    void operator()(nifti_image* n) const { nifti_image_free(n); }
+};
+using NiftiPtr = std::unique_ptr<nifti_image, NiftiFreer>;
+
+std::optional<FileType> fileTypeOfNifti(int dt)
+{
+    switch (dt) {
+    case NIFTI_TYPE_INT8: return FileType::Int8;
+    case NIFTI_TYPE_UINT8: return FileType::UInt8;
+    case NIFTI_TYPE_INT16: return FileType::Int16;
+    case NIFTI_TYPE_UINT16: return FileType::UInt16;
+    case NIFTI_TYPE_INT32: return FileType::Int32;
+    case NIFTI_TYPE_UINT32: return FileType::UInt32;
+    case NIFTI_TYPE_FLOAT32: return FileType::Float32;
+    case NIFTI_TYPE_FLOAT64: return FileType::Float64;
+    default: return std::nullopt;
+    }
+}
+
+// The header's own dimensions and pixdim: nifti_image_read quietly turns a dimension below 1 and a
+// zero or non-finite pixdim into 1, which would hide a broken header.
+struct NiftiClaims
+{
+    std::array<std::int64_t, 8> dim{}; // dim[0] = number of axes
+    glm::dvec3 pixdim{1.0};
+};
+
+std::optional<NiftiClaims> niftiClaims(const std::string& path)
+{
+    int version = 0;
+    std::unique_ptr<void, decltype(&std::free)> raw(nifti_read_header(path.c_str(), &version, 0), &std::free);
+    if (!raw)
+        return std::nullopt;
+    NiftiClaims c;
+    if (version == 2) {
+        nifti_2_header h;
+        std::memcpy(&h, raw.get(), sizeof h);
+        if (h.sizeof_hdr != 540)
+            nifti_swap_as_nifti2(&h);
+        if (h.sizeof_hdr != 540)
+            return std::nullopt;
+        for (int i = 0; i < 8; ++i)
+            c.dim[std::size_t(i)] = h.dim[i];
+        c.pixdim = glm::dvec3(h.pixdim[1], h.pixdim[2], h.pixdim[3]);
+    } else { // NIfTI-1 or ANALYZE 7.5, the same 348-byte layout for these fields
+        nifti_1_header h;
+        std::memcpy(&h, raw.get(), sizeof h);
+        if (h.sizeof_hdr != 348)
+            nifti_swap_as_nifti1(&h);
+        if (h.sizeof_hdr != 348)
+            return std::nullopt;
+        for (int i = 0; i < 8; ++i)
+            c.dim[std::size_t(i)] = h.dim[i];
+        c.pixdim = glm::dvec3(h.pixdim[1], h.pixdim[2], h.pixdim[3]);
+    }
+    return c;
+}
+
+// nifticlib parses the header; the data - one flat array at vox_offset - is read here, because
+// nifti_image_load allocates before it knows the file holds the data, stops inflating before the
+// gzip trailer (no CRC check) and reports failures only on stderr.
+Result<Volume> readNiftiImpl(const std::string& path)
+{
+    auto fileSize = inputFileSize(path);
+    if (!fileSize)
+        return fail(fileSize.error());
+    std::unique_lock lock(niftiMutex());
+    nifti_set_debug_level(0); // its messages go to stderr; ours are the errors
+
+    // The header's claims first, checked before nifticlib (which prints to stderr about some
+    // broken headers whatever the debug level) makes anything of them.
+    const auto claims = niftiClaims(path);
+    if (!claims)
+        return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");
+    const std::int64_t ndim = claims->dim[0];
+    if (ndim < 1 || ndim > 7)
+        return fileError(path, "invalid dimension count " + std::to_string(ndim));
+    if (ndim < 3)
+        return fileError(path, std::to_string(ndim) + "-D image (a volume is 3-D)");
+    for (std::int64_t a = 4; a <= ndim; ++a)
+        if (claims->dim[std::size_t(a)] != 1)
+            return fileError(path, std::to_string(ndim) + "-D data with " + std::to_string(claims->dim[std::size_t(a)]) +
+                                       " samples along axis " + std::to_string(a) +
+                                       " (a volume is 3-D; time series and vector data are not supported)");
+    const std::array<std::int64_t, 3> d{claims->dim[1], claims->dim[2], claims->dim[3]};
+    if (auto dims = checkDims(d, 1); !dims)
+        return fileError(path, dims.error());
+    auto spacing = checkSpacing(claims->pixdim, "voxel spacing (pixdim)");
+    if (!spacing)
+        return fileError(path, spacing.error());
+
+    NiftiPtr nim(nifti_image_read(path.c_str(), 0)); // header (and extensions) only
+    lock.unlock();
+    if (!nim)
+        return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");
+    if (nim->dim[1] != d[0] || nim->dim[2] != d[1] || nim->dim[3] != d[2])
+        return fileError(path, "inconsistent dimensions in the header");
+    const auto type = fileTypeOfNifti(nim->datatype);
+    if (!type)
+        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(nim->datatype));
+    if (std::size_t(nim->nbyper) != fileTypeBytes(*type))
+        return fileError(path, "inconsistent voxel size " + std::to_string(nim->nbyper));
+    auto dims = checkDims(d, fileTypeBytes(*type));
+    if (!dims)
+        return fileError(path, dims.error());
+    std::optional<Scaling> scale;
+    if (nim->scl_slope != 0.0 && !(nim->scl_slope == 1.0 && nim->scl_inter == 0.0)) {
+        if (!std::isfinite(nim->scl_slope) || !std::isfinite(nim->scl_inter))
+            return fileError(path, "invalid scaling scl_slope " + numberText(nim->scl_slope) + ", scl_inter " +
+                                       numberText(nim->scl_inter));
+        scale = Scaling{nim->scl_slope, nim->scl_inter};
+    }
+    const std::size_t count = std::size_t(dims->x) * std::size_t(dims->y) * std::size_t(dims->z);
+    const std::uint64_t bytes = count * fileTypeBytes(*type);
+    if (!nim->iname || nim->iname_offset < 0)
+        return fileError(path, "no image data location in the header");
+    const std::string dataPath = nim->iname;
+    const std::uint64_t offset = std::uint64_t(nim->iname_offset);
+    const bool gz = endsWithNoCase(dataPath, ".gz");
+
+    // Does the file hold the data? Checked before allocating it.
+    auto dataSize = inputFileSize(dataPath);
+    if (!dataSize)
+        return fail(dataSize.error());
+    if (!gz && (*dataSize < offset || *dataSize - offset < bytes))
+        return fileError(dataPath, truncatedText(bytes, *dataSize > offset ? *dataSize - offset : 0));
+    if (gz && *dataSize * kDeflateMaxRatio < offset + bytes)
+        return fileError(dataPath, "truncated data (expected " + std::to_string(bytes) + " bytes; a gzip stream of " +
+                                       std::to_string(*dataSize) + " bytes cannot hold them)");
+    auto file = openInput(dataPath);
+    if (!file)
+        return fail(file.error());
+
+    const bool swap = nim->byteorder != nifti_short_order();
+    auto samples = readSamples(count, *type, swap, scale, [&](void* dst) -> std::optional<std::string> {
+        if (gz)
+            return gzipProblem(inflateGzip(file->get(), offset, dst, bytes), offset, bytes);
+        if (fseeko(file->get(), off_t(offset), SEEK_SET) != 0 ||
+            std::fread(dst, 1, std::size_t(bytes), file->get()) != bytes)
+            return std::string("read error: ") + std::strerror(errno);
+        return std::nullopt;
+    });
+    if (!samples)
+        return fileError(dataPath, samples.error());
+    Volume vol = ccVolume(*dims, *spacing, glm::dvec3(0.0));
+    vol.samples = std::move(*samples);
+    vol.updateRange();
+    return vol;
+}
+
+Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout)
+{
+    auto fileSize = inputFileSize(path);
+    if (!fileSize)
+        return fail(fileSize.error());
+    const FileType type = fileTypeOf(layout.type);
+    auto dims = checkDims({layout.dims.x, layout.dims.y, layout.dims.z}, fileTypeBytes(type));
+    if (!dims)
+        return fileError(path, dims.error());
+    auto spacing = checkSpacing(layout.spacing, "spacing");
+    if (!spacing)
+        return fileError(path, spacing.error());
+    if (glm::any(glm::lessThan(layout.spacing, glm::dvec3(0.0))))
+        return fileError(path, "spacing must be positive");
+    const std::size_t count = std::size_t(dims->x) * std::size_t(dims->y) * std::size_t(dims->z);
+    const std::uint64_t bytes = count * fileTypeBytes(type);
+    const std::uint64_t avail = *fileSize > layout.headerBytes ? *fileSize - layout.headerBytes : 0;
+    if (avail < bytes)
+        return fileError(path, truncatedText(bytes, avail));
+    if (avail > bytes)
+        return fileError(path, "file holds " + std::to_string(avail) + " bytes of data, the layout " +
+                                   dimsText({dims->x, dims->y, dims->z}) + " " + std::string(voxelTypeName(layout.type)) +
+                                   " needs " + std::to_string(bytes) + ": wrong dimensions or type?");
+    auto file = openInput(path);
+    if (!file)
+        return fail(file.error());
+    Volume vol = ccVolume(*dims, *spacing, glm::dvec3(0.0));
+    vol.allocate(layout.type);
+    void* dst = mutableBytes(vol.samples);
+    if (fseeko(file->get(), off_t(layout.headerBytes), SEEK_SET) != 0 ||
+        std::fread(dst, 1, std::size_t(bytes), file->get()) != bytes)
+        return fileError(path, std::string("read error: ") + std::strerror(errno));
+    if (layout.bigEndian != (std::endian::native == std::endian::big))
+        swapBytes(dst, count, fileTypeBytes(type));
+    vol.updateRange();
+    return vol;
+}
+
+Result<void> writeNrrdImpl(const Volume& vol, const std::string& path, bool gzip)
+{
+    if (!endsWithNoCase(path, ".nrrd"))
+        return fileError(path, "a NRRD file written by bccray needs the extension .nrrd");
+    const Lattice& lat = vol.lattice;
+    const std::array<std::int64_t, 3> d{lat.dims.x, lat.dims.y, lat.dims.z};
+    if (auto dims = checkDims(d, voxelBytes(vol.type())); !dims)
+        return fileError(path, "cannot write: " + dims.error());
+    if (vol.sampleCount() != lat.sampleCount())
+        return fileError(path, "cannot write: the volume has " + std::to_string(vol.sampleCount()) +
+                                   " samples, its lattice " + std::to_string(lat.sampleCount()));
+    if (!finite3(lat.origin) || !finite3(lat.spacing) || glm::any(glm::lessThanEqual(lat.spacing, glm::dvec3(0.0))))
+        return fileError(path, "cannot write: lattice origin or spacing is not finite and positive");
+    if (!finite3(vol.boxMin) || !finite3(vol.boxMax) || glm::any(glm::greaterThan(vol.boxMin, vol.boxMax)))
+        return fileError(path, "cannot write: invalid rendered box");
+    if (gzip && !nrrdEncodingGzip->available())
+        return fileError(path, "cannot write: this Teem has no gzip support");
+
+    std::lock_guard lock(teemMutex());
+    TeemQuiet quiet;
+    NrrdWrapPtr n(nrrdNew());
+    NioPtr nio(nrrdIoStateNew());
+    if (!n || !nio)
+        return fileError(path, "out of memory");
+    const std::size_t sizes[3] = {std::size_t(lat.dims.x), std::size_t(lat.dims.y), std::size_t(lat.dims.z)};
+    // Teem only reads the samples when writing; the wrapper is nixed, never nuked.
+    if (nrrdWrap_nva(n.get(), const_cast<void*>(vol.bytes()), nrrdTypeOf(vol.type()), 3, sizes))
+        return fileError(path, biffMessage());
+    const bool bcc = lat.grid == Grid::BCC;
+    // Spacing between stored planes: a/2 in z for BCC.
+    const glm::dvec3 step = bcc ? lat.spacing * glm::dvec3(1.0, 1.0, 0.5) : lat.spacing;
+    double dirs[NRRD_DIM_MAX][NRRD_SPACE_DIM_MAX] = {};
+    for (int a = 0; a < 3; ++a)
+        dirs[a][a] = step[a];
+    const double origin[3] = {lat.origin.x, lat.origin.y, lat.origin.z};
+    int kinds[NRRD_DIM_MAX] = {nrrdKindSpace, nrrdKindSpace, nrrdKindSpace};
+    bool bad = nrrdSpaceDimensionSet(n.get(), 3) || nrrdSpaceOriginSet(n.get(), origin);
+    if (!bad) {
+        nrrdAxisInfoSet_nva(n.get(), nrrdAxisInfoSpaceDirection, dirs);
+        nrrdAxisInfoSet_nva(n.get(), nrrdAxisInfoKind, kinds);
+    }
+    bad = bad || nrrdKeyValueAdd(n.get(), kNrrdKeyLattice, std::string(gridName(lat.grid)).c_str());
+    if (bcc) {
+        bad = bad || nrrdCommentAdd(n.get(), "bccray BCC lattice: odd z planes are offset by half a cube side in x "
+                                             "and y; keys bccray_* (docs/bcc-nrrd.md)") ||
+              nrrdKeyValueAdd(n.get(), kNrrdKeyLayout, kNrrdBccLayout) ||
+              nrrdKeyValueAdd(n.get(), kNrrdKeyCubeSide, vecText(lat.spacing).c_str()) ||
+              nrrdKeyValueAdd(n.get(), kNrrdKeyOrigin, vecText(lat.origin).c_str());
+    }
+    bad = bad || nrrdKeyValueAdd(n.get(), kNrrdKeyBoxMin, vecText(vol.boxMin).c_str()) ||
+          nrrdKeyValueAdd(n.get(), kNrrdKeyBoxMax, vecText(vol.boxMax).c_str());
+    if (bad)
+        return fileError(path, biffMessage());
+    nrrdIoStateEncodingSet(nio.get(), gzip ? nrrdEncodingGzip : nrrdEncodingRaw);
+    nrrdIoStateFormatSet(nio.get(), nrrdFormatNRRD);
+
+    auto out = AtomicFile::open(path);
+    if (!out)
+        return fail(out.error());
+    if (nrrdWrite(out->handle(), n.get(), nio.get()))
+        return fileError(path, biffMessage());
+    return out->commit();
+}
+
+// Nothing escapes: a failed allocation (or any other exception) becomes an error.
+template <class F>
+auto guarded(const std::string& path, F&& f) -> decltype(f())
+{
+    try {
+        return f();
+    } catch (const std::bad_alloc&) {
+        return fileError(path, "out of memory");
+    } catch (const std::exception& e) {
+        return fileError(path, e.what());
+    }
+}
+
+} // namespace
+
+Result<Volume> readRaw(const std::string& path, const RawLayout& layout)
+{
+    return guarded(path, [&] { return readRawImpl(path, layout); });
+}
+
+Result<Volume> readNrrd(const std::string& path)
+{
+    return guarded(path, [&] {
+        std::lock_guard lock(teemMutex());
+        return readNrrdLocked(path);
+    });
+}
+
+Result<Volume> readNifti(const std::string& path)
+{
+    return guarded(path, [&] { return readNiftiImpl(path); });
+}
+
+Result<Volume> readVolume(const std::string& path, const std::optional<RawLayout>& raw)
+{
+    if (raw)
+        return readRaw(path, *raw);
+    if (endsWithNoCase(path, ".nrrd") || endsWithNoCase(path, ".nhdr"))
+        return readNrrd(path);
+    if (endsWithNoCase(path, ".nii") || endsWithNoCase(path, ".nii.gz"))
+        return readNifti(path);
+    return fileError(path, "unknown volume file extension (accepted: .nrrd, .nhdr, .nii, .nii.gz; or a raw layout)");
+}
+
+Result<void> writeNrrd(const Volume& vol, const std::string& path, bool gzip)
+{
+    return guarded(path, [&] { return writeNrrdImpl(vol, path, gzip); });
+}
+
+} // namespace bccray
