@@ -122,7 +122,7 @@ target_link_libraries(bccray_host PUBLIC bccray_engine Vulkan::Vulkan)
 
 # --- the bccray command ---
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
-  tools/bench_command.cpp tools/bench_report.cpp
+  tools/bench_command.cpp tools/bench_report.cpp tools/resample_command.cpp tools/scene.cpp
   tools/common_options.cpp
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)

@@ -114,6 +114,27 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "accuracy --res 40,1",
         "accuracy --points 0",
         "bench --res 1",
+        "render --mode mip --classification pre",
+        "render --mode iso --adaptive 0.1",
+        "render --mode cube",
+        "render --shading gouraud",
+        "render --shininess 0",
+        "render --ambient -1",
+        "render --jitter x",
+        "render --jitter -1",
+        "render --jitter 3 --grid cc --interp bilinear",
+        "render --iso-color 2,0,0",
+        "render --scene /nonexistent/scene.json",
+        "render --volume /nonexistent/volume.nrrd",
+        "render --volume /etc/hostname",
+        "render --raw-dims 4,4,4 --raw-type uint8",
+        "render --volume /etc/hostname --raw-dims 4,4 --raw-type uint8",
+        "render --volume /etc/hostname --raw-dims 4,4,4",
+        "render --filter sinc",
+        "render --center 0,0,0",
+        "resample --synth ml --res 8 --grid cc",
+        "resample /nonexistent.nii.gz",
+        "resample --synth ml --res 8 --type double",
     };
     for (const char* args : bad) {
         CAPTURE(args);
@@ -351,4 +372,151 @@ TEST_CASE("cli: bench writes every output with the required columns, and --repor
     REQUIRE_MESSAGE(again.code == 0, again.err);
     CHECK(fs::exists(dir + "/c/time_vs_error.png"));
     CHECK(fs::file_size(dir + "/c/results.csv") == fs::file_size(dir + "/b/results.csv"));
+}
+
+namespace {
+
+std::string readFile(const std::string& path)
+{
+    std::string s;
+    if (FILE* f = std::fopen(path.c_str(), "rb")) {
+        std::array<char, 4096> buf{};
+        std::size_t n;
+        while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0)
+            s.append(buf.data(), n);
+        std::fclose(f);
+    }
+    return s;
+}
+
+void writeBytes(const std::string& path, const std::string& text)
+{
+    FILE* f = std::fopen(path.c_str(), "wb");
+    REQUIRE(f != nullptr);
+    REQUIRE(std::fwrite(text.data(), 1, text.size(), f) == text.size());
+    std::fclose(f);
+}
+
+} // namespace
+
+TEST_CASE("cli: --save-scene writes the effective scene, and --scene renders it identically")
+{
+    const std::string dir = bccray::test::scratchDir("cli-scene");
+    const std::string common = "render --backend cpu ";
+    Run r = runBccray(common + "--res 16 --grid cc --size 24x20 --mode iso --iso 0.45 --iso-color 0.9,0.5,0.2 "
+                               "--azimuth 40 --elevation 20 --specular 0.6 --shininess 12 --background 0.1,0.1,0.2 "
+                               "-o '" + dir + "/a.png' --save-scene '" + dir + "/scene.json'",
+                      dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    const auto scene = nlohmann::json::parse(readFile(dir + "/scene.json"));
+    CHECK(scene.at("mode") == "iso");
+    CHECK(scene.at("iso") == 0.45);
+    CHECK(scene.at("grid") == "cc");
+    CHECK(scene.at("size") == nlohmann::json::array({24, 20}));
+    CHECK(scene.at("camera").at("azimuth") == 40.0);
+    CHECK(scene.at("shading").at("shininess") == 12);
+    CHECK(scene.at("volume").at("res") == 16);
+    CHECK(scene.at("transfer_function").is_array());
+    r = runBccray(common + "--scene '" + dir + "/scene.json' -o '" + dir + "/b.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    CHECK(readFile(dir + "/a.png") == readFile(dir + "/b.png"));
+    // A flag given on the command line overrides the scene.
+    r = runBccray(common + "--scene '" + dir + "/scene.json' --size 12x10 --mode dvr --stats -o '" + dir +
+                      "/c.png' --save-scene '" + dir + "/c.json'",
+                  dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    const auto stats = nlohmann::json::parse(r.out);
+    CHECK(stats.at("width") == 12);
+    CHECK(stats.at("mode") == "dvr");
+    const auto c = nlohmann::json::parse(readFile(dir + "/c.json"));
+    CHECK(c.at("size") == nlohmann::json::array({12, 10}));
+    CHECK(c.at("iso") == 0.45); // the rest comes from the scene
+}
+
+TEST_CASE("cli: scene files with unknown keys or wrong types are refused, naming the key")
+{
+    const std::string dir = bccray::test::scratchDir("cli-scene-bad");
+    const struct
+    {
+        const char* json;
+        const char* mentions;
+    } cases[] = {
+        {R"({"sise": [8, 8]})", "'sise'"},
+        {R"({"camera": {"azimut": 3}})", "'camera.azimut'"},
+        {R"({"camera": {"azimuth": "north"}})", "'camera.azimuth' must be a number"},
+        {R"({"size": [8]})", "'size'"},
+        {R"({"size": "8x8"})", "'size'"},
+        {R"({"shading": {"shininess": 2.5}})", "'shading.shininess' must be an integer"},
+        {R"({"shading": "phong"})", "'shading' must be an object"},
+        {R"({"background": [0, 0, "black"]})", "'background'"},
+        {R"({"jitter": "seven"})", "'jitter'"},
+        {R"({"volume": {"res": 16, "fil": "x"}})", "'volume.fil'"},
+        {R"({"mode": "mipp"})", "mode must be dvr, mip or iso"},
+        {R"([1, 2])", "JSON object"},
+        {R"({"size": [8, 8],)", "not valid JSON"},
+        {R"({"transfer_function": 3})", "'transfer_function'"},
+    };
+    for (const auto& c : cases) {
+        CAPTURE(c.json);
+        writeBytes(dir + "/s.json", c.json);
+        Run r = runBccray("render --backend cpu --scene '" + dir + "/s.json' -o '" + dir + "/out.png'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK_MESSAGE(r.err.find(c.mentions) != std::string::npos, r.err);
+        CHECK(!fs::exists(dir + "/out.png"));
+    }
+}
+
+TEST_CASE("cli: resample writes a BCC NRRD that render reads; --stats reports the error against ML")
+{
+    const std::string dir = bccray::test::scratchDir("cli-resample");
+    Run r = runBccray("resample --synth ml --res 24 -o '" + dir + "/ml.nrrd' --stats", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j.at("filter") == "bspline3");
+    CHECK(j.at("sample_ratio").get<double>() == doctest::Approx(0.707).epsilon(0.05));
+    CHECK(j.at("ml_points").get<int>() > 1000);
+    CHECK(j.at("ml_rms").get<double>() > 0.0);
+    CHECK(j.at("ml_rms").get<double>() < 0.05);
+    r = runBccray("render --backend cpu --volume '" + dir + "/ml.nrrd' --size 16x16 --stats -o '" + dir + "/a.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    const auto s = nlohmann::json::parse(r.out);
+    CHECK(s.at("grid") == "bcc");
+    CHECK(s.at("interp") == "sheared");
+    // A BCC file cannot be rendered on cc (bccray resamples CC to BCC only).
+    r = runBccray("render --backend cpu --volume '" + dir + "/ml.nrrd' --grid cc -o '" + dir + "/b.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+}
+
+TEST_CASE("cli: a raw uint16 volume renders, in its own type, on cc and resampled to bcc")
+{
+    const std::string dir = bccray::test::scratchDir("cli-raw");
+    std::string bytes;
+    const int n = 20;
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                const double d = std::sqrt(double((i - 10) * (i - 10) + (j - 10) * (j - 10) + (k - 10) * (k - 10)));
+                const int v = std::max(0, 4000 - int(400.0 * d));
+                bytes.push_back(char(v >> 8)); // big endian
+                bytes.push_back(char(v & 255));
+            }
+    writeBytes(dir + "/ball.raw", bytes);
+    writeBytes(dir + "/tf.json", "[[0,0,0,0,0],[1000,1,0.5,0.2,0.05],[4000,1,1,1,0.8]]");
+    const std::string raw = "--volume '" + dir + "/ball.raw' --raw-dims 20,20,20 --raw-type uint16 --raw-endian big "
+                            "--raw-spacing 1,1,2 --tf '" + dir + "/tf.json' --size 16x16 --stats ";
+    Run r = runBccray("render --backend cpu " + raw + "-o '" + dir + "/cc.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    auto s = nlohmann::json::parse(r.out);
+    CHECK(s.at("grid") == "cc");
+    CHECK(s.at("voxel_type") == "uint16");
+    CHECK(s.at("upload_bytes") == 2 * n * n * n);
+    r = runBccray("render --backend cpu --grid bcc " + raw + "-o '" + dir + "/bcc.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    CHECK(r.err.find("resampled CC 20x20x20 to BCC") != std::string::npos);
+    s = nlohmann::json::parse(r.out);
+    CHECK(s.at("grid") == "bcc");
+    CHECK(s.at("voxel_type") == "uint16");
+    CHECK(s.at("lattice_samples").get<double>() == doctest::Approx(0.707 * n * n * n).epsilon(0.1));
 }

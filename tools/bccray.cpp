@@ -10,6 +10,7 @@
 #include "common_options.hpp"
 #include "probe_command.hpp"
 #include "render_command.hpp"
+#include "resample_command.hpp"
 
 int main(int argc, char** argv)
 {
@@ -21,6 +22,7 @@ int main(int argc, char** argv)
     addProbeCommand(app, &exitCode);
     addAccuracyCommand(app, &exitCode);
     addBenchCommand(app, &exitCode);
+    addResampleCommand(app, &exitCode);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp&) {

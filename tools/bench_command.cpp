@@ -18,6 +18,7 @@
 #include "common_options.hpp"
 #include "cpu_raycaster.hpp"
 #include "image.hpp"
+#include "resample.hpp"
 
 namespace bccray::cli {
 
@@ -38,6 +39,10 @@ struct BenchOptions
     std::uint64_t seed = 1;
     double truthStep = 0.05;
     std::string reportFrom; // regenerate the report from a results.json instead of measuring
+    // A file volume instead of Marschner-Lobb (its BCC counterpart is resampled with `filter`).
+    std::string volume;
+    std::string tf;
+    std::string filter = "bspline3";
 };
 
 struct LatticeVariant
@@ -101,6 +106,190 @@ int runReport(const BenchOptions& o)
     return kExitOk;
 }
 
+// `bench --volume`: every scheme on the file's CC lattice and on its BCC resampling, timed like the
+// Marschner-Lobb sweep; there is no analytic function, so the image error is against CC trilinear
+// at the truth step on the original data.
+int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    VolumeOptions vo;
+    vo.file = o.volume;
+    vo.filter = o.filter;
+    if (auto c = vo.check(); !c)
+        return error(kExitUsage, c.error());
+    auto cc = vo.load();
+    if (!cc)
+        return error(kExitUsage, cc.error());
+    if (cc->lattice.grid != Grid::CC)
+        return error(kExitUsage, o.volume + " is a BCC volume: bench --volume takes a CC volume and resamples it");
+    TransferFunction tf = TransferFunction::defaultPreset();
+    if (!o.tf.empty()) {
+        auto t = TransferFunction::load(o.tf);
+        if (!t)
+            return error(kExitUsage, t.error());
+        tf = *t;
+    } else {
+        // A ramp over the data: transparent at the minimum, a quarter opaque per unit at the maximum.
+        const double lo = cc->minValue, hi = std::max(double(cc->maxValue), lo + 1e-6);
+        auto t = TransferFunction::fromJson("[[" + std::to_string(lo) + ",0,0,0,0],[" + std::to_string(hi) +
+                                            ",1,1,1,0.25]]");
+        if (!t)
+            return error(kExitFailure, t.error());
+        tf = *t;
+    }
+    auto bcc = resampleToBcc(*cc, *resampleFilterFromName(o.filter));
+    if (!bcc)
+        return error(kExitUsage, bcc.error());
+    std::error_code ec;
+    std::filesystem::create_directories(o.out, ec);
+    if (ec)
+        return error(kExitUsage, "cannot create output directory '" + o.out + "': " + ec.message());
+    std::unique_ptr<VulkanSession> session;
+    std::string deviceName = "cpu";
+    if (o.backend != "cpu") {
+        BackendOptions bo;
+        bo.device = o.device;
+        bo.validate = o.validate;
+        auto s = bo.open();
+        if (!s)
+            return error(kExitFailure, s.error());
+        session = std::move(*s);
+        deviceName = session->context->deviceName();
+    }
+    const bool useCpu = o.backend != "vulkan";
+    const glm::dvec3 eq = cc->lattice.ccEquivalentSpacing();
+    RenderSettings base;
+    base.width = size.x;
+    base.height = size.y;
+    base.camera = orbitCamera(*cc, paperView());
+    base.unitLength = std::min({eq.x, eq.y, eq.z}); // both lattices step and absorb in units of the CC spacing
+    base.shading.enabled = false;
+    auto render = [&](const Volume& v, const Frame& f, Scheme s, bool gpu) -> Result<RenderOutput> {
+        if (gpu) {
+            auto r = renderVulkan(*session, v, f, s, 1);
+            if (!r)
+                return fail(r.error());
+            return std::move(r->output);
+        }
+        return renderCpu(v, f, s, o.threads);
+    };
+    // The reference image, on the fastest backend there is.
+    RenderSettings ts = base;
+    ts.step = o.truthStep;
+    auto tframe = prepareFrame(*cc, tf, ts, Scheme::CCTrilinear);
+    if (!tframe)
+        return error(kExitUsage, tframe.error());
+    progress(0, 1, "reference: CC trilinear at step " + std::to_string(o.truthStep));
+    auto truth = render(*cc, *tframe, Scheme::CCTrilinear, session != nullptr);
+    if (!truth)
+        return error(kExitFailure, truth.error());
+    RenderSettings refSettings = base;
+    refSettings.step = 0.5;
+    auto refFrame = prepareFrame(*cc, tf, refSettings, Scheme::CCTrilinear);
+    if (!refFrame)
+        return error(kExitUsage, refFrame.error());
+
+    struct Job
+    {
+        const Volume* vol;
+        const char* lattice;
+        Scheme scheme;
+        double step; // 0: plane-locked
+    };
+    std::vector<Job> jobs;
+    const std::vector<double> steps = o.quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 0.3};
+    for (const Volume* v : {&*cc, &*bcc})
+        for (Scheme s : allSchemes()) {
+            if (schemeGrid(s) != v->lattice.grid)
+                continue;
+            const char* lattice = v == &*cc ? "cc-volume" : "bcc-resampled";
+            if (planeLocked(s))
+                jobs.push_back({v, lattice, s, 0.0});
+            else
+                for (double st : steps)
+                    jobs.push_back({v, lattice, s, st});
+        }
+    const int refRepeats = o.quick ? std::min(o.repeat, 3) : o.repeat;
+    std::vector<BenchRow> rows;
+    std::size_t done = 0;
+    for (const Job& job : jobs) {
+        RenderSettings rs = base;
+        rs.step = job.step > 0.0 ? job.step : 0.5;
+        auto frame = prepareFrame(*job.vol, tf, rs, job.scheme);
+        if (!frame)
+            return error(kExitUsage, frame.error());
+        BenchRow row;
+        row.grid = std::string(gridName(job.vol->lattice.grid));
+        row.lattice = job.lattice;
+        row.interp = std::string(interpName(job.scheme));
+        row.latticeSamples = row.storedSamples = job.vol->sampleCount();
+        row.step = frame->stepCC;
+        row.stepLabel = job.step > 0.0 ? "" : "locked";
+        for (int backend = 0; backend < 2; ++backend) {
+            const bool gpu = backend == 0;
+            if ((gpu && !session) || (!gpu && !useCpu))
+                continue;
+            progress(done, jobs.size(), row.lattice + " " + row.interp + " step " + std::to_string(row.step).substr(0, 5) +
+                                            (gpu ? " (vulkan)" : " (cpu)"));
+            std::vector<double> ms, refMs;
+            RenderOutput out;
+            for (int i = 0; i < o.repeat; ++i) {
+                for (int pass = i < refRepeats ? 0 : 1; pass < 2; ++pass) {
+                    const bool ref = pass == 0;
+                    const auto t1 = std::chrono::steady_clock::now();
+                    std::vector<double> gpuMs;
+                    if (gpu) {
+                        auto r = ref ? renderVulkan(*session, *cc, *refFrame, Scheme::CCTrilinear, 1)
+                                     : renderVulkan(*session, *job.vol, *frame, job.scheme, 1);
+                        if (!r)
+                            return error(kExitFailure, r.error());
+                        (ref ? refMs : ms).push_back(r->renderMs.front());
+                        if (!ref)
+                            out = std::move(r->output);
+                    } else {
+                        RenderOutput r = ref ? renderCpu(*cc, *refFrame, Scheme::CCTrilinear, o.threads)
+                                             : renderCpu(*job.vol, *frame, job.scheme, o.threads);
+                        (ref ? refMs : ms).push_back(
+                            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
+                        if (!ref)
+                            out = std::move(r);
+                    }
+                }
+            }
+            BenchRow r = row;
+            r.backend = gpu ? "vulkan" : "cpu";
+            r.device = gpu ? deviceName : "cpu";
+            const Timing t = summarize(ms);
+            r.renderMs = r.wallMs = t.median;
+            r.renderMsMin = t.min;
+            r.renderMsMax = t.max;
+            r.refMs = summarize(refMs).median;
+            r.samples = out.totalSamples();
+            r.imageRmse = rmse(out, *truth);
+            r.imagePsnr = psnr(r.imageRmse);
+            rows.push_back(r);
+        }
+        ++done;
+    }
+    progress(done, jobs.size(), "writing results");
+    std::fprintf(stderr, "\n");
+    BenchMeta meta;
+    meta.device = deviceName;
+    meta.width = size.x;
+    meta.height = size.y;
+    meta.repeats = o.repeat;
+    meta.truthStep = o.truthStep;
+    meta.quick = o.quick;
+    meta.volume = std::filesystem::path(o.volume).filename().string();
+    if (auto w = writeBenchReport(o.out, meta, rows); !w)
+        return error(kExitFailure, w.error());
+    if (int v = validationStatus(session.get(), "results are suspect"); v != kExitOk)
+        return v;
+    std::fprintf(stderr, "bccray bench: %zu rows in %s (%.0f s)\n", rows.size(), o.out.c_str(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return kExitOk;
+}
+
 int runBench(const BenchOptions& o)
 {
     if (!o.reportFrom.empty())
@@ -111,6 +300,10 @@ int runBench(const BenchOptions& o)
         return error(kExitUsage, size.error());
     if (o.repeat < 1 || o.repeat > 1000 || o.points == 0 || o.points > 100000000 || !(o.truthStep >= 1e-3))
         return error(kExitUsage, "--repeat must lie in 1..1000, --points in 1..1e8, --truth-step at least 0.001");
+    if (!o.volume.empty())
+        return runVolumeBench(o, *size);
+    if (!o.tf.empty())
+        return error(kExitUsage, "--tf applies to --volume (Marschner-Lobb uses its preset)");
     for (int N : o.res)
         for (Grid g : {Grid::CC, Grid::BCC})
             if (auto lat = syntheticLattice(g, N, g == Grid::BCC ? bccSameSamplesScale() : 1.0); !lat)
@@ -368,6 +561,11 @@ void addBenchCommand(CLI::App& app, int* exitCode)
     cmd->add_option("--points", o->points, "Random points for the reconstruction error")->capture_default_str();
     cmd->add_option("--seed", o->seed, "Seed of the points")->capture_default_str();
     auto* ts = cmd->add_option("--truth-step", o->truthStep, "Step of the ground-truth render")->capture_default_str();
+    cmd->add_option("--volume", o->volume,
+                    "A CC volume file instead of Marschner-Lobb: every scheme on it and on its BCC resampling; image "
+                    "error against CC trilinear at --truth-step");
+    cmd->add_option("--tf", o->tf, "Transfer function for --volume (default: a ramp over the data)");
+    cmd->add_option("--filter", o->filter, "CC -> BCC resampling filter for --volume")->capture_default_str();
     cmd->add_option("--report-from", o->reportFrom,
                     "Write tables and plot to --out from an earlier run's results.json, measuring nothing");
     cmd->callback([o, exitCode, be, ts] {

@@ -20,6 +20,8 @@ const char* kLatticeTitles[][2] = {
     {"cc", "CC N^3"},
     {"bcc-equivalent", "BCC, 70.7% of the samples"},
     {"bcc-same-samples", "BCC, same sample count"},
+    {"cc-volume", "CC volume"},
+    {"bcc-resampled", "BCC resampled from it, 70.7% of the samples"},
 };
 
 std::string title(const std::string& lattice)
@@ -88,7 +90,7 @@ std::string json(const BenchMeta& m, const std::vector<BenchRow>& rows)
     nlohmann::json j;
     j["meta"] = {{"device", m.device},   {"width", m.width},   {"height", m.height},
                  {"repeats", m.repeats}, {"points", m.points}, {"seed", m.seed},
-                 {"truth_step", m.truthStep}, {"quick", m.quick}};
+                 {"truth_step", m.truthStep}, {"quick", m.quick}, {"volume", m.volume}};
     j["rows"] = nlohmann::json::array();
     for (const BenchRow& r : rows)
         j["rows"].push_back({{"grid", r.grid},
@@ -130,6 +132,17 @@ const BenchRow* find(const std::vector<BenchRow>& rows, int res, const std::stri
 std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
 {
     std::ostringstream o;
+    const bool file = !m.volume.empty();
+    if (file)
+        o << "# bccray bench --volume\n\nDevice: " << m.device << ". " << m.width << "x" << m.height << ", " << m.volume
+          << " and its BCC resampling, view at cos(theta) = 0.9366 to z, early ray termination at 0.99, "
+             "post-classification, unshaded. Times: median of "
+          << m.repeats << " after a warm-up (Vulkan: GPU timestamps), [min-max]. Steps in units of the volume's "
+          << "smallest CC spacing. There is no analytic function: no reconstruction error (RMS/max '-'); image "
+             "RMSE/PSNR: float RGB against CC trilinear at step "
+          << m.truthStep << " on the original CC data. Time ratios: against CC trilinear at step 0.5, timed "
+             "alternately with each configuration.\n";
+    else
     o << "# bccray bench\n\nDevice: " << m.device << ". " << m.width << "x" << m.height
       << ", Marschner-Lobb, view at cos(theta) = 0.9366 to z, early ray termination at 0.99, post-classification. "
       << "Times: median of " << m.repeats << " after a warm-up (Vulkan: GPU timestamps), [min-max]. "
@@ -157,7 +170,7 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
                     return a->step > b->step;
                 return a->renderMs < b->renderMs;
             });
-            o << "\n## N = " << N << ", " << be << "\n\n"
+            o << "\n## " << (file ? m.volume : "N = " + std::to_string(N)) << ", " << be << "\n\n"
               << "| Grid | Lattice | Interpolator | Samplerate | Rendering time ms | Msamples/s | fetch-bound ms | "
                  "RMS | max | image RMSE | PSNR dB |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const BenchRow* r : sel)
@@ -166,7 +179,8 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
                   << fmt("%.1f", r->renderMsMin) << "-" << fmt("%.1f", r->renderMsMax) << "] | "
                   << fmt("%.1f", msamplesPerS(*r)) << " | "
                   << (r->backend == "vulkan" ? fmt("%.1f", r->fetchBoundMs) : std::string("-")) << " | "
-                  << fmt("%.4f", r->rms) << " | " << fmt("%.4f", r->maxErr) << " | " << fmt("%.4f", r->imageRmse)
+                  << (file ? std::string("-") : fmt("%.4f", r->rms)) << " | "
+                  << (file ? std::string("-") : fmt("%.4f", r->maxErr)) << " | " << fmt("%.4f", r->imageRmse)
                   << " | " << fmt("%.2f", r->imagePsnr) << " |\n";
         }
     // Equal budgets: every scheme at step 0.5 (plane-locked ones at their own step) against CC
@@ -174,16 +188,17 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
     // reference was timed alternately with it).
     for (const std::string& be : backends)
         for (int N : resList) {
-            const BenchRow* ref = find(rows, N, "cc", "trilinear", be, 0.5);
+            const BenchRow* ref = find(rows, N, file ? "cc-volume" : "cc", "trilinear", be, 0.5);
             if (!ref)
                 continue;
-            o << "\n## Relative to CC trilinear at step 0.5, N = " << N << ", " << be << "\n\n"
+            o << "\n## Relative to CC trilinear at step 0.5, " << (file ? m.volume : "N = " + std::to_string(N)) << ", "
+              << be << "\n\n"
               << "| Lattice | Interpolator | Samplerate | time x | RMS x | image RMSE x |\n|---|---|---|---|---|---|\n";
             for (const BenchRow& r : rows) {
                 if (r.res != N || r.backend != be || !(r.stepLabel == "locked" || std::abs(r.step - 0.5) < 1e-9))
                     continue;
                 o << "| " << title(r.lattice) << " | " << r.interp << " | " << fmt("%.3f", r.step) << " | "
-                  << fmt("%.2f", timeRatio(r)) << " | " << fmt("%.2f", r.rms / ref->rms) << " | "
+                  << fmt("%.2f", timeRatio(r)) << " | " << (file ? std::string("-") : fmt("%.2f", r.rms / ref->rms)) << " | "
                   << fmt("%.2f", r.imageRmse / ref->imageRmse) << " |\n";
             }
         }
@@ -192,8 +207,11 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
           << "Times are the paired ratio to CC trilinear times that reference's median over the run, "
              "which takes the machine's drift out.\n\n";
         for (const auto& t : kLatticeTitles) {
+            const auto front = paretoFront(rows, t[0], be);
+            if (front.empty())
+                continue;
             o << "- " << t[1] << ":";
-            for (std::size_t i : paretoFront(rows, t[0], be))
+            for (std::size_t i : front)
                 o << " " << rows[i].interp << " N=" << rows[i].res << " step " << fmt("%.3f", rows[i].step) << " ("
                   << fmt("%.0f", steadyMs(rows, rows[i])) << " ms, " << fmt("%.4f", rows[i].imageRmse) << ");";
             o << "\n";
@@ -211,10 +229,10 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
             be = "vulkan";
     std::string script = "set terminal pngcairo size 1000,700 font 'sans,11'\n"
                          "set output '" + dir + "/time_vs_error.png.tmp'\n"
-                         "set title 'bccray bench: Marschner-Lobb, " + std::to_string(m.width) + "x" +
+                         "set title 'bccray bench: " + (m.volume.empty() ? std::string("Marschner-Lobb") : m.volume) + ", " + std::to_string(m.width) + "x" +
                          std::to_string(m.height) + ", " + m.device + " (" + be + ")' noenhanced\n"
                          "set xlabel 'render time (ms; paired with CC trilinear, drift removed)'\n"
-                         "set ylabel 'image RMSE against the analytic render'\n"
+                         "set ylabel '" + (m.volume.empty() ? std::string("image RMSE against the analytic render") : "image RMSE against CC trilinear at step " + fmt("%g", m.truthStep)) + "'\n"
                          "set logscale y\nset ytics add (0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.15, 0.2, 0.3)\n"
                          "set grid\nset key top right\n"
                          "set autoscale xfix\nset autoscale yfix\n"
@@ -315,6 +333,7 @@ Result<std::vector<BenchRow>> readBenchRows(const std::string& path, BenchMeta* 
         meta->seed = m.at("seed").get<std::uint64_t>();
         meta->truthStep = m.at("truth_step").get<double>();
         meta->quick = m.at("quick").get<bool>();
+        meta->volume = m.value("volume", std::string());
         std::vector<BenchRow> rows;
         for (const auto& r : j.at("rows")) {
             BenchRow b;

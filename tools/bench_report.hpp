@@ -35,6 +35,9 @@ struct BenchMeta
     std::uint64_t seed = 0;
     double truthStep = 0.0;
     bool quick = false;
+    // A file volume instead of Marschner-Lobb: rows have res 0 and no reconstruction error, and
+    // the image error is against CC trilinear at truthStep on the file's own CC lattice.
+    std::string volume;
 };
 
 // A row's time with the machine's drift taken out: its paired ratio to CC trilinear times the

@@ -1,9 +1,12 @@
 #include "common_options.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
+#include "args.hpp"
 #include "cpu_raycaster.hpp"
+#include "resample.hpp"
 
 namespace bccray::cli {
 
@@ -15,30 +18,129 @@ int error(int code, const std::string& message)
 
 void VolumeOptions::add(CLI::App& cmd)
 {
-    cmd.add_option("--synth", synth, "Synthetic volume: ml (Marschner-Lobb over [-1,1]^3)")
+    cmd.add_option("--volume", file,
+                   "Volume file: .nrrd/.nhdr (CC, or BCC written by bccray), .nii/.nii.gz, or raw data with --raw-dims");
+    cmd.add_option("--raw-dims", rawDims, "Raw volume: samples X,Y,Z (with --volume)");
+    cmd.add_option("--raw-type", rawType, "Raw volume: voxel type")->check(CLI::IsMember({"uint8", "uint16", "int16", "float32"}));
+    cmd.add_option("--raw-endian", rawEndian, "Raw volume: byte order")
+        ->check(CLI::IsMember({"little", "big"}))
+        ->capture_default_str();
+    cmd.add_option("--raw-spacing", rawSpacing, "Raw volume: voxel spacing x,y,z")->capture_default_str();
+    cmd.add_option("--synth", synth, "Synthetic volume (without --volume): ml (Marschner-Lobb over [-1,1]^3)")
         ->check(CLI::IsMember({"ml"}))
         ->capture_default_str();
     cmd.add_option("--res", res, "Synthetic resolution N: CC spacing 2/N, BCC cube side sqrt(2)*2/N")
         ->capture_default_str();
-    cmd.add_option("--grid", grid, "Lattice: cc or bcc")->check(CLI::IsMember({"cc", "bcc"}))->capture_default_str();
+    cmd.add_option("--grid", grid,
+                   "Lattice: cc or bcc (default: the file's; bcc for --synth). A CC file on bcc is resampled (--filter)")
+        ->check(CLI::IsMember({"cc", "bcc"}));
     cmd.add_option("--interp", interp,
                    "Reconstruction (default: trilinear on cc, sheared on bcc). cc: " + schemeNames(Grid::CC) +
                        "; bcc: " + schemeNames(Grid::BCC));
+    cmd.add_option("--filter", filter, "CC -> BCC resampling filter: linear, catmull-rom, bspline3")
+        ->capture_default_str();
 }
 
-Result<Scheme> VolumeOptions::scheme() const
+namespace {
+
+Result<Grid> gridNamed(const std::string& name)
+{
+    if (name == "cc")
+        return Grid::CC;
+    if (name == "bcc")
+        return Grid::BCC;
+    return fail("grid must be cc or bcc, got '" + name + "'");
+}
+
+Result<RawLayout> rawLayout(const VolumeOptions& o)
+{
+    RawLayout raw;
+    auto dims = parseVec3("--raw-dims", o.rawDims);
+    if (!dims)
+        return fail(dims.error());
+    for (int c = 0; c < 3; ++c) {
+        if (!((*dims)[c] >= 1.0 && (*dims)[c] <= 1e6 && std::floor((*dims)[c]) == (*dims)[c]))
+            return fail("--raw-dims expects three positive integers X,Y,Z, got '" + o.rawDims + "'");
+        raw.dims[c] = int((*dims)[c]);
+    }
+    if (o.rawType.empty())
+        return fail("--raw-dims needs --raw-type (uint8, uint16, int16 or float32)");
+    auto type = voxelTypeFromName(o.rawType);
+    if (!type)
+        return fail("--raw-type must be uint8, uint16, int16 or float32, got '" + o.rawType + "'");
+    raw.type = *type;
+    if (o.rawEndian != "little" && o.rawEndian != "big")
+        return fail("--raw-endian must be little or big, got '" + o.rawEndian + "'");
+    raw.bigEndian = o.rawEndian == "big";
+    auto sp = parseVec3("--raw-spacing", o.rawSpacing);
+    if (!sp)
+        return fail(sp.error());
+    if (!(sp->x > 0.0 && sp->y > 0.0 && sp->z > 0.0))
+        return fail("--raw-spacing must be positive");
+    raw.spacing = *sp;
+    return raw;
+}
+
+} // namespace
+
+Result<void> VolumeOptions::check() const
+{
+    if (!grid.empty())
+        if (auto g = gridNamed(grid); !g)
+            return fail(g.error());
+    if (!interp.empty() && !findScheme(Grid::CC, interp) && !findScheme(Grid::BCC, interp))
+        return fail("unknown interp '" + interp + "'; cc: " + schemeNames(Grid::CC) + "; bcc: " + schemeNames(Grid::BCC));
+    if (!resampleFilterFromName(filter))
+        return fail("unknown filter '" + filter + "'; use linear, catmull-rom or bspline3");
+    if (file.empty() && !rawDims.empty())
+        return fail("--raw-dims needs --volume");
+    if (!file.empty() && !rawDims.empty())
+        if (auto r = rawLayout(*this); !r)
+            return fail(r.error());
+    if (file.empty() && synth != "ml")
+        return fail("unknown synthetic volume '" + synth + "' (ml)");
+    return {};
+}
+
+Result<Scheme> VolumeOptions::scheme(Grid g) const
 {
     if (interp.empty())
-        return defaultScheme(gridValue());
-    return findScheme(gridValue(), interp);
+        return defaultScheme(g);
+    return findScheme(g, interp);
 }
 
-Result<Volume> VolumeOptions::load() const
+Result<Volume> VolumeOptions::load(std::string* note) const
 {
-    auto vol = synthMarschnerLobb(gridValue(), res);
+    if (auto c = check(); !c)
+        return fail(c.error());
+    if (file.empty()) {
+        auto g = grid.empty() ? Result<Grid>(Grid::BCC) : gridNamed(grid);
+        auto vol = synthMarschnerLobb(g.value(), res);
+        if (!vol)
+            return fail("--res: " + vol.error());
+        return vol;
+    }
+    std::optional<RawLayout> raw;
+    if (!rawDims.empty())
+        raw = rawLayout(*this).value();
+    auto vol = readVolume(file, raw);
     if (!vol)
-        return fail("--res: " + vol.error());
-    return vol;
+        return fail(vol.error());
+    if (grid.empty() || gridNamed(grid).value() == vol->lattice.grid)
+        return vol;
+    if (vol->lattice.grid == Grid::BCC)
+        return fail(file + " is a BCC volume; bccray resamples CC to BCC only (drop --grid cc)");
+    const ResampleFilter f = *resampleFilterFromName(filter);
+    auto bcc = resampleToBcc(*vol, f);
+    if (!bcc)
+        return fail(file + ": " + bcc.error());
+    if (note) {
+        const glm::ivec3 a = vol->lattice.dims, b = bcc->lattice.dims;
+        *note = "resampled CC " + std::to_string(a.x) + "x" + std::to_string(a.y) + "x" + std::to_string(a.z) +
+                " to BCC " + std::to_string(b.x) + "x" + std::to_string(b.y) + "x" + std::to_string(b.z) + " (" +
+                std::string(resampleFilterName(f)) + ")";
+    }
+    return bcc;
 }
 
 void BackendOptions::add(CLI::App& cmd)

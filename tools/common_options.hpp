@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "render_setup.hpp"
+#include "volume_io.hpp"
 #include "vulkan_backend.hpp"
 
 namespace bccray::cli {
@@ -22,18 +23,26 @@ inline constexpr int kExitValidation = 3;  // --validate and the validation laye
 // Prints "bccray: error: message" and returns code.
 int error(int code, const std::string& message);
 
+// The volume: a file (--volume, with --raw-* for headerless data) or the synthetic ML, the grid it
+// is rendered on (a CC file asked for on bcc is resampled with --filter), and the scheme.
 struct VolumeOptions
 {
+    std::string file;
+    std::string rawDims, rawType, rawEndian = "little", rawSpacing = "1,1,1";
     std::string synth = "ml";
     int res = 64;
-    std::string grid = "bcc";
+    std::string grid; // "": the file's own lattice; bcc for the synthetic volume
     std::string interp;
+    std::string filter = "bspline3";
 
     void add(CLI::App& cmd);
-    Grid gridValue() const { return grid == "cc" ? Grid::CC : Grid::BCC; }
+    // Checks what can be checked before loading (names, raw layout).
+    Result<void> check() const;
     // The named scheme on the grid (or the grid's default).
-    Result<Scheme> scheme() const;
-    Result<Volume> load() const;
+    Result<Scheme> scheme(Grid grid) const;
+    // Reads or synthesises the volume, resampled to the asked grid; `note` (if given) receives a
+    // line saying what was resampled.
+    Result<Volume> load(std::string* note = nullptr) const;
 };
 
 struct BackendOptions

@@ -98,11 +98,16 @@ Result<std::vector<glm::vec3>> readPoints(const std::string& path)
 
 int runProbe(const ProbeOptions& o)
 {
-    auto scheme = o.volume.scheme();
-    if (!scheme)
-        return error(kExitUsage, scheme.error());
+    if (auto c = o.volume.check(); !c)
+        return error(kExitUsage, c.error());
     if (auto c = o.backend.check(); !c)
         return error(kExitUsage, c.error());
+    auto vol = o.volume.load();
+    if (!vol)
+        return error(kExitUsage, vol.error());
+    auto scheme = o.volume.scheme(vol->lattice.grid);
+    if (!scheme)
+        return error(kExitUsage, scheme.error());
     if (planeLocked(*scheme))
         return error(kExitUsage, "interp '" + std::string(interpName(*scheme)) +
                                      "' is plane-locked (it samples only on planes along a ray) and cannot be probed");
@@ -113,9 +118,6 @@ int runProbe(const ProbeOptions& o)
         return error(kExitUsage, "--view-dir must not be zero");
     RenderSettings rs;
     o.shear.apply(rs);
-    auto vol = o.volume.load();
-    if (!vol)
-        return error(kExitUsage, vol.error());
     auto pts = readPoints(o.points);
     if (!pts)
         return error(kExitUsage, pts.error());

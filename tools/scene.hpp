@@ -1,0 +1,85 @@
+// scene.hpp - every option of a render, as the command line and scene files (JSON) spell them.
+//
+// A scene file holds the scene: volume, grid, scheme, camera, transfer function, shading, mode,
+// sampling, size and background (not how or where to run: backend, device, output file). Values
+// given on the command line override the file's; `render --save-scene` writes the effective
+// scene. Unknown keys and values of the wrong type are errors that name the key. Paths in a scene
+// file are relative to the file's directory. The format (docs/scenes.md):
+//
+//   { "volume": { "file": "ch2.nii.gz" | "synth": "ml", "res": 64,
+//                 "raw": { "dims": [x,y,z], "type": "uint8", "endian": "little", "spacing": [1,1,1] },
+//                 "filter": "bspline3" },
+//     "grid": "bcc", "interp": "sheared",
+//     "camera": { "azimuth": 30, "elevation": 35, "distance": 3, "fov": 30 }   (orbit)
+//            or { "eye": [x,y,z], "center": [x,y,z], "up": [x,y,z], "fov": 30 },
+//     "transfer_function": [[value, r, g, b, a], ...] | "tf.json",
+//     "shading": { "model": "phong" | "none", "ambient": .., "diffuse": .., "specular": .., "shininess": 24 },
+//     "classification": "post" | "pre", "mode": "dvr" | "mip" | "iso", "iso": 0.5, "iso_color": [r,g,b],
+//     "step": 0.5, "size": [512, 512], "background": [r,g,b], "ert": 0.99,
+//     "adaptive": 0, "adaptive_depth": 3, "jitter": null | seed, "shear": { "axis": "z", "sign": "++" } }
+#pragma once
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "common_options.hpp"
+#include "render_setup.hpp"
+
+namespace bccray::cli {
+
+struct RenderOptions
+{
+    // The scene.
+    VolumeOptions volume;
+    std::string size = "512x512";
+    double step = 0.5;
+    OrbitView orbit;
+    std::string eye, center, up; // eye set: a look-at camera instead of the orbit
+    std::string tf;               // transfer-function file, or its JSON text (from a scene file)
+    double ert = 0.99;
+    std::string background = "0,0,0";
+    ShearOptions shear;
+    double adaptive = 0.0;
+    int adaptiveDepth = 3;
+    std::string shading = "phong";
+    Shading light;
+    std::string classification = "post";
+    std::string mode = "dvr";
+    double iso = 0.5;
+    std::string isoColor = "0.85,0.82,0.75";
+    std::string jitter; // "": off, else the seed
+
+    // How and where to run (not part of a scene).
+    BackendOptions backend;
+    std::string scene, saveScene;
+    std::string output = "bccray.png";
+    bool stats = false;
+    int repeat = 1;
+};
+
+// Registers the flags of every option on `cmd`, bound to `o`.
+void addRenderFlags(CLI::App& cmd, RenderOptions& o);
+
+// The options in effect: the defaults, then the scene file (cli.scene) if any, then every scene
+// flag given on the command line; run options come from `cli`.
+Result<RenderOptions> effectiveOptions(const CLI::App& cmd, const RenderOptions& cli);
+
+// A render ready to run: the volume, transfer function, settings and scheme.
+struct RenderJob
+{
+    Volume volume;
+    TransferFunction tf;
+    RenderSettings settings;
+    Scheme scheme = Scheme::CCTrilinear;
+    std::string note; // what was done to the volume on loading (resampling), or empty
+};
+
+// Validates the options and loads what they name.
+Result<RenderJob> prepareJob(const RenderOptions& o);
+
+// The scene as JSON (absolute paths; the transfer function inline).
+Result<nlohmann::json> sceneJson(const RenderOptions& o, const TransferFunction& tf);
+
+} // namespace bccray::cli
