@@ -182,8 +182,7 @@ BCC_INLINE float sampleAt(vec3 eye, vec3 dir, float t)
 // Composites the interval (ta, tb] whose end samples are va, vb (vb at lattice coordinates qb):
 // the sample vb, or, where the values differ by more than the threshold and fewer than maxDepth
 // bisections were made, the bisected halves in front-to-back order (an explicit stack: shaders
-// have no recursion). maxDepth = 0 composites vb alone: the only place a sample is composited, so
-// that a shader inlines shading and pre-classification once.
+// have no recursion).
 BCC_INLINE March refine(March m, vec3 eye, vec3 dir, float ta, float va, float tb, float vb, vec3 qb, int maxDepth)
 {
     float thr = P.sampling.x;
@@ -337,8 +336,12 @@ BCC_INLINE RayResult castRay(int px, int py)
                 break;
             }
         } else {
-            int depth = adaptive && k > 0 ? int(P.sampling.y) : 0;
-            m = refine(m, eye, dir, tPrev, vPrev, t, value, q, depth);
+            // Without refinement the sample is composited directly: refine()'s stack arrays would
+            // live in scratch memory on a GPU (3.5x slower on lavapipe, measured).
+            if (adaptive && k > 0)
+                m = refine(m, eye, dir, tPrev, vPrev, t, value, q, int(P.sampling.y));
+            else
+                m = composite(m, value, q, dir, 0);
             if (m.alpha >= ert)
                 break;
         }
