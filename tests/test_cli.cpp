@@ -520,3 +520,49 @@ TEST_CASE("cli: a raw uint16 volume renders, in its own type, on cc and resample
     CHECK(s.at("voxel_type") == "uint16");
     CHECK(s.at("lattice_samples").get<double>() == doctest::Approx(0.707 * n * n * n).epsilon(0.1));
 }
+
+TEST_CASE("cli: bench --volume times every scheme on a file and its BCC resampling, image error against CC")
+{
+    const std::string dir = bccray::test::scratchDir("cli-bench-volume");
+    // A hand-written attached NRRD: a soft ball, uint8, 14^3.
+    std::string nrrd = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 14 14 14\nspacings: 1 1 1.5\nencoding: raw\n\n";
+    for (int k = 0; k < 14; ++k)
+        for (int j = 0; j < 14; ++j)
+            for (int i = 0; i < 14; ++i) {
+                const double d = std::sqrt(double((i - 7) * (i - 7) + (j - 7) * (j - 7) + (k - 7) * (k - 7)));
+                nrrd.push_back(char(std::max(0, 250 - int(35.0 * d))));
+            }
+    writeBytes(dir + "/ball.nrrd", nrrd);
+    const bool vk = bccray::test::vulkan() != nullptr;
+    const std::string backend = vk ? "both --validate" : "cpu";
+    Run r = runBccray("bench --quick --volume '" + dir + "/ball.nrrd' --size 20x20 --repeat 1 --backend " + backend +
+                          " --out '" + dir + "/b'",
+                      dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    for (const char* f : {"results.csv", "results.json", "tables.md", "time_vs_error.png"})
+        CHECK_MESSAGE(fs::exists(dir + "/b/" + f), f);
+    const auto j = nlohmann::json::parse(readFile(dir + "/b/results.json"));
+    CHECK(j["meta"]["volume"] == "ball.nrrd");
+    // CC: 4 schemes, BCC: 6, one step each in --quick; per backend.
+    REQUIRE(j["rows"].size() == std::size_t((4 + 6) * (vk ? 2 : 1)));
+    std::size_t ccSamples = 0, bccSamples = 0;
+    for (const auto& row : j["rows"]) {
+        CAPTURE(row.dump());
+        CHECK(row["res"] == 0);
+        CHECK(row["samples"].get<long long>() > 0);
+        CHECK(row["cc_trilinear_ms"].get<double>() > 0.0);
+        (row["lattice"] == "cc-volume" ? ccSamples : bccSamples) = row["stored_samples"].get<std::size_t>();
+        // Every image differs from the fine CC trilinear reference, but not wildly.
+        CHECK(row["image_rmse"].get<double>() > 0.0);
+        CHECK(row["image_rmse"].get<double>() < 0.2);
+    }
+    CHECK(ccSamples == 14 * 14 * 14);
+    CHECK(double(bccSamples) / double(ccSamples) == doctest::Approx(0.707).epsilon(0.1));
+    const std::string tables = readFile(dir + "/b/tables.md");
+    CHECK(tables.find("bench --volume") != std::string::npos);
+    CHECK(tables.find("ball.nrrd") != std::string::npos);
+    // A BCC volume or a missing file is refused.
+    r = runBccray("bench --volume '" + dir + "/none.nrrd' --out '" + dir + "/c'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+}

@@ -178,7 +178,8 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
                   << " | " << fmt("%.5f", r->step) << " | " << fmt("%.1f", r->renderMs) << " ["
                   << fmt("%.1f", r->renderMsMin) << "-" << fmt("%.1f", r->renderMsMax) << "] | "
                   << fmt("%.1f", msamplesPerS(*r)) << " | "
-                  << (r->backend == "vulkan" ? fmt("%.1f", r->fetchBoundMs) : std::string("-")) << " | "
+                  << (r->backend == "vulkan" && r->fetchBoundMs > 0.0 ? fmt("%.1f", r->fetchBoundMs) : std::string("-"))
+                  << " | "
                   << (file ? std::string("-") : fmt("%.4f", r->rms)) << " | "
                   << (file ? std::string("-") : fmt("%.4f", r->maxErr)) << " | " << fmt("%.4f", r->imageRmse)
                   << " | " << fmt("%.2f", r->imagePsnr) << " |\n";
@@ -212,7 +213,8 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
                 continue;
             o << "- " << t[1] << ":";
             for (std::size_t i : front)
-                o << " " << rows[i].interp << " N=" << rows[i].res << " step " << fmt("%.3f", rows[i].step) << " ("
+                o << " " << rows[i].interp << (rows[i].res > 0 ? " N=" + std::to_string(rows[i].res) : std::string())
+                  << " step " << fmt("%.3f", rows[i].step) << " ("
                   << fmt("%.0f", steadyMs(rows, rows[i])) << " ms, " << fmt("%.4f", rows[i].imageRmse) << ");";
             o << "\n";
         }
