@@ -106,6 +106,44 @@ int runReport(const BenchOptions& o)
     return kExitOk;
 }
 
+// Opens the Vulkan session unless --backend cpu; null for the CPU backend.
+Result<std::unique_ptr<VulkanSession>> openBenchSession(const BenchOptions& o)
+{
+    if (o.backend == "cpu")
+        return std::unique_ptr<VulkanSession>();
+    BackendOptions bo;
+    bo.device = o.device;
+    bo.validate = o.validate;
+    return bo.open();
+}
+
+// A row's timings (median, min, max of ms; the paired reference's median) and its image error.
+void setTimesAndError(BenchRow& r, const std::vector<double>& ms, const std::vector<double>& refMs,
+                      const RenderOutput& out, const RenderOutput& truth)
+{
+    const Timing t = summarize(ms);
+    r.renderMs = t.median;
+    r.renderMsMin = t.min;
+    r.renderMsMax = t.max;
+    r.refMs = summarize(refMs).median;
+    r.samples = out.totalSamples();
+    r.imageRmse = rmse(out, truth);
+    r.imagePsnr = psnr(r.imageRmse);
+}
+
+// Writes the report and checks the validation layer's verdict.
+int finishBench(const BenchOptions& o, const BenchMeta& meta, const std::vector<BenchRow>& rows,
+                const VulkanSession* session, std::chrono::steady_clock::time_point t0)
+{
+    if (auto w = writeBenchReport(o.out, meta, rows); !w)
+        return error(kExitFailure, w.error());
+    if (int v = validationStatus(session, "results are suspect"); v != kExitOk)
+        return v;
+    std::fprintf(stderr, "bccray bench: %zu rows in %s (%.0f s)\n", rows.size(), o.out.c_str(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return kExitOk;
+}
+
 // `bench --volume`: every scheme on the file's CC lattice and on its BCC resampling, timed like the
 // Marschner-Lobb sweep; there is no analytic function, so the image error is against CC trilinear
 // at the truth step on the original data.
@@ -144,18 +182,11 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     std::filesystem::create_directories(o.out, ec);
     if (ec)
         return error(kExitUsage, "cannot create output directory '" + o.out + "': " + ec.message());
-    std::unique_ptr<VulkanSession> session;
-    std::string deviceName = "cpu";
-    if (o.backend != "cpu") {
-        BackendOptions bo;
-        bo.device = o.device;
-        bo.validate = o.validate;
-        auto s = bo.open();
-        if (!s)
-            return error(kExitFailure, s.error());
-        session = std::move(*s);
-        deviceName = session->context->deviceName();
-    }
+    auto opened = openBenchSession(o);
+    if (!opened)
+        return error(kExitFailure, opened.error());
+    std::unique_ptr<VulkanSession> session = std::move(*opened);
+    const std::string deviceName = session ? session->context->deviceName() : "cpu";
     const bool useCpu = o.backend != "vulkan";
     const glm::dvec3 eq = cc->lattice.ccEquivalentSpacing();
     RenderSettings base;
@@ -259,14 +290,8 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
             BenchRow r = row;
             r.backend = gpu ? "vulkan" : "cpu";
             r.device = gpu ? deviceName : "cpu";
-            const Timing t = summarize(ms);
-            r.renderMs = r.wallMs = t.median;
-            r.renderMsMin = t.min;
-            r.renderMsMax = t.max;
-            r.refMs = summarize(refMs).median;
-            r.samples = out.totalSamples();
-            r.imageRmse = rmse(out, *truth);
-            r.imagePsnr = psnr(r.imageRmse);
+            setTimesAndError(r, ms, refMs, out, *truth);
+            r.wallMs = r.renderMs;
             rows.push_back(r);
         }
         ++done;
@@ -281,13 +306,7 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     meta.truthStep = o.truthStep;
     meta.quick = o.quick;
     meta.volume = std::filesystem::path(o.volume).filename().string();
-    if (auto w = writeBenchReport(o.out, meta, rows); !w)
-        return error(kExitFailure, w.error());
-    if (int v = validationStatus(session.get(), "results are suspect"); v != kExitOk)
-        return v;
-    std::fprintf(stderr, "bccray bench: %zu rows in %s (%.0f s)\n", rows.size(), o.out.c_str(),
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    return kExitOk;
+    return finishBench(o, meta, rows, session.get(), t0);
 }
 
 int runBench(const BenchOptions& o)
@@ -312,21 +331,13 @@ int runBench(const BenchOptions& o)
     std::filesystem::create_directories(o.out, ec);
     if (ec)
         return error(kExitUsage, "cannot create output directory '" + o.out + "': " + ec.message());
-    const bool useVulkan = o.backend != "cpu";
     const bool useCpu = o.backend != "vulkan";
 
-    std::unique_ptr<VulkanSession> session;
-    std::string deviceName = "cpu";
-    if (useVulkan) {
-        BackendOptions bo;
-        bo.device = o.device;
-        bo.validate = o.validate;
-        auto s = bo.open();
-        if (!s)
-            return error(kExitFailure, s.error());
-        session = std::move(*s);
-        deviceName = session->context->deviceName();
-    }
+    auto opened = openBenchSession(o);
+    if (!opened)
+        return error(kExitFailure, opened.error());
+    std::unique_ptr<VulkanSession> session = std::move(*opened);
+    const std::string deviceName = session ? session->context->deviceName() : "cpu";
 
     const TransferFunction tf = TransferFunction::defaultPreset();
     const auto pts = randomDomainPoints(o.points, o.seed);
@@ -473,16 +484,9 @@ int runBench(const BenchOptions& o)
             BenchRow v = row;
             v.backend = "vulkan";
             v.device = deviceName;
-            const Timing t = summarize(ms);
-            v.renderMs = t.median;
-            v.renderMsMin = t.min;
-            v.renderMsMax = t.max;
+            setTimesAndError(v, ms, refMs, out, truth);
             v.wallMs = summarize(wall).median;
-            v.refMs = summarize(refMs).median;
             v.fetchBoundMs = summarize(f->renderMs).median;
-            v.samples = out.totalSamples();
-            v.imageRmse = rmse(out, truth);
-            v.imagePsnr = psnr(v.imageRmse);
             rows.push_back(v);
         }
         if (useCpu) {
@@ -505,14 +509,8 @@ int runBench(const BenchOptions& o)
             BenchRow c = row;
             c.backend = "cpu";
             c.device = "cpu";
-            const Timing t = summarize(ms);
-            c.renderMs = c.wallMs = t.median;
-            c.renderMsMin = t.min;
-            c.renderMsMax = t.max;
-            c.refMs = summarize(refMs).median;
-            c.samples = out.totalSamples();
-            c.imageRmse = rmse(out, truth);
-            c.imagePsnr = psnr(c.imageRmse);
+            setTimesAndError(c, ms, refMs, out, truth);
+            c.wallMs = c.renderMs;
             rows.push_back(c);
         }
         ++done;
@@ -529,13 +527,7 @@ int runBench(const BenchOptions& o)
     meta.seed = o.seed;
     meta.truthStep = o.truthStep;
     meta.quick = o.quick;
-    if (auto w = writeBenchReport(o.out, meta, rows); !w)
-        return error(kExitFailure, w.error());
-    if (int v = validationStatus(session.get(), "results are suspect"); v != kExitOk)
-        return v;
-    std::fprintf(stderr, "bccray bench: %zu rows in %s (%.0f s)\n", rows.size(), o.out.c_str(),
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    return kExitOk;
+    return finishBench(o, meta, rows, session.get(), t0);
 }
 
 } // namespace

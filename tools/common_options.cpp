@@ -20,12 +20,7 @@ void VolumeOptions::add(CLI::App& cmd)
 {
     cmd.add_option("--volume", file,
                    "Volume file: .nrrd/.nhdr (CC, or BCC written by bccray), .nii/.nii.gz, or raw data with --raw-dims");
-    cmd.add_option("--raw-dims", rawDims, "Raw volume: samples X,Y,Z (with --volume)");
-    cmd.add_option("--raw-type", rawType, "Raw volume: voxel type")->check(CLI::IsMember({"uint8", "uint16", "int16", "float32"}));
-    cmd.add_option("--raw-endian", rawEndian, "Raw volume: byte order")
-        ->check(CLI::IsMember({"little", "big"}))
-        ->capture_default_str();
-    cmd.add_option("--raw-spacing", rawSpacing, "Raw volume: voxel spacing x,y,z")->capture_default_str();
+    addRawFlags(cmd);
     cmd.add_option("--synth", synth, "Synthetic volume (without --volume): ml (Marschner-Lobb over [-1,1]^3)")
         ->check(CLI::IsMember({"ml"}))
         ->capture_default_str();
@@ -39,6 +34,16 @@ void VolumeOptions::add(CLI::App& cmd)
                        "; bcc: " + schemeNames(Grid::BCC));
     cmd.add_option("--filter", filter, "CC -> BCC resampling filter: linear, catmull-rom, bspline3")
         ->capture_default_str();
+}
+
+void VolumeOptions::addRawFlags(CLI::App& cmd)
+{
+    cmd.add_option("--raw-dims", rawDims, "Raw volume: samples X,Y,Z (with --volume)");
+    cmd.add_option("--raw-type", rawType, "Raw volume: voxel type")->check(CLI::IsMember({"uint8", "uint16", "int16", "float32"}));
+    cmd.add_option("--raw-endian", rawEndian, "Raw volume: byte order")
+        ->check(CLI::IsMember({"little", "big"}))
+        ->capture_default_str();
+    cmd.add_option("--raw-spacing", rawSpacing, "Raw volume: voxel spacing x,y,z")->capture_default_str();
 }
 
 namespace {

@@ -36,6 +36,8 @@ struct VolumeOptions
     std::string filter = "bspline3";
 
     void add(CLI::App& cmd);
+    // --raw-dims, --raw-type, --raw-endian, --raw-spacing (add() includes them).
+    void addRawFlags(CLI::App& cmd);
     // Checks what can be checked before loading (names, raw layout).
     Result<void> check() const;
     // The named scheme on the grid (or the grid's default).

@@ -113,13 +113,7 @@ void addResampleCommand(CLI::App& app, int* exitCode)
         "resample", "Resample a CC volume to BCC (the same extent at 70.7% of the samples) and write it as NRRD");
     cmd->add_option("IN", o->input, "Input volume (.nrrd/.nhdr, .nii/.nii.gz, or raw with --raw-dims)");
     cmd->add_option("--volume", o->volume.file, "Input volume (instead of IN)");
-    cmd->add_option("--raw-dims", o->volume.rawDims, "Raw input: samples X,Y,Z");
-    cmd->add_option("--raw-type", o->volume.rawType, "Raw input: voxel type")
-        ->check(CLI::IsMember({"uint8", "uint16", "int16", "float32"}));
-    cmd->add_option("--raw-endian", o->volume.rawEndian, "Raw input: byte order")
-        ->check(CLI::IsMember({"little", "big"}))
-        ->capture_default_str();
-    cmd->add_option("--raw-spacing", o->volume.rawSpacing, "Raw input: voxel spacing x,y,z")->capture_default_str();
+    o->volume.addRawFlags(*cmd);
     cmd->add_option("--synth", o->volume.synth, "Synthetic input without IN: ml (Marschner-Lobb on CC)")
         ->check(CLI::IsMember({"ml"}))
         ->capture_default_str();
