@@ -38,16 +38,11 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
     auto job = prepareJob(o);
     if (!job)
         return error(kExitUsage, job.error());
-    if (!job->note.empty())
-        std::fprintf(stderr, "bccray: note: %s\n", job->note.c_str());
     const Volume* vol = &job->volume;
     const Scheme scheme = job->scheme;
     const Grid grid = vol->lattice.grid;
     const RenderSettings& rs = job->settings;
     const TransferFunction& tf = job->tf;
-    if (planeLocked(scheme) && cmd.count("--step"))
-        std::fprintf(stderr, "bccray: note: --step is ignored by plane-locked scheme '%s'\n",
-                     std::string(interpName(scheme)).c_str());
     auto frame = prepareFrame(*vol, tf, rs, scheme);
     if (!frame)
         return error(kExitUsage, frame.error());
@@ -67,6 +62,12 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
             return error(kExitUsage, sf.error());
         sceneFile.emplace(std::move(*sf));
     }
+    // Notes after every check, so that a refused render prints its one error line only.
+    if (planeLocked(scheme) && cmd.count("--step"))
+        std::fprintf(stderr, "bccray: note: --step is ignored by plane-locked scheme '%s'\n",
+                     std::string(interpName(scheme)).c_str());
+    if (!job->note.empty())
+        std::fprintf(stderr, "bccray: note: %s\n", job->note.c_str());
 
     RenderOutput out;
     std::string deviceName;
