@@ -128,6 +128,8 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
         pool.emplace_back([&, t] {
             sh::CpuKernel k = makeKernel(vol, frame, scheme);
             k.analytic = analytic;
+            if (analytic)
+                k.P.features.z = 0; // the function has no lattice samples to pre-classify
             for (int y = t; y < out.height; y += nt)
                 for (int x = 0; x < out.width; ++x) {
                     const sh::CpuKernel::RayResult r = k.castRay(x, y);

@@ -23,7 +23,8 @@ struct RenderOutput
 RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads = 0);
 
 // Ground truth: the same raymarch with the function `f` evaluated (in double) at every sample
-// instead of a reconstruction. `frame` must be of a free-step scheme.
+// instead of a reconstruction. `frame` must be of a free-step scheme; it is post-classified even if
+// the frame asks for pre-classification (the function has no lattice samples).
 RenderOutput renderAnalytic(const Volume& vol, const Frame& frame, double (*f)(glm::dvec3), int threads = 0);
 
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of

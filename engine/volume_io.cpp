@@ -264,9 +264,11 @@ Result<VoxelArray> toSamples(const void* src, std::size_t n, FileType t, const s
     double bad = 0.0;
     forEachValue(src, n, t, [&](std::size_t i, double x) {
         const double y = scale ? scale->slope * x + scale->inter : x;
-        if (std::isfinite(y) && std::fabs(y) > fmax && !outOfRange) {
+        if (std::isfinite(y) && std::fabs(y) > fmax) {
+            if (!outOfRange)
+                bad = y;
             outOfRange = true;
-            bad = y;
+            return; // converting it would be undefined behaviour; the whole read fails below
         }
         v[i] = float(y);
     });
@@ -1086,9 +1088,9 @@ Result<Volume> readVolume(const std::string& path, const std::optional<RawLayout
         return readRaw(path, *raw);
     if (endsWithNoCase(path, ".nrrd") || endsWithNoCase(path, ".nhdr"))
         return readNrrd(path);
-    if (endsWithNoCase(path, ".nii") || endsWithNoCase(path, ".nii.gz"))
+    if (endsWithNoCase(path, ".nii") || endsWithNoCase(path, ".nii.gz") || endsWithNoCase(path, ".hdr"))
         return readNifti(path);
-    return fileError(path, "unknown volume file extension (accepted: .nrrd, .nhdr, .nii, .nii.gz; or a raw layout)");
+    return fileError(path, "unknown volume file extension (accepted: .nrrd, .nhdr, .nii, .nii.gz, .hdr with .img; or a raw layout)");
 }
 
 Result<void> writeNrrd(const Volume& vol, const std::string& path, bool gzip)

@@ -431,6 +431,23 @@ TEST_CASE("cli: --save-scene writes the effective scene, and --scene renders it 
     const auto c = nlohmann::json::parse(readFile(dir + "/c.json"));
     CHECK(c.at("size") == nlohmann::json::array({12, 10}));
     CHECK(c.at("iso") == 0.45); // the rest comes from the scene
+    // Another grid on the command line takes its default scheme; jitter can be switched off for a
+    // plane-locked scheme; the scene and the image cannot be one file.
+    r = runBccray(common + "--scene '" + dir + "/scene.json' --grid bcc --jitter 5 --stats -o '" + dir + "/d.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    CHECK(nlohmann::json::parse(r.out).at("interp") == "sheared");
+    r = runBccray(common + "--scene '" + dir + "/scene.json' --jitter 5 --save-scene '" + dir + "/j.json' -o '" + dir +
+                      "/e.png'",
+                  dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    r = runBccray(common + "--scene '" + dir + "/j.json' --interp bilinear --mode dvr -o '" + dir + "/f.png'", dir);
+    CHECK(r.code == 2); // jitter from the scene with a plane-locked scheme
+    r = runBccray(common + "--scene '" + dir + "/j.json' --interp bilinear --mode dvr --jitter off -o '" + dir + "/f.png'",
+                  dir);
+    CHECK_MESSAGE(r.code == 0, r.err);
+    r = runBccray(common + "--scene '" + dir + "/scene.json' -o '" + dir + "/g.png' --save-scene '" + dir + "/g.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
 }
 
 TEST_CASE("cli: scene files with unknown keys or wrong types are refused, naming the key")
@@ -455,6 +472,11 @@ TEST_CASE("cli: scene files with unknown keys or wrong types are refused, naming
         {R"([1, 2])", "JSON object"},
         {R"({"size": [8, 8],)", "not valid JSON"},
         {R"({"transfer_function": 3})", "'transfer_function'"},
+        {R"({"camera": {"eye": [3, 0, 0], "azimuth": 10}})", "camera.eye excludes"},
+        {R"({"camera": {"up": [0, 0, 1]}})", "need camera.eye"},
+        {R"({"volume": {"file": "x.nrrd", "res": 8}})", "volume.file excludes"},
+        {R"({"volume": {"res": 18446744073709551611}})", "'volume.res' must be an integer"},
+        {R"({"jitter": 4294967296})", "'jitter'"},
     };
     for (const auto& c : cases) {
         CAPTURE(c.json);

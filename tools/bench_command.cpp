@@ -168,12 +168,11 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
         tf = *t;
     } else {
         // A ramp over the data: transparent at the minimum, a quarter opaque per unit at the maximum.
-        const double lo = cc->minValue, hi = std::max(double(cc->maxValue), lo + 1e-6);
-        auto t = TransferFunction::fromJson("[[" + std::to_string(lo) + ",0,0,0,0],[" + std::to_string(hi) +
-                                            ",1,1,1,0.25]]");
-        if (!t)
-            return error(kExitFailure, t.error());
-        tf = *t;
+        const double lo = cc->minValue, hi = cc->maxValue;
+        if (!std::isfinite(lo) || !std::isfinite(hi))
+            return error(kExitUsage, o.volume + " has non-finite samples; give --tf");
+        tf.points = {TfPoint{lo, glm::dvec4(0.0)}, TfPoint{std::max(hi, lo + 1e-6 * std::max(1.0, std::abs(lo))),
+                                                          glm::dvec4(1.0, 1.0, 1.0, 0.25)}};
     }
     auto bcc = resampleToBcc(*cc, *resampleFilterFromName(o.filter));
     if (!bcc)

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -222,6 +223,20 @@ std::string tables(const BenchMeta& m, const std::vector<BenchRow>& rows)
     return o.str();
 }
 
+// A string inside a single-quoted gnuplot string: quotes doubled, so that names from a results
+// file cannot end the string (or run commands).
+std::string gnuplotQuoted(const std::string& s)
+{
+    std::string q;
+    for (char c : s) {
+        if (c == '\'')
+            q += '\'';
+        if (c != '\n' && c != '\r')
+            q += c;
+    }
+    return q;
+}
+
 Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<BenchRow>& rows)
 {
     // Time from the Vulkan backend where it ran, else the CPU's.
@@ -230,16 +245,17 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
         if (r.backend == "vulkan")
             be = "vulkan";
     std::string script = "set terminal pngcairo size 1000,700 font 'sans,11'\n"
-                         "set output '" + dir + "/time_vs_error.png.tmp'\n"
-                         "set title 'bccray bench: " + (m.volume.empty() ? std::string("Marschner-Lobb") : m.volume) + ", " + std::to_string(m.width) + "x" +
-                         std::to_string(m.height) + ", " + m.device + " (" + be + ")' noenhanced\n"
+                         "set output '" + gnuplotQuoted(dir) + "/time_vs_error.png.tmp'\n"
+                         "set title 'bccray bench: " + gnuplotQuoted(m.volume.empty() ? std::string("Marschner-Lobb") : m.volume) + ", " + std::to_string(m.width) + "x" +
+                         std::to_string(m.height) + ", " + gnuplotQuoted(m.device) + " (" + be + ")' noenhanced\n"
                          "set xlabel 'render time (ms; paired with CC trilinear, drift removed)'\n"
                          "set ylabel '" + (m.volume.empty() ? std::string("image RMSE against the analytic render") : "image RMSE against CC trilinear at step " + fmt("%g", m.truthStep)) + "'\n"
                          "set logscale y\nset ytics add (0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.15, 0.2, 0.3)\n"
                          "set grid\nset key top right\n"
                          "set autoscale xfix\nset autoscale yfix\n"
                          "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
-    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c"};
+    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"};
+    static_assert(std::size(colours) == std::size(kLatticeTitles));
     std::string plots;
     int c = 0;
     for (const auto& t : kLatticeTitles) {
@@ -256,8 +272,8 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
             return e;
         if (auto e = writeText(ff, front); !e)
             return e;
-        plots += std::string(plots.empty() ? "plot " : ", ") + "'" + pf + "' with points pt 7 ps 1.2 lc rgb '" +
-                 colours[c] + "' title '" + t[1] + "', '" + ff + "' with lines lw 2 lc rgb '" + colours[c] +
+        plots += std::string(plots.empty() ? "plot " : ", ") + "'" + gnuplotQuoted(pf) + "' with points pt 7 ps 1.2 lc rgb '" +
+                 colours[c] + "' title '" + t[1] + "', '" + gnuplotQuoted(ff) + "' with lines lw 2 lc rgb '" + colours[c] +
                  "' title 'Pareto front, " + t[1] + "'";
         ++c;
     }
@@ -267,7 +283,13 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
     const std::string gp = dir + "/time_vs_error.gp";
     if (auto e = writeText(gp, script); !e)
         return e;
-    const std::string cmd = "gnuplot '" + gp + "' 2>'" + dir + "/gnuplot.log'";
+    auto shellQuoted = [](const std::string& x) {
+        std::string q = "'";
+        for (char ch : x)
+            q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+        return q + "'";
+    };
+    const std::string cmd = "gnuplot " + shellQuoted(gp) + " 2>" + shellQuoted(dir + "/gnuplot.log");
     if (std::system(cmd.c_str()) != 0)
         return fail("gnuplot failed (Debian: gnuplot-nox); see " + dir + "/gnuplot.log; the tables are written");
     std::error_code ec;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 
@@ -53,6 +54,9 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
     std::optional<AtomicFile> sceneFile;
     nlohmann::json scene;
     if (!o.saveScene.empty()) {
+        std::error_code ec;
+        if (std::filesystem::weakly_canonical(o.saveScene, ec) == std::filesystem::weakly_canonical(o.output, ec))
+            return error(kExitUsage, "--save-scene and -o name the same file");
         auto sj = sceneJson(o, tf);
         if (!sj)
             return error(kExitUsage, sj.error());
@@ -102,6 +106,9 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         return error(kExitFailure, w.error());
     if (int v = validationStatus(session.get(), "no image written"); v != kExitOk)
         return v;
+    // The image first: a scene file is written only beside its image.
+    if (auto c = file->commit(); !c)
+        return error(kExitFailure, c.error());
     if (sceneFile) {
         const std::string text = scene.dump(2) + "\n";
         if (std::fwrite(text.data(), 1, text.size(), sceneFile->handle()) != text.size())
@@ -109,8 +116,6 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         if (auto c = sceneFile->commit(); !c)
             return error(kExitFailure, c.error());
     }
-    if (auto c = file->commit(); !c)
-        return error(kExitFailure, c.error());
 
     if (o.stats) {
         nlohmann::json j;

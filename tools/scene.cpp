@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 
@@ -138,8 +139,8 @@ Result<void> readField(const Field& f, const json& v, const fs::path& dir, Rende
         at<double>(f, o) = v.get<double>();
         return {};
     case Kind::Integer:
-        if (!v.is_number_integer() || v.get<std::int64_t>() < std::numeric_limits<int>::min() ||
-            v.get<std::int64_t>() > std::numeric_limits<int>::max())
+        if (!v.is_number_integer() || (v.is_number_unsigned() && v.get<std::uint64_t>() > std::uint64_t(INT32_MAX)) ||
+            v.get<std::int64_t>() < std::numeric_limits<int>::min() || v.get<std::int64_t>() > std::numeric_limits<int>::max())
             return wrong("an integer");
         at<int>(f, o) = int(v.get<std::int64_t>());
         return {};
@@ -185,7 +186,8 @@ Result<void> readField(const Field& f, const json& v, const fs::path& dir, Rende
             at<std::string>(f, o).clear();
             return {};
         }
-        if (!v.is_number_integer() || v.get<std::int64_t>() < 0 || v.get<std::int64_t>() > 0xFFFFFFFFll)
+        if (!v.is_number_integer() || (v.is_number_unsigned() && v.get<std::uint64_t>() > 0xFFFFFFFFull) ||
+            v.get<std::int64_t>() < 0 || v.get<std::int64_t>() > 0xFFFFFFFFll)
             return wrong("null or an integer seed in 0..4294967295");
         at<std::string>(f, o) = std::to_string(v.get<std::int64_t>());
         return {};
@@ -233,6 +235,17 @@ Result<void> applySceneFile(const std::string& path, RenderOptions& o)
     const fs::path dir = fs::path(path).parent_path();
     if (auto r = readObject(j, "", dir, o); !r)
         return fail(path + ": " + r.error());
+    // The same contradictions the command line refuses.
+    const json* cam = j.contains("camera") ? &j["camera"] : nullptr;
+    if (cam && cam->contains("eye") && (cam->contains("azimuth") || cam->contains("elevation") || cam->contains("distance")))
+        return fail(path + ": camera.eye excludes camera.azimuth, elevation and distance (a look-at camera or an orbit)");
+    if (cam && !cam->contains("eye") && (cam->contains("center") || cam->contains("up")))
+        return fail(path + ": camera.center and camera.up need camera.eye");
+    const json* vol = j.contains("volume") ? &j["volume"] : nullptr;
+    if (vol && vol->contains("file") && (vol->contains("synth") || vol->contains("res")))
+        return fail(path + ": volume.file excludes volume.synth and volume.res");
+    if (vol && vol->contains("raw") && !vol->contains("file"))
+        return fail(path + ": volume.raw needs volume.file");
     return {};
 }
 
@@ -316,7 +329,7 @@ void addRenderFlags(CLI::App& cmd, RenderOptions& o)
         ->capture_default_str();
     cmd.add_option("--adaptive-depth", o.adaptiveDepth, "Most bisections per sample interval")->capture_default_str();
     cmd.add_option("--jitter", o.jitter,
-                   "Jitter each ray's start by a per-pixel pseudo-random fraction of the step, from this seed (default: off)");
+                   "Jitter each ray's start by a per-pixel pseudo-random fraction of the step, from this seed, or off (default: off)");
     cmd.add_flag("--stats", o.stats, "Print one JSON line of statistics on stdout");
     cmd.add_option("--repeat", o.repeat, "Timed renders after the warm-up; --stats reports their median, min, max")
         ->check(CLI::Range(1, 1000))
@@ -336,10 +349,19 @@ Result<RenderOptions> effectiveOptions(const CLI::App& cmd, const RenderOptions&
         o.eye.clear(), o.center.clear(), o.up.clear();
     if (cmd.count("--eye"))
         o.center.clear(), o.up.clear();
-    if (cmd.count("--synth") || cmd.count("--res"))
-        o.volume.file.clear(), o.volume.rawDims.clear();
-    if (cmd.count("--volume"))
-        o.volume.rawDims.clear(), o.volume.rawType.clear();
+    if (cmd.count("--res") && !cmd.count("--synth") && !o.volume.file.empty() && !cmd.count("--volume"))
+        return fail("--res applies to the synthetic volume, and the scene names a file (add --synth ml to replace it)");
+    const VolumeOptions defaults;
+    if (cmd.count("--synth") || cmd.count("--volume")) {
+        o.volume.file.clear();
+        o.volume.rawDims = defaults.rawDims;
+        o.volume.rawType = defaults.rawType;
+        o.volume.rawEndian = defaults.rawEndian;
+        o.volume.rawSpacing = defaults.rawSpacing;
+    }
+    // Another grid on the command line takes that grid's default scheme unless --interp says.
+    if (cmd.count("--grid") && !cmd.count("--interp"))
+        o.volume.interp.clear();
     for (const Field& f : kFields)
         if (cmd.count(f.flag))
             copyField(f, cli, o);
@@ -377,12 +399,12 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
     if (o.classification != "post" && o.classification != "pre")
         return fail("classification must be post or pre, got '" + o.classification + "'");
     std::optional<std::uint32_t> seed;
-    if (!o.jitter.empty()) {
+    if (!o.jitter.empty() && o.jitter != "off") {
         std::uint32_t v = 0;
         const char* e = o.jitter.data() + o.jitter.size();
         auto r = std::from_chars(o.jitter.data(), e, v);
         if (r.ec != std::errc() || r.ptr != e)
-            return fail("jitter seed must be an integer in 0..4294967295, got '" + o.jitter + "'");
+            return fail("jitter seed must be an integer in 0..4294967295 (or off), got '" + o.jitter + "'");
         seed = v;
     }
     if (!o.shear.axis.empty() && (o.shear.axis.size() != 1 || o.shear.axis[0] < 'x' || o.shear.axis[0] > 'z'))
@@ -501,7 +523,7 @@ Result<nlohmann::json> sceneJson(const RenderOptions& o, const TransferFunction&
         }
         case Kind::Seed: {
             const std::string& s = at<std::string>(f, o);
-            setPath(j, key, s.empty() ? json(nullptr) : json(std::stoll(s)));
+            setPath(j, key, s.empty() || s == "off" ? json(nullptr) : json(std::stoll(s)));
             break;
         }
         }

@@ -126,9 +126,13 @@ BCC_INLINE March composite(March m, float value, vec3 q, vec3 dir, int level)
         vec3 rgb = xyz(c);
         if (shadingEnabled())
             rgb = shade(rgb, c.w, gradientAt(q), dir);
+        // Locals, so that `precise` (NoContraction) covers the multiply-adds: a driver that fuses
+        // them would differ from the CPU.
         precise float w = 1.0f - m.alpha;
-        m.rgb = m.rgb + w * rgb;
-        m.alpha = m.alpha + w * c.w;
+        precise vec3 rgbAcc = m.rgb + w * rgb;
+        precise float alphaAcc = m.alpha + w * c.w;
+        m.rgb = rgbAcc;
+        m.alpha = alphaAcc;
         return m;
     }
     vec4 c = classify(value, level);
@@ -138,8 +142,10 @@ BCC_INLINE March composite(March m, float value, vec3 q, vec3 dir, int level)
     if (shadingEnabled())
         rgb = shade(rgb, 1.0f, gradientAt(q), dir);
     precise float wgt = (1.0f - m.alpha) * c.w;
-    m.rgb = m.rgb + wgt * rgb;
-    m.alpha = m.alpha + wgt;
+    precise vec3 rgbAcc = m.rgb + wgt * rgb;
+    precise float alphaAcc = m.alpha + wgt;
+    m.rgb = rgbAcc;
+    m.alpha = alphaAcc;
     return m;
 }
 
