@@ -116,6 +116,30 @@ glm::dvec3 Volume::boxCenter() const
     return 0.5 * (boxMin + boxMax);
 }
 
+Result<std::size_t> treatNonFinite(Volume& vol, NonFinite policy)
+{
+    auto* f = std::get_if<std::vector<float>>(&vol.samples);
+    if (!f)
+        return std::size_t(0);
+    std::size_t replaced = 0;
+    for (std::size_t i = 0; i < f->size(); ++i) {
+        const float v = (*f)[i];
+        if (std::isfinite(v))
+            continue;
+        if (policy == NonFinite::Reject) {
+            const glm::ivec3 idx = i < vol.lattice.sampleCount() ? vol.lattice.indexOf(i) : glm::ivec3(-1);
+            return fail("sample " + std::to_string(i) + " (index " + std::to_string(idx.x) + "," + std::to_string(idx.y) +
+                        "," + std::to_string(idx.z) + ") is " + (std::isnan(v) ? "NaN" : (v > 0 ? "+Inf" : "-Inf")) +
+                        " (--non-finite zero replaces such samples by 0)");
+        }
+        (*f)[i] = 0.0f;
+        ++replaced;
+    }
+    if (replaced)
+        vol.updateRange();
+    return replaced;
+}
+
 double marschnerLobb(glm::dvec3 p)
 {
     constexpr double alpha = 0.25, fM = 6.0, pi = std::numbers::pi;

@@ -62,6 +62,18 @@ struct Volume
     glm::dvec3 boxCenter() const;
 };
 
+// What loading does with NaN or infinite samples of a float volume: refuse the volume (naming the
+// first such sample), or replace each by 0.
+enum class NonFinite
+{
+    Reject,
+    Zero,
+};
+
+// Applies the policy to a float32 volume (others cannot hold non-finite values); returns how many
+// samples were replaced, or why the volume is refused. Updates the range when it replaced any.
+Result<std::size_t> treatNonFinite(Volume& vol, NonFinite policy);
+
 // Marschner-Lobb test function (REFERENCE.md section 2): alpha = 0.25, f_M = 6, domain [-1,1]^3.
 double marschnerLobb(glm::dvec3 p);
 

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 
 #include <nlohmann/json.hpp>
@@ -587,4 +589,25 @@ TEST_CASE("cli: bench --volume times every scheme on a file and its BCC resampli
     r = runBccray("bench --volume '" + dir + "/none.nrrd' --out '" + dir + "/c'", dir);
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
+}
+
+TEST_CASE("cli: NaN or Inf samples in a float volume are refused, naming the first, unless --non-finite zero")
+{
+    const std::string dir = bccray::test::scratchDir("cli-nonfinite");
+    std::vector<float> v(6 * 5 * 4, 0.25f);
+    v[3 + 6 * (2 + 5 * 1)] = std::numeric_limits<float>::quiet_NaN(); // index (3, 2, 1) = 45
+    v[100] = std::numeric_limits<float>::infinity();
+    writeBytes(dir + "/v.raw", std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float)));
+    const std::string raw = "--volume '" + dir + "/v.raw' --raw-dims 6,5,4 --raw-type float32 --size 8x8 ";
+    Run r = runBccray("render --backend cpu " + raw + "-o '" + dir + "/a.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK_MESSAGE(r.err.find("sample 45 (index 3,2,1) is NaN") != std::string::npos, r.err);
+    CHECK(!fs::exists(dir + "/a.png"));
+    r = runBccray("render --backend cpu " + raw + "--non-finite zero -o '" + dir + "/a.png'", dir);
+    CHECK_MESSAGE(r.code == 0, r.err);
+    CHECK(r.err.find("replaced 2 non-finite samples by 0") != std::string::npos);
+    CHECK(fs::exists(dir + "/a.png"));
+    r = runBccray("render --backend cpu " + raw + "--non-finite keep -o '" + dir + "/b.png'", dir);
+    CHECK(r.code == 2);
 }

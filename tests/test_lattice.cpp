@@ -2,6 +2,7 @@
 // documented in REFERENCE.md section 1, and the synthetic Marschner-Lobb lattices (engine/volume.hpp)
 // against REFERENCE.md section 2.
 #include <cmath>
+#include <limits>
 #include <cstddef>
 #include <random>
 #include <vector>
@@ -319,4 +320,32 @@ TEST_CASE("toolchain: double -> float -> double round trips round to float")
     CHECK(r.x == double(0.1f));
     CHECK(r.y == double(0.2f));
     CHECK(r.z == double(0.3f));
+}
+
+TEST_CASE("non-finite samples: rejected naming the first, or replaced by zero; integer volumes have none")
+{
+    Volume vol;
+    vol.lattice.grid = Grid::CC;
+    vol.lattice.dims = glm::ivec3(4, 3, 2);
+    vol.allocate(VoxelType::Float32);
+    vol.floats()[7] = -std::numeric_limits<float>::infinity(); // index (3, 1, 0)
+    vol.floats()[20] = std::numeric_limits<float>::quiet_NaN();
+    vol.floats()[2] = 5.0f;
+    auto r = treatNonFinite(vol, NonFinite::Reject);
+    REQUIRE_FALSE(r.ok());
+    CHECK(r.error().find("sample 7 (index 3,1,0) is -Inf") != std::string::npos);
+    CHECK(std::isinf(vol.floats()[7])); // refused, not changed
+    auto z = treatNonFinite(vol, NonFinite::Zero);
+    REQUIRE(z.ok());
+    CHECK(*z == 2);
+    CHECK(vol.floats()[7] == 0.0f);
+    CHECK(vol.floats()[20] == 0.0f);
+    CHECK(vol.maxValue == 5.0f);
+    CHECK(treatNonFinite(vol, NonFinite::Reject).ok());
+    Volume u8;
+    u8.lattice = vol.lattice;
+    u8.allocate(VoxelType::UInt8);
+    auto n = treatNonFinite(u8, NonFinite::Reject);
+    REQUIRE(n.ok());
+    CHECK(*n == 0);
 }

@@ -34,6 +34,9 @@ void VolumeOptions::add(CLI::App& cmd)
                        "; bcc: " + schemeNames(Grid::BCC));
     cmd.add_option("--filter", filter, "CC -> BCC resampling filter: linear, catmull-rom, bspline3")
         ->capture_default_str();
+    cmd.add_option("--non-finite", nonFinite,
+                   "NaN/Inf samples in a float volume file: reject (an error naming the first) or zero (replace by 0)")
+        ->capture_default_str();
 }
 
 void VolumeOptions::addRawFlags(CLI::App& cmd)
@@ -102,6 +105,8 @@ Result<void> VolumeOptions::check() const
     if (!file.empty() && !rawDims.empty())
         if (auto r = rawLayout(*this); !r)
             return fail(r.error());
+    if (nonFinite != "reject" && nonFinite != "zero")
+        return fail("--non-finite must be reject or zero, got '" + nonFinite + "'");
     if (file.empty() && synth != "ml")
         return fail("unknown synthetic volume '" + synth + "' (ml)");
     return {};
@@ -131,6 +136,11 @@ Result<Volume> VolumeOptions::load(std::string* note) const
     auto vol = readVolume(file, raw);
     if (!vol)
         return fail(vol.error());
+    auto replaced = treatNonFinite(*vol, nonFinite == "zero" ? NonFinite::Zero : NonFinite::Reject);
+    if (!replaced)
+        return fail(file + ": " + replaced.error());
+    if (*replaced > 0 && note)
+        *note = "replaced " + std::to_string(*replaced) + " non-finite samples by 0";
     if (grid.empty() || gridNamed(grid).value() == vol->lattice.grid)
         return vol;
     if (vol->lattice.grid == Grid::BCC)
@@ -141,7 +151,7 @@ Result<Volume> VolumeOptions::load(std::string* note) const
         return fail(file + ": " + bcc.error());
     if (note) {
         const glm::ivec3 a = vol->lattice.dims, b = bcc->lattice.dims;
-        *note = "resampled CC " + std::to_string(a.x) + "x" + std::to_string(a.y) + "x" + std::to_string(a.z) +
+        *note = (note->empty() ? std::string() : *note + "; ") + "resampled CC " + std::to_string(a.x) + "x" + std::to_string(a.y) + "x" + std::to_string(a.z) +
                 " to BCC " + std::to_string(b.x) + "x" + std::to_string(b.y) + "x" + std::to_string(b.z) + " (" +
                 std::string(resampleFilterName(f)) + ")";
     }

@@ -34,6 +34,7 @@ struct VolumeOptions
     std::string grid; // "": the file's own lattice; bcc for the synthetic volume
     std::string interp;
     std::string filter = "bspline3";
+    std::string nonFinite = "reject"; // NaN/Inf samples of a float file: reject or zero
 
     void add(CLI::App& cmd);
     // --raw-dims, --raw-type, --raw-endian, --raw-spacing (add() includes them).

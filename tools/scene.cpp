@@ -51,6 +51,7 @@ const Field kFields[] = {
     BCC_FIELD("--synth", "volume.synth", Text, volume.synth),
     BCC_FIELD("--res", "volume.res", Integer, volume.res),
     BCC_FIELD("--filter", "volume.filter", Text, volume.filter),
+    BCC_FIELD("--non-finite", "volume.non_finite", Text, volume.nonFinite),
     BCC_FIELD("--grid", "grid", Text, volume.grid),
     BCC_FIELD("--interp", "interp", Text, volume.interp),
     BCC_FIELD("--azimuth", "camera.azimuth", Number, orbit.azimuthDeg),
