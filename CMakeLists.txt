@@ -53,7 +53,7 @@ function(bccray_spirv shader variant defines)
     OUTPUT ${out}
     COMMAND ${GLSLANG_VALIDATOR} -V -Os --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
             --vn bccray_spirv_${shader}_${variant} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
-    DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHARED_HEADERS}
+    DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHADER_DIR}/bricks.glsl ${BCCRAY_SHARED_HEADERS}
     COMMENT "glslang: ${shader}.comp (${variant})"
     VERBATIM)
   set(BCCRAY_SPIRV_HEADERS ${BCCRAY_SPIRV_HEADERS} ${out} PARENT_SCOPE)
@@ -89,6 +89,7 @@ add_library(bccray_engine STATIC
   engine/image.cpp
   engine/accuracy.cpp
   engine/resample.cpp
+  engine/macrocells.cpp
   engine/volume_io.cpp)
 target_include_directories(bccray_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/engine ${BCCRAY_SHADER_DIR})
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
@@ -122,7 +123,7 @@ target_link_libraries(bccray_host PUBLIC bccray_engine Vulkan::Vulkan)
 
 # --- the bccray command ---
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
-  tools/bench_command.cpp tools/bench_report.cpp tools/resample_command.cpp tools/scene.cpp
+  tools/bench_command.cpp tools/bench_report.cpp tools/bench_skipping.cpp tools/resample_command.cpp tools/scene.cpp
   tools/common_options.cpp
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)

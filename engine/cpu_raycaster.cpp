@@ -14,6 +14,7 @@ public:
     const void* voxels = nullptr;
     int voxelType = BCC_VOXEL_FLOAT32;
     const vec4* tfTable = nullptr;
+    const float* cellTable = nullptr; // the frame's macrocell table (skipping)
     int scheme = 0;
     double (*analytic)(glm::dvec3) = nullptr; // ground truth instead of the scheme (free-step only)
     int channel = -1; // pre-classification: see selectChannel()
@@ -29,6 +30,7 @@ public:
         }
     }
     vec4 fetchTF(int entry) const { return tfTable[entry]; }
+    float cellInfo(int index) const { return cellTable[index]; }
 
 #include "shared/classify.h"
 
@@ -50,6 +52,7 @@ public:
     bool shadingEnabled() const { return P.features.y != 0; }
     bool preclassEnabled() const { return P.features.z != 0; }
     bool jitterEnabled() const { return P.jitter.x != 0; }
+    bool skippingEnabled() const { return P.macro.w > 0; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
@@ -84,6 +87,7 @@ sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme)
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());
     k.tfTable = frame.tf.entries.data();
+    k.cellTable = frame.cells.data();
     k.scheme = int(scheme);
     return k;
 }
@@ -97,6 +101,14 @@ std::uint64_t RenderOutput::totalSamples() const
 {
     std::uint64_t n = 0;
     for (auto s : samples)
+        n += s;
+    return n;
+}
+
+std::uint64_t RenderOutput::totalLeapt() const
+{
+    std::uint64_t n = 0;
+    for (auto s : leapt)
         n += s;
     return n;
 }
@@ -121,6 +133,7 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
     out.height = frame.params.image.y;
     out.pixels.resize(std::size_t(out.width) * std::size_t(out.height));
     out.samples.resize(out.pixels.size());
+    out.leapt.resize(out.pixels.size());
     const int nt = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
     std::vector<std::thread> pool;
     // Interleaved rows balance the load: the volume's projection is rarely uniform.
@@ -128,14 +141,17 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
         pool.emplace_back([&, t] {
             sh::CpuKernel k = makeKernel(vol, frame, scheme);
             k.analytic = analytic;
-            if (analytic)
+            if (analytic) {
                 k.P.features.z = 0; // the function has no lattice samples to pre-classify
+                k.P.macro.w = 0;    // nor macrocells: the volume's emptiness says nothing about it
+            }
             for (int y = t; y < out.height; y += nt)
                 for (int x = 0; x < out.width; ++x) {
                     const sh::CpuKernel::RayResult r = k.castRay(x, y);
                     const std::size_t i = std::size_t(y) * std::size_t(out.width) + std::size_t(x);
                     out.pixels[i] = r.color;
                     out.samples[i] = r.samples;
+                    out.leapt[i] = r.leapt;
                 }
         });
     }

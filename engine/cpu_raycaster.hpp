@@ -15,8 +15,10 @@ struct RenderOutput
     int height = 0;
     std::vector<glm::vec4> pixels;      // row 0 at the top; rgb over the background, a: opacity
     std::vector<std::uint32_t> samples; // reconstructions evaluated per pixel
+    std::vector<std::uint32_t> leapt;   // macrocells leapt over per pixel (empty-space skipping)
 
     std::uint64_t totalSamples() const;
+    std::uint64_t totalLeapt() const;
 };
 
 // Renders `frame` (from prepareFrame) with `scheme`; threads = 0 uses every core.

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "macrocells.hpp"
+
 namespace bccray {
 
 namespace {
@@ -53,8 +55,9 @@ BCC_CHECK_OFFSET(shading, 16);
 BCC_CHECK_OFFSET(surface, 17);
 BCC_CHECK_OFFSET(features, 18);
 BCC_CHECK_OFFSET(jitter, 19);
+BCC_CHECK_OFFSET(macro, 20);
 #undef BCC_CHECK_OFFSET
-static_assert(sizeof(sh::RenderParams) == 16 * 20);
+static_assert(sizeof(sh::RenderParams) == 16 * 21);
 
 constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
@@ -213,7 +216,7 @@ sh::RenderParams probeParams(const Volume& vol, ShearFrame shear)
 }
 
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
-                           Scheme scheme)
+                           Scheme scheme, const MacrocellGrid* cells)
 {
     if (schemeGrid(scheme) != vol.lattice.grid)
         return fail("scheme '" + std::string(interpName(scheme)) + "' needs a " +
@@ -352,6 +355,23 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     // mip shows one value per ray: there is no surface to shade.
     P.features = glm::ivec4(int(s.mode), sh.enabled && s.mode != RenderMode::MIP ? 1 : 0, s.preclassify ? 1 : 0, voxelCode(vol.type()));
     P.jitter = glm::ivec4(s.jitterSeed ? 1 : 0, s.jitterSeed ? int(*s.jitterSeed) : 0, 0, 0);
+    if (s.skipEmpty) {
+        MacrocellGrid built;
+        if (!cells) {
+            built = buildMacrocells(vol);
+            cells = &built;
+        }
+        if (cells->cells != macrocellCount(vol.lattice) || cells->cellSize != macrocellSize(vol.lattice.grid) ||
+            cells->count() != std::size_t(cells->cells.x) * std::size_t(cells->cells.y) * std::size_t(cells->cells.z))
+            return fail("the macrocell grid was built for another volume");
+        std::vector<float> info = macrocellOccupancy(*cells, fr);
+        // mip skips cells below the ray's running maximum: a cell below the largest may be skipped.
+        const float thr = s.mode == RenderMode::MIP ? *std::max_element(info.begin(), info.end()) : 0.5f;
+        if (std::any_of(info.begin(), info.end(), [&](float v) { return v < thr; })) {
+            fr.cells = std::move(info);
+            P.macro = glm::ivec4(cells->cells, cells->cellSize);
+        }
+    }
     return fr;
 }
 

@@ -130,6 +130,9 @@ struct RenderSettings
     // Jittered ray starts: each ray's samples shift by a per-pixel pseudo-random fraction of the
     // step, the same for a seed (free-step schemes only).
     std::optional<std::uint32_t> jitterSeed;
+    // Empty-space skipping (engine/macrocells.hpp): rays leap over macrocells that cannot change
+    // the image. The image is the same either way.
+    bool skipEmpty = true;
 };
 
 struct Frame
@@ -142,7 +145,12 @@ struct Frame
     // Vulkan backend only: render the scheme's fetch pattern without its interpolation arithmetic
     // (a benchmark reference; the image is not the scheme's).
     bool fetchBound = false;
+    // Empty-space skipping: per macrocell, what the shader tests (macrocellOccupancy()); empty
+    // when the frame does not skip (params.macro.w == 0).
+    std::vector<float> cells;
 };
+
+struct MacrocellGrid;
 
 // The shear frame for a view direction with the settings' overrides applied: a forced axis keeps
 // the signs the view would give for that axis unless signs are forced too.
@@ -151,8 +159,11 @@ ShearFrame shearFrameWithOverrides(glm::dvec3 viewDir, const RenderSettings& s);
 // The parameter block for probing (lattice and shear frame only; no camera or image).
 sh::RenderParams probeParams(const Volume& vol, ShearFrame shear);
 
-// Validates the settings against the volume and builds the frame for `scheme`.
+// Validates the settings against the volume and builds the frame for `scheme`. With skipping on,
+// `cells` is the volume's macrocell grid (buildMacrocells(vol)): pass it when rendering several
+// frames of one volume, or leave it null and it is built here. Skipping stays off in a frame where
+// no macrocell could be skipped.
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
-                           Scheme scheme);
+                           Scheme scheme, const MacrocellGrid* cells = nullptr);
 
 } // namespace bccray

@@ -15,13 +15,19 @@ namespace bccray {
 
 namespace {
 
-constexpr std::uint32_t kRaycastBindings = 5; // params, volume, transfer function, pixels, counts
-constexpr std::uint32_t kProbeBindings = 4;   // params, volume, points, values
-constexpr std::uint32_t kMaxBindings = 5;
-// The volume is a uniform texel buffer (R8/R16/R32_UINT) in both kernels: texelFetch is faster than a
+// params, volume brick 0, transfer function, pixels, counts, macrocells (then bricks 1..)
+constexpr std::uint32_t kRaycastBindings = 6;
+constexpr std::uint32_t kProbeBindings = 4; // params, volume brick 0, points, values (then bricks 1..)
+constexpr std::uint32_t kMaxBindings = kRaycastBindings + BCC_MAX_BRICKS - 1;
+// The volume is uniform texel buffers (R8/R16/R32_UINT) in both kernels: texelFetch is faster than a
 // storage-buffer load on lavapipe, and maxTexelBufferElements (2^27 there) exceeds
 // maxStorageBufferRange (128 MiB).
 constexpr std::uint32_t kVolumeBinding = 1;
+
+bool isBrickBinding(std::uint32_t binding, std::uint32_t bricksFrom)
+{
+    return binding == kVolumeBinding || binding >= bricksFrom;
+}
 constexpr std::uint32_t kGroupSize = 8;       // local_size_x/y of shaders/raycast.comp
 constexpr std::uint32_t kProbeGroupSize = 64; // local_size_x of shaders/probe.comp
 
@@ -49,7 +55,7 @@ void Renderer::name(VkObjectType type, T handle, const char* n) const
     h_.setObjectName(h_.device, &info);
 }
 
-Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
+Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles, const RendererOptions& options)
 {
     if (!handles.instance || !handles.physicalDevice || !handles.device)
         return fail("renderer needs an instance, a physical device and a device");
@@ -94,20 +100,71 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles)
         return fail(e.error());
     if (auto e = r->createKernel(r->probe_); !e)
         return fail(e.error());
+
+    // Pipeline cache: the driver checks the header (vendor, device, cache UUID) and ignores data
+    // from another driver or version, so a stale file costs nothing but a rebuild.
+    std::vector<char> data;
+    if (!options.pipelineCacheDir.empty()) {
+        char file[64];
+        std::snprintf(file, sizeof(file), "/pipelines-%04x-%04x.bin", r->props_.vendorID, r->props_.deviceID);
+        r->cachePath_ = options.pipelineCacheDir + file;
+        if (std::FILE* f = std::fopen(r->cachePath_.c_str(), "rb")) {
+            char buf[1 << 16];
+            for (std::size_t n; (n = std::fread(buf, 1, sizeof(buf), f)) > 0;)
+                data.insert(data.end(), buf, buf + n);
+            std::fclose(f);
+        }
+    }
+    VkPipelineCacheCreateInfo pci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    // A header that does not match this device is dropped here rather than handed to the driver.
+    if (data.size() >= 16 + VK_UUID_SIZE) {
+        std::uint32_t head[4];
+        std::memcpy(head, data.data(), sizeof(head));
+        if (head[1] == VK_PIPELINE_CACHE_HEADER_VERSION_ONE && head[2] == r->props_.vendorID &&
+            head[3] == r->props_.deviceID && std::memcmp(data.data() + 16, r->props_.pipelineCacheUUID, VK_UUID_SIZE) == 0) {
+            pci.initialDataSize = data.size();
+            pci.pInitialData = data.data();
+        }
+    }
+    if (VkResult e = vkCreatePipelineCache(handles.device, &pci, nullptr, &r->cache_); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreatePipelineCache", e));
+    r->name(VK_OBJECT_TYPE_PIPELINE_CACHE, r->cache_, "bccray.pipelineCache");
     return r;
+}
+
+void Renderer::savePipelineCache()
+{
+    if (cachePath_.empty() || !cache_)
+        return;
+    std::size_t size = 0;
+    if (vkGetPipelineCacheData(h_.device, cache_, &size, nullptr) != VK_SUCCESS || size == 0)
+        return;
+    std::vector<char> data(size);
+    if (vkGetPipelineCacheData(h_.device, cache_, &size, data.data()) != VK_SUCCESS)
+        return;
+    // A cache is an optimisation: failing to write it is not an error. Written under a temporary
+    // name and renamed, so that a concurrent run never reads half a file.
+    const std::string tmp = cachePath_ + ".tmp" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f)
+        return;
+    const bool ok = std::fwrite(data.data(), 1, size, f) == size;
+    if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), cachePath_.c_str()) != 0)
+        std::remove(tmp.c_str());
 }
 
 Result<void> Renderer::createKernel(Kernel& k)
 {
     VkDescriptorSetLayoutBinding b[kMaxBindings]{};
-    for (std::uint32_t i = 0; i < k.bindings; ++i) {
+    for (std::uint32_t i = 0; i < k.totalBindings(); ++i) {
         b[i].binding = i;
-        b[i].descriptorType = i == kVolumeBinding ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        b[i].descriptorType = isBrickBinding(i, k.bindings) ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+                                                             : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
         b[i].descriptorCount = 1;
         b[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     }
     VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    dsl.bindingCount = k.bindings;
+    dsl.bindingCount = k.totalBindings();
     dsl.pBindings = b;
     if (VkResult e = vkCreateDescriptorSetLayout(h_.device, &dsl, nullptr, &k.setLayout); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateDescriptorSetLayout", e));
@@ -136,7 +193,8 @@ std::uint32_t Renderer::Variant::key() const
 {
     return std::uint32_t(adaptive) | std::uint32_t(stackAxis) << 1 | std::uint32_t(fetchBound) << 3 |
            std::uint32_t(voxelType) << 4 | std::uint32_t(mode) << 6 | std::uint32_t(shading) << 8 |
-           std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10;
+           std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10 | std::uint32_t(skip) << 11 |
+           std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15;
 }
 
 int Renderer::Variant::featureSet() const
@@ -150,7 +208,7 @@ int Renderer::Variant::featureSet() const
     return shading ? 6 : 5;
 }
 
-Renderer::Variant Renderer::variantOf(const Frame& frame)
+Renderer::Variant Renderer::variantOf(const GpuVolume& vol, const Frame& frame)
 {
     const sh::RenderParams& P = frame.params;
     Variant v;
@@ -162,6 +220,9 @@ Renderer::Variant Renderer::variantOf(const Frame& frame)
     v.shading = P.features.y != 0;
     v.preclass = P.features.z != 0;
     v.jitter = P.jitter.x != 0;
+    v.skip = P.macro.w > 0;
+    v.bricks = vol.brickCount;
+    v.brickShift = vol.brickShift;
     return v;
 }
 
@@ -169,7 +230,8 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
 {
     const int s = int(scheme);
     if (s < 0 || s >= kSchemeCount || variant.stackAxis < 0 || variant.stackAxis > 2 || variant.voxelType < 0 ||
-        variant.voxelType > BCC_VOXEL_FLOAT32 || variant.mode < 0 || variant.mode > BCC_MODE_ISO)
+        variant.voxelType > BCC_VOXEL_FLOAT32 || variant.mode < 0 || variant.mode > BCC_MODE_ISO ||
+        variant.bricks < 1 || variant.bricks > BCC_MAX_BRICKS || variant.brickShift < 0 || variant.brickShift > 30)
         return fail("unknown scheme " + std::to_string(s) + " or pipeline variant");
     const auto slotKey = std::make_pair(s, variant.key());
     if (auto it = k.pipelines.find(slotKey); it != k.pipelines.end())
@@ -186,15 +248,17 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
         return fail(vk::describe("vkCreateShaderModule", e));
     // constant_id i is constants[i] (ids a kernel does not declare are ignored).
     // Ids 4..6 are compile-time feature sets now; their entries are ignored.
-    const std::int32_t constants[8] = {variant.adaptive ? 1 : 0, variant.stackAxis,
-                                       variant.fetchBound ? 1 : 0, variant.voxelType, variant.mode,
-                                       variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
-                                       variant.jitter ? 1 : 0};
-    VkSpecializationMapEntry entries[8];
-    for (std::uint32_t i = 0; i < 8; ++i)
+    constexpr std::uint32_t kConstants = 11;
+    const std::int32_t constants[kConstants] = {variant.adaptive ? 1 : 0, variant.stackAxis,
+                                                variant.fetchBound ? 1 : 0, variant.voxelType, variant.mode,
+                                                variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
+                                                variant.jitter ? 1 : 0, variant.skip ? 1 : 0,
+                                                variant.bricks, variant.brickShift};
+    VkSpecializationMapEntry entries[kConstants];
+    for (std::uint32_t i = 0; i < kConstants; ++i)
         entries[i] = {i, std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
     VkSpecializationInfo spec{};
-    spec.mapEntryCount = 8;
+    spec.mapEntryCount = kConstants;
     spec.pMapEntries = entries;
     spec.dataSize = sizeof(constants);
     spec.pData = constants;
@@ -206,7 +270,7 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
     cpi.stage.pSpecializationInfo = &spec;
     cpi.layout = k.layout;
     VkPipeline pipe = VK_NULL_HANDLE;
-    VkResult e = vkCreateComputePipelines(h_.device, VK_NULL_HANDLE, 1, &cpi, nullptr, &pipe);
+    VkResult e = vkCreateComputePipelines(h_.device, cache_, 1, &cpi, nullptr, &pipe);
     vkDestroyShaderModule(h_.device, module, nullptr);
     if (e != VK_SUCCESS)
         return fail(vk::describe("vkCreateComputePipelines", e));
@@ -218,21 +282,22 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
                           kModeNames[variant.mode] + ".axis" + std::to_string(variant.stackAxis) +
                           (variant.adaptive ? ".adaptive" : "") + (variant.fetchBound ? ".fetchbound" : "") +
                           (variant.shading ? ".shaded" : "") + (variant.preclass ? ".preclass" : "") +
-                          (variant.jitter ? ".jitter" : "");
+                          (variant.jitter ? ".jitter" : "") + (variant.skip ? ".skip" : "") +
+                          (variant.bricks > 1 ? ".bricks" + std::to_string(variant.bricks) : "");
     name(VK_OBJECT_TYPE_PIPELINE, pipe, n.c_str());
     return pipe;
 }
 
-Result<VkPipeline> Renderer::pipeline(Scheme scheme, const Frame& frame)
+Result<VkPipeline> Renderer::pipeline(const GpuVolume& vol, Scheme scheme, const Frame& frame)
 {
-    return kernelPipeline(raycast_, scheme, variantOf(frame));
+    return kernelPipeline(raycast_, scheme, variantOf(vol, frame));
 }
 
-Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkBufferView volumeView,
+Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buffers, const GpuVolume& vol,
                                    VkDescriptorPool* pool, VkDescriptorSet* set, const char* n)
 {
     const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1},
-                                        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1}};
+                                        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS}};
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
     dpi.poolSizeCount = 2;
@@ -249,21 +314,23 @@ Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buff
     name(VK_OBJECT_TYPE_DESCRIPTOR_SET, *set, n);
     VkDescriptorBufferInfo infos[kMaxBindings];
     VkWriteDescriptorSet writes[kMaxBindings];
-    for (std::uint32_t i = 0; i < k.bindings; ++i) {
+    for (std::uint32_t i = 0; i < k.totalBindings(); ++i) {
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstSet = *set;
         writes[i].dstBinding = i;
         writes[i].descriptorCount = 1;
-        if (i == kVolumeBinding) {
+        if (isBrickBinding(i, k.bindings)) {
+            // Bricks the volume does not have repeat brick 0 (the shader never reads them).
+            const std::uint32_t brick = i == kVolumeBinding ? 0 : i - k.bindings + 1;
             writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-            writes[i].pTexelBufferView = &volumeView;
+            writes[i].pTexelBufferView = &vol.views[brick < std::uint32_t(vol.brickCount) ? brick : 0];
         } else {
             infos[i] = {buffers[i]->buffer, 0, VK_WHOLE_SIZE};
             writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
             writes[i].pBufferInfo = &infos[i];
         }
     }
-    vkUpdateDescriptorSets(h_.device, k.bindings, writes, 0, nullptr);
+    vkUpdateDescriptorSets(h_.device, k.totalBindings(), writes, 0, nullptr);
     return {};
 }
 
@@ -272,8 +339,11 @@ Renderer::~Renderer()
     if (liveObjects_ != 0)
         std::fprintf(stderr, "bccray: renderer destroyed with %d volume(s)/frame(s) still alive\n", liveObjects_);
     assert(liveObjects_ == 0 && "destroy every GpuVolume and GpuFrame before the Renderer");
+    savePipelineCache();
     destroyKernel(raycast_);
     destroyKernel(probe_);
+    if (cache_)
+        vkDestroyPipelineCache(h_.device, cache_, nullptr);
 }
 
 Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBufferUsageFlags usage)
@@ -320,49 +390,77 @@ void Renderer::destroyBuffer(GpuBuffer& b)
     b = GpuBuffer{};
 }
 
-Result<GpuVolume> Renderer::createVolume(const Volume& vol)
+Result<GpuVolume> Renderer::createVolume(const Volume& vol, std::uint64_t maxBrickSamples)
 {
-    const VkDeviceSize count = VkDeviceSize(vol.sampleCount());
+    const std::uint64_t count = vol.sampleCount();
     if (count == 0 || count != vol.lattice.sampleCount())
         return fail("volume data does not match its lattice");
-    const VkDeviceSize limit = props_.limits.maxTexelBufferElements;
-    if (count > limit)
-        return fail("volume has " + std::to_string(count) + " samples, more than this device's maxTexelBufferElements (" +
-                    std::to_string(limit) + ")");
     const std::size_t bytes = vol.byteSize();
-    const VkFormat format = bytes == count ? VK_FORMAT_R8_UINT : bytes == 2 * count ? VK_FORMAT_R16_UINT : VK_FORMAT_R32_UINT;
+    const std::uint64_t width = bytes / count;
+    const VkFormat format = width == 1 ? VK_FORMAT_R8_UINT : width == 2 ? VK_FORMAT_R16_UINT : VK_FORMAT_R32_UINT;
     VkFormatProperties fp{};
     vkGetPhysicalDeviceFormatProperties(h_.physicalDevice, format, &fp);
     if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
         return fail("the device cannot read " + std::string(voxelTypeName(vol.type())) +
                     " samples from a uniform texel buffer");
-    auto buf = createBuffer(bytes, "bccray.volume", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-    if (!buf)
-        return fail(buf.error());
-    std::memcpy(buf->mapped, vol.bytes(), bytes);
-    GpuVolume v{*buf, VK_NULL_HANDLE, vol.lattice, vol.type()};
-    VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
-    vci.buffer = v.samples.buffer;
-    vci.format = format;
-    vci.offset = 0;
-    vci.range = VK_WHOLE_SIZE;
-    if (VkResult e = vkCreateBufferView(h_.device, &vci, nullptr, &v.view); e != VK_SUCCESS) {
-        destroyBuffer(v.samples);
-        return fail(vk::describe("vkCreateBufferView", e));
+    // Bricks of a power of two of samples (the shader splits an index with a shift), as large as
+    // one texel buffer allows.
+    std::uint64_t limit = props_.limits.maxTexelBufferElements;
+    if (maxBrickSamples > 0)
+        limit = std::min<std::uint64_t>(limit, maxBrickSamples);
+    int shift = 0;
+    while (shift < 30 && (std::uint64_t(1) << (shift + 1)) <= limit)
+        ++shift;
+    if (count <= limit)
+        shift = 30; // one brick: the whole volume, whatever its size
+    const std::uint64_t per = std::uint64_t(1) << shift;
+    const std::uint64_t brickCount = (count + per - 1) / per;
+    if (brickCount > BCC_MAX_BRICKS)
+        return fail("volume has " + std::to_string(count) + " samples, more than " + std::to_string(BCC_MAX_BRICKS) +
+                    " texel buffers of " + std::to_string(per) + " (this device's maxTexelBufferElements is " +
+                    std::to_string(props_.limits.maxTexelBufferElements) + ") hold");
+    GpuVolume v;
+    v.lattice = vol.lattice;
+    v.type = vol.type();
+    v.brickShift = shift;
+    ++liveObjects_; // from here on destroyVolume() releases whatever was made
+    v.brickCount = int(brickCount);
+    auto fails = [&](const std::string& why) -> Result<GpuVolume> {
+        destroyVolume(v);
+        return fail(why);
+    };
+    const auto* src = static_cast<const unsigned char*>(vol.bytes());
+    for (std::uint64_t b = 0; b < brickCount; ++b) {
+        const std::uint64_t first = b * per;
+        const std::uint64_t n = std::min(per, count - first);
+        const std::string label = "bccray.volume.brick" + std::to_string(b);
+        auto buf = createBuffer(n * width, label.c_str(), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+        if (!buf)
+            return fails(buf.error());
+        v.bricks[b] = *buf;
+        std::memcpy(buf->mapped, src + first * width, n * width);
+        VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+        vci.buffer = buf->buffer;
+        vci.format = format;
+        vci.offset = 0;
+        vci.range = VK_WHOLE_SIZE;
+        if (VkResult e = vkCreateBufferView(h_.device, &vci, nullptr, &v.views[b]); e != VK_SUCCESS)
+            return fails(vk::describe("vkCreateBufferView", e));
+        name(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b], (label + ".view").c_str());
     }
-    name(VK_OBJECT_TYPE_BUFFER_VIEW, v.view, "bccray.volume.view");
-    ++liveObjects_;
     return v;
 }
 
 void Renderer::destroyVolume(GpuVolume& v)
 {
-    if (!v.samples.buffer)
+    if (v.brickCount == 0)
         return;
-    if (v.view)
-        vkDestroyBufferView(h_.device, v.view, nullptr);
-    v.view = VK_NULL_HANDLE;
-    destroyBuffer(v.samples);
+    for (int b = 0; b < v.brickCount; ++b) {
+        if (v.views[b])
+            vkDestroyBufferView(h_.device, v.views[b], nullptr);
+        destroyBuffer(v.bricks[b]);
+    }
+    v = GpuVolume{};
     --liveObjects_;
 }
 
@@ -371,11 +469,15 @@ Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame,
     if (voxelCode(vol.type) != frame.params.features.w)
         return fail("the frame was prepared for " + std::to_string(frame.params.features.w) +
                     "-coded voxels, the volume holds " + std::string(voxelTypeName(vol.type)));
-    auto p = pipeline(scheme, frame);
+    if (frame.params.macro.w > 0 &&
+        frame.cells.size() != std::size_t(frame.params.macro.x) * std::size_t(frame.params.macro.y) *
+                                  std::size_t(frame.params.macro.z))
+        return fail("the frame's macrocell table does not match its grid");
+    auto p = pipeline(vol, scheme, frame);
     if (!p)
         return fail(p.error());
     GpuFrame f;
-    f.variant = variantOf(frame).key();
+    f.variant = variantOf(vol, frame).key();
     f.pipeline = *p;
     f.width = frame.params.image.x;
     f.height = frame.params.image.y;
@@ -404,13 +506,17 @@ Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame,
         return fails(e.error());
     if (auto e = make(f.pixels, pixels * sizeof(glm::vec4), "bccray.frame.pixels"); !e)
         return fails(e.error());
-    if (auto e = make(f.counts, pixels * sizeof(std::uint32_t), "bccray.frame.counts"); !e)
+    if (auto e = make(f.counts, 2 * pixels * sizeof(std::uint32_t), "bccray.frame.counts"); !e)
+        return fails(e.error());
+    if (auto e = make(f.cells, frame.cells.size() * sizeof(float), "bccray.frame.macrocells"); !e)
         return fails(e.error());
     std::memcpy(f.params.mapped, &frame.params, sizeof(sh::RenderParams));
     std::memcpy(f.tf.mapped, frame.tf.entries.data(), frame.tf.entries.size() * sizeof(glm::vec4));
+    if (!frame.cells.empty())
+        std::memcpy(f.cells.mapped, frame.cells.data(), frame.cells.size() * sizeof(float));
 
-    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts};
-    if (auto e = allocateSet(raycast_, bufs, vol.view, &f.pool, &f.set, "bccray.frame.set"); !e)
+    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts, &f.cells};
+    if (auto e = allocateSet(raycast_, bufs, vol, &f.pool, &f.set, "bccray.frame.set"); !e)
         return fails(e.error());
 
     if (timestamps) {
@@ -436,6 +542,7 @@ void Renderer::destroyFrame(GpuFrame& f)
     destroyBuffer(f.tf);
     destroyBuffer(f.pixels);
     destroyBuffer(f.counts);
+    destroyBuffer(f.cells);
     f = GpuFrame{};
     --liveObjects_;
 }
@@ -472,6 +579,8 @@ Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderPar
 {
     Variant pv;
     pv.voxelType = voxelCode(vol.type);
+    pv.bricks = vol.brickCount;
+    pv.brickShift = vol.brickShift;
     auto pipe = kernelPipeline(probe_, scheme, pv);
     if (!pipe)
         return fail(pipe.error());
@@ -503,7 +612,7 @@ Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderPar
     }
     std::memcpy(p.params.mapped, &params, sizeof(sh::RenderParams));
     const GpuBuffer* set[kProbeBindings] = {&p.params, nullptr, &p.points, &p.values};
-    if (auto e = allocateSet(probe_, set, vol.view, &p.pool, &p.set, "bccray.probe.set"); !e)
+    if (auto e = allocateSet(probe_, set, vol, &p.pool, &p.set, "bccray.probe.set"); !e)
         return fails(e.error());
     return p;
 }
@@ -557,8 +666,11 @@ RenderOutput Renderer::readback(const GpuFrame& f) const
     const std::size_t n = std::size_t(f.width) * std::size_t(f.height);
     out.pixels.resize(n);
     out.samples.resize(n);
+    out.leapt.resize(n);
     std::memcpy(out.pixels.data(), f.pixels.mapped, n * sizeof(glm::vec4));
-    std::memcpy(out.samples.data(), f.counts.mapped, n * sizeof(std::uint32_t));
+    const auto* counts = static_cast<const std::uint32_t*>(f.counts.mapped);
+    std::memcpy(out.samples.data(), counts, n * sizeof(std::uint32_t));
+    std::memcpy(out.leapt.data(), counts + n, n * sizeof(std::uint32_t));
     return out;
 }
 

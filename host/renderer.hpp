@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <span>
+#include <string>
 
 #include <vulkan/vulkan.h>
 
@@ -41,22 +42,32 @@ struct GpuBuffer
     void* mapped = nullptr;
 };
 
-// A volume resident on the device: the samples in their own voxel type, read through an
-// R8_UINT, R16_UINT or R32_UINT texel-buffer view (shaders/shared/voxel.h decodes them).
-// Destroy with Renderer::destroyVolume.
+// A volume resident on the device: the samples in their own voxel type, read through R8_UINT,
+// R16_UINT or R32_UINT texel-buffer views (shaders/shared/voxel.h decodes them), split by linear
+// index into bricks of 2^brickShift samples where one texel buffer cannot hold them all
+// (shaders/bricks.glsl). Destroy with Renderer::destroyVolume.
 struct GpuVolume
 {
-    GpuBuffer samples;
-    VkBufferView view = VK_NULL_HANDLE;
+    std::array<GpuBuffer, BCC_MAX_BRICKS> bricks{};
+    std::array<VkBufferView, BCC_MAX_BRICKS> views{};
+    int brickCount = 0;
+    int brickShift = 30;
     Lattice lattice;
     VoxelType type = VoxelType::Float32;
+};
+
+struct RendererOptions
+{
+    // Directory of the pipeline cache (pipelines-VENDOR-DEVICE.bin there), read at creation and
+    // written back at destruction, so that a later run skips the driver's compilation (empty: none).
+    std::string pipelineCacheDir;
 };
 
 // Per-render resources: parameters, transfer-function table, output image and sample counts.
 // Destroy with Renderer::destroyFrame.
 struct GpuFrame
 {
-    GpuBuffer params, tf, pixels, counts;
+    GpuBuffer params, tf, pixels, counts, cells;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VkQueryPool timestamps = VK_NULL_HANDLE;
@@ -83,17 +94,19 @@ struct GpuProbe
 class Renderer
 {
 public:
-    static Result<std::unique_ptr<Renderer>> create(const DeviceHandles& handles);
+    static Result<std::unique_ptr<Renderer>> create(const DeviceHandles& handles, const RendererOptions& options = {});
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    // Creates the render pipeline for the scheme and the features `frame` uses if it does not
-    // exist yet (createFrame does it otherwise).
-    Result<VkPipeline> pipeline(Scheme scheme, const Frame& frame);
+    // Creates the render pipeline for the scheme, the volume's layout and the features `frame`
+    // uses if it does not exist yet (createFrame does it otherwise).
+    Result<VkPipeline> pipeline(const GpuVolume& vol, Scheme scheme, const Frame& frame);
 
-    // Uploads the samples. Fails with the limit's name if the volume exceeds one texel buffer.
-    Result<GpuVolume> createVolume(const Volume& vol);
+    // Uploads the samples, in bricks of at most maxBrickSamples (0: as many as the device's
+    // texel buffers hold; tests use small bricks). Fails if the volume needs more than
+    // BCC_MAX_BRICKS bricks or the device memory is short.
+    Result<GpuVolume> createVolume(const Volume& vol, std::uint64_t maxBrickSamples = 0);
     void destroyVolume(GpuVolume& v);
 
     // Allocates the frame's buffers and writes params and transfer function; timestamps adds a
@@ -134,31 +147,37 @@ private:
         bool shading = false;
         bool preclass = false;
         bool jitter = false;
+        bool skip = false;
+        int bricks = 1;
+        int brickShift = 30;
 
         std::uint32_t key() const;
         int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it
     };
 
-    // One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers, and
-    // the volume texel buffer at 1), each specialised into pipelines on first use.
+    // One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers,
+    // the volume's first brick at 1; n..n+BCC_MAX_BRICKS-2: its other bricks), each specialised into
+    // pipelines on first use.
     struct Kernel
     {
         const char* name = "";
-        std::uint32_t bindings = 0;
+        std::uint32_t bindings = 0; // n
+        std::uint32_t totalBindings() const { return bindings + BCC_MAX_BRICKS - 1; }
         std::span<const std::uint32_t> (*spirv)(int scheme, int featureSet) = nullptr;
         VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
         VkPipelineLayout layout = VK_NULL_HANDLE;
         std::map<std::pair<int, std::uint32_t>, VkPipeline> pipelines; // (scheme, variant key)
     };
-    static Variant variantOf(const Frame& frame);
+    static Variant variantOf(const GpuVolume& vol, const Frame& frame);
 
     Renderer() = default;
     Result<void> createKernel(Kernel& k);
     void destroyKernel(Kernel& k);
     Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant);
-    // Binding 1 is the volume's texel buffer (volumeView); the others are buffers[i].
-    Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, VkBufferView volumeView,
+    // Binding 1 and n.. are the volume's bricks; the other bindings below n are buffers[i].
+    Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, const GpuVolume& vol,
                              VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);
+    void savePipelineCache();
     Result<GpuBuffer> createBuffer(VkDeviceSize size, const char* name,
                                    VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     void destroyBuffer(GpuBuffer& b);
@@ -171,6 +190,8 @@ private:
     std::uint32_t memoryType_ = 0;
     std::uint32_t timestampBits_ = 0; // timestampValidBits of the queue family
     Kernel raycast_, probe_;
+    VkPipelineCache cache_ = VK_NULL_HANDLE;
+    std::string cachePath_;
     int liveObjects_ = 0; // volumes, frames and probes not yet destroyed: must be 0 at destruction
 };
 

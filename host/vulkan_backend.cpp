@@ -14,7 +14,7 @@ double msSince(std::chrono::steady_clock::time_point t0)
 
 } // namespace
 
-Result<VulkanSession> VulkanSession::open(const ContextOptions& opts)
+Result<VulkanSession> VulkanSession::open(const ContextOptions& opts, const RendererOptions& rendererOptions)
 {
     VulkanSession s;
     auto ctx = Context::create(opts);
@@ -27,7 +27,7 @@ Result<VulkanSession> VulkanSession::open(const ContextOptions& opts)
     h.device = s.context->device();
     h.queueFamily = s.context->queueFamily();
     h.setObjectName = s.context->nameFunction();
-    auto r = Renderer::create(h);
+    auto r = Renderer::create(h, rendererOptions);
     if (!r)
         return fail(r.error());
     s.renderer = std::move(*r);
@@ -51,20 +51,24 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
 {
     VulkanRender out;
     Renderer& r = *s.renderer;
-    auto tp = std::chrono::steady_clock::now();
-    if (auto p = r.pipeline(scheme, frame); !p)
-        return fail(p.error());
-    out.pipelineMs = msSince(tp);
     auto t0 = std::chrono::steady_clock::now();
-    auto gv = r.createVolume(vol);
+    auto gv = r.createVolume(vol, s.maxBrickSamples);
     if (!gv)
         return fail(gv.error());
+    const double volumeMs = msSince(t0);
+    auto tp = std::chrono::steady_clock::now();
+    if (auto p = r.pipeline(*gv, scheme, frame); !p) {
+        r.destroyVolume(*gv);
+        return fail(p.error());
+    }
+    out.pipelineMs = msSince(tp);
+    t0 = std::chrono::steady_clock::now();
     auto gf = r.createFrame(*gv, frame, scheme, s.context->timestampsSupported());
     if (!gf) {
         r.destroyVolume(*gv);
         return fail(gf.error());
     }
-    out.uploadMs = msSince(t0);
+    out.uploadMs = volumeMs + msSince(t0);
     auto done = [&](Result<void> e) -> Result<VulkanRender> {
         r.destroyFrame(*gf);
         r.destroyVolume(*gv);
@@ -104,7 +108,7 @@ Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, cons
     if (worldPoints.empty())
         return values;
     Renderer& r = *s.renderer;
-    auto gv = r.createVolume(vol);
+    auto gv = r.createVolume(vol, s.maxBrickSamples);
     if (!gv)
         return fail(gv.error());
     const std::size_t batch = std::min(worldPoints.size(), r.maxProbeBatch());

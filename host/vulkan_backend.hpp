@@ -16,8 +16,9 @@ struct VulkanSession
     std::unique_ptr<Context> context;
     std::unique_ptr<Renderer> renderer;
     std::unique_ptr<Submitter> submitter;
+    std::uint64_t maxBrickSamples = 0; // Renderer::createVolume's (tests force small bricks)
 
-    static Result<VulkanSession> open(const ContextOptions& opts);
+    static Result<VulkanSession> open(const ContextOptions& opts, const RendererOptions& rendererOptions = {});
     ~VulkanSession();
     VulkanSession() = default;
     VulkanSession(VulkanSession&&) = default;

@@ -11,6 +11,8 @@ layout(constant_id = 3) const int kVoxelType = 3;
 #include "shared/prelude.h"
 #include "shared/params.h"
 #include "shared/voxel.h"
+#define BCC_BRICK_BINDING 4
+#include "bricks.glsl"
 
 #ifndef BCC_SCHEME
 #error "BCC_SCHEME must be defined"
@@ -18,12 +20,11 @@ layout(constant_id = 3) const int kVoxelType = 3;
 
 // P.image.x: points in the batch.
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-// The volume as an unsigned-integer texel buffer of its voxel type's width (see shared/voxel.h).
-layout(set = 0, binding = 1) uniform usamplerBuffer voxels;
+// Binding 1 and 4..: the volume's bricks (bricks.glsl).
 layout(std430, set = 0, binding = 2) readonly buffer PointBuffer { vec4 points[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer ValueBuffer { float values[]; };
 
-float fetchVoxel(int index) { return decodeVoxel(texelFetch(voxels, index).r, kVoxelType); }
+float fetchVoxel(int index) { return fetchSample(index); }
 int stackAxis() { return P.shear.x; }
 
 #include "shared/lattice.h"

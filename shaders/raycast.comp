@@ -15,6 +15,8 @@ layout(constant_id = 1) const int kStackAxis = 2; // = P.shear.x
 layout(constant_id = 2) const bool kFetchOnly = false;
 layout(constant_id = 3) const int kVoxelType = 3;  // BCC_VOXEL_* = P.features.w
 layout(constant_id = 7) const bool kJitter = false;   // P.jitter.x
+layout(constant_id = 8) const bool kSkip = false;     // P.macro.w > 0
+// constant_id 9, 10: the volume's bricks (bricks.glsl).
 
 #if !defined(BCC_MODE) || !defined(BCC_SHADING) || !defined(BCC_PRECLASS)
 #error "BCC_MODE, BCC_SHADING and BCC_PRECLASS must be defined"
@@ -27,19 +29,24 @@ const bool kPreclass = BCC_PRECLASS != 0;   // = P.features.z
 #include "shared/prelude.h"
 #include "shared/params.h"
 #include "shared/voxel.h"
+#define BCC_BRICK_BINDING 6
+#include "bricks.glsl"
 
 #ifndef BCC_SCHEME
 #error "BCC_SCHEME must be defined"
 #endif
 
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-// The volume as an unsigned-integer texel buffer of its voxel type's width (see shared/voxel.h).
-layout(set = 0, binding = 1) uniform usamplerBuffer voxels;
+// Binding 1 and 6..: the volume's bricks (bricks.glsl).
 layout(std430, set = 0, binding = 2) readonly buffer TransferBuffer { vec4 tfTable[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer ImageBuffer { vec4 pixels[]; };
-layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint sampleCounts[]; };
+// Per pixel: samples evaluated (first width*height entries), then blocks leapt over.
+layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint counts[]; };
+// Per macrocell: what empty-space skipping tests (engine/macrocells.hpp).
+layout(std430, set = 0, binding = 5) readonly buffer CellBuffer { float cells[]; };
 
 vec4 fetchTF(int entry) { return tfTable[entry]; }
+float cellInfo(int index) { return cells[index]; }
 
 #include "shared/classify.h"
 
@@ -54,7 +61,7 @@ void selectChannel(int c, int level)
 
 float fetchVoxel(int index)
 {
-    float v = decodeVoxel(texelFetch(voxels, index).r, kVoxelType);
+    float v = fetchSample(index);
     if (kPreclass && gChannel >= 0)
         return classifiedChannel(v, gChannel, gChannelLevel);
     return v;
@@ -67,6 +74,7 @@ int renderMode() { return kMode; }
 bool shadingEnabled() { return kShading; }
 bool preclassEnabled() { return kPreclass; }
 bool jitterEnabled() { return kJitter; }
+bool skippingEnabled() { return kSkip; }
 
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
@@ -86,5 +94,6 @@ void main()
     RayResult r = castRay(pix.x, pix.y);
     int index = pix.y * P.image.x + pix.x;
     pixels[index] = r.color;
-    sampleCounts[index] = r.samples;
+    counts[index] = r.samples;
+    counts[P.image.x * P.image.y + index] = r.leapt;
 }

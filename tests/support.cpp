@@ -86,7 +86,7 @@ ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b)
             }
             ++d.pixels8;
         }
-        if (a.samples[i] != b.samples[i])
+        if (a.samples[i] != b.samples[i] || (!a.leapt.empty() && !b.leapt.empty() && a.leapt[i] != b.leapt[i]))
             d.samplesEqual = false;
     }
     return d;

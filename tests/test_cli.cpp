@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -12,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "resample.hpp"
 #include "support.hpp"
 
 namespace fs = std::filesystem;
@@ -491,7 +493,7 @@ TEST_CASE("cli: scene files with unknown keys or wrong types are refused, naming
     }
 }
 
-TEST_CASE("cli: resample writes a BCC NRRD that render reads; --stats reports the error against ML")
+TEST_CASE("cli: resample writes a BCC NRRD that render reads, and --stats reports the error against ML")
 {
     const std::string dir = bccray::test::scratchDir("cli-resample");
     Run r = runBccray("resample --synth ml --res 24 -o '" + dir + "/ml.nrrd' --stats", dir);
@@ -500,8 +502,17 @@ TEST_CASE("cli: resample writes a BCC NRRD that render reads; --stats reports th
     CHECK(j.at("filter") == "bspline3");
     CHECK(j.at("sample_ratio").get<double>() == doctest::Approx(0.707).epsilon(0.05));
     CHECK(j.at("ml_points").get<int>() > 1000);
-    CHECK(j.at("ml_rms").get<double>() > 0.0);
-    CHECK(j.at("ml_rms").get<double>() < 0.05);
+    // The error the engine computes for the same resampling (test_resample checks its values and
+    // convergence order); at N = 24 the rings are barely resolved, hence 0.07.
+    auto cc = bccray::synthMarschnerLobb(bccray::Grid::CC, 24);
+    REQUIRE(cc.ok());
+    auto lattice = bccray::bccLatticeFor(cc->lattice);
+    REQUIRE(lattice.ok());
+    auto e = bccray::resampleErrorOnMarschnerLobb(*cc, *lattice, bccray::ResampleFilter::CubicBSpline);
+    REQUIRE(e.ok());
+    CHECK(j.at("ml_points").get<std::size_t>() == e->points);
+    CHECK(j.at("ml_rms").get<double>() == doctest::Approx(e->rms).epsilon(1e-6));
+    CHECK(j.at("ml_max").get<double>() == doctest::Approx(e->max).epsilon(1e-6));
     r = runBccray("render --backend cpu --volume '" + dir + "/ml.nrrd' --size 16x16 --stats -o '" + dir + "/a.png'", dir);
     REQUIRE_MESSAGE(r.code == 0, r.err);
     const auto s = nlohmann::json::parse(r.out);
@@ -610,4 +621,82 @@ TEST_CASE("cli: NaN or Inf samples in a float volume are refused, naming the fir
     CHECK(fs::exists(dir + "/a.png"));
     r = runBccray("render --backend cpu " + raw + "--non-finite keep -o '" + dir + "/b.png'", dir);
     CHECK(r.code == 2);
+}
+
+TEST_CASE("cli: --stats reports rays, samples and macrocells leapt, and --no-skip gives the same PNG")
+{
+    const std::string dir = bccray::test::scratchDir("cli-skip");
+    const std::string tf = dir + "/air.json";
+    {
+        FILE* f = std::fopen(tf.c_str(), "w");
+        REQUIRE(f != nullptr);
+        std::fputs("[[0.0, 0,0,0,0], [0.45, 0,0,0,0], [0.6, 1,0.8,0.5,0.4], [1.0, 1,1,1,0.8]]\n", f);
+        std::fclose(f);
+    }
+    for (const char* backend : {"cpu", "vulkan"}) {
+        CAPTURE(backend);
+        if (std::string(backend) == "vulkan" && !bccray::test::vulkan())
+            continue;
+        const std::string common =
+            std::string("render --stats --res 32 --size 48x48 --tf '") + tf + "' --backend " + backend;
+        Run on = runBccray(common + " -o '" + dir + "/on.png'", dir);
+        REQUIRE_MESSAGE(on.code == 0, on.err);
+        Run off = runBccray(common + " --no-skip -o '" + dir + "/off.png'", dir);
+        REQUIRE_MESSAGE(off.code == 0, off.err);
+        auto a = nlohmann::json::parse(on.out);
+        auto b = nlohmann::json::parse(off.out);
+        for (const char* key : {"rays", "rays_in_volume", "samples", "skipping", "macrocells", "macrocells_skippable",
+                                "macrocells_leapt"})
+            CHECK_MESSAGE(a.contains(key), key);
+        CHECK(a["rays"] == 48 * 48);
+        CHECK(a["skipping"] == true);
+        CHECK(b["skipping"] == false);
+        CHECK(a["macrocells_leapt"].get<long long>() > 0);
+        CHECK(b["macrocells_leapt"] == 0);
+        CHECK(a["samples"].get<long long>() < b["samples"].get<long long>());
+        CHECK(a["rays_in_volume"] == b["rays_in_volume"]);
+        CHECK(fs::file_size(dir + "/on.png") == fs::file_size(dir + "/off.png"));
+    }
+    if (!bccray::test::vulkan())
+        return;
+    // The pipeline cache: written to $XDG_CACHE_HOME/bccray, left alone by --no-cache. (ctest runs
+    // each test case in a process of its own, so the variable reaches this case's runs only.)
+    const std::string cache = dir + "/cache";
+    REQUIRE(setenv("XDG_CACHE_HOME", cache.c_str(), 1) == 0);
+    Run r = runBccray("render --res 16 --size 16x16 --no-cache -o '" + dir + "/c.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    CHECK_FALSE(fs::exists(cache + "/bccray"));
+    r = runBccray("render --res 16 --size 16x16 -o '" + dir + "/c.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    bool written = false;
+    for (const auto& e : fs::directory_iterator(cache + "/bccray"))
+        written = written || (e.path().extension() == ".bin" && fs::file_size(e.path()) > 0);
+    CHECK(written);
+}
+
+TEST_CASE("cli: bench --skipping reports both grids, the speed-up and an unchanged image")
+{
+    if (!bccray::test::vulkan())
+        return;
+    const std::string dir = bccray::test::scratchDir("cli-bench-skip");
+    Run r = runBccray("bench --skipping --res 24 --size 32x32 --repeat 1 --validate --out '" + dir + "/b'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    for (const char* f : {"skipping.json", "skipping.md"})
+        CHECK_MESSAGE(fs::exists(dir + "/b/" + f), f);
+    std::FILE* f = std::fopen((dir + "/b/skipping.json").c_str(), "r");
+    REQUIRE(f != nullptr);
+    std::string text;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof(buf), f)) > 0;)
+        text.append(buf, n);
+    std::fclose(f);
+    auto j = nlohmann::json::parse(text);
+    REQUIRE(j["rows"].size() == 2);
+    for (const auto& row : j["rows"]) {
+        CHECK(row["max_float_diff"] == 0.0);
+        CHECK(row["speedup"].get<double>() > 0.0);
+        CHECK(row["samples_skip"].get<long long>() <= row["samples_no_skip"].get<long long>());
+    }
+    CHECK(j["rows"][0]["grid"] == "cc");
+    CHECK(j["rows"][1]["grid"] == "bcc");
 }

@@ -221,7 +221,7 @@ TEST_CASE("conformance: probe, vulkan == cpu bit for bit")
     }
 }
 
-TEST_CASE("a volume beyond one texel buffer is refused with the limit named")
+TEST_CASE("a volume beyond one texel buffer is split into bricks, beyond the bricks refused with the limit named")
 {
     VulkanSession* vk = test::vulkan();
     if (!vk)
@@ -231,15 +231,20 @@ TEST_CASE("a volume beyond one texel buffer is refused with the limit named")
         MESSAGE("SKIPPED: maxTexelBufferElements is " << limit << "; the test volume would be too large");
         return;
     }
+    // uint8, so that a volume just beyond the limit stays small (136 MB on lavapipe).
     Volume vol;
     vol.lattice.grid = Grid::CC;
     const int n = int(std::cbrt(double(limit))) + 2;
     vol.lattice.dims = glm::ivec3(n);
-    vol.floats().assign(vol.lattice.sampleCount(), 0.0f);
+    vol.allocate(VoxelType::UInt8);
     auto gv = vk->renderer->createVolume(vol);
-    REQUIRE_FALSE(gv.ok());
-    CHECK(gv.error().find("maxTexelBufferElements") != std::string::npos);
-    MESSAGE(gv.error());
+    REQUIRE_MESSAGE(gv.ok(), gv.error());
+    CHECK(gv->brickCount == 2);
+    vk->renderer->destroyVolume(*gv);
+    auto refused = vk->renderer->createVolume(vol, vol.sampleCount() / (BCC_MAX_BRICKS + 1));
+    REQUIRE_FALSE(refused.ok());
+    CHECK(refused.error().find("maxTexelBufferElements") != std::string::npos);
+    MESSAGE(refused.error());
     test::checkValidationClean();
 }
 

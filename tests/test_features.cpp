@@ -244,7 +244,8 @@ TEST_CASE("features: uint8, uint16 and int16 volumes render as the same integers
             auto gv = vk->renderer->createVolume(typed);
             REQUIRE_MESSAGE(gv.ok(), gv.error());
             CHECK(gv->type == qt.type);
-            CHECK(gv->samples.size == VkDeviceSize(typed.sampleCount() * voxelBytes(qt.type)));
+            CHECK(gv->brickCount == 1);
+            CHECK(gv->bricks[0].size == VkDeviceSize(typed.sampleCount() * voxelBytes(qt.type)));
             CHECK(typed.byteSize() == typed.sampleCount() * voxelBytes(qt.type));
             vk->renderer->destroyVolume(*gv);
             test::checkValidationClean();

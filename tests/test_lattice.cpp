@@ -322,7 +322,7 @@ TEST_CASE("toolchain: double -> float -> double round trips round to float")
     CHECK(r.z == double(0.3f));
 }
 
-TEST_CASE("non-finite samples: rejected naming the first, or replaced by zero; integer volumes have none")
+TEST_CASE("non-finite samples: rejected naming the first, or replaced by zero, and integer volumes have none")
 {
     Volume vol;
     vol.lattice.grid = Grid::CC;

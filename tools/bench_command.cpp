@@ -15,6 +15,7 @@
 #include "accuracy.hpp"
 #include "args.hpp"
 #include "bench_report.hpp"
+#include "bench_skipping.hpp"
 #include "common_options.hpp"
 #include "cpu_raycaster.hpp"
 #include "image.hpp"
@@ -43,6 +44,7 @@ struct BenchOptions
     std::string volume;
     std::string tf;
     std::string filter = "bspline3";
+    bool skipping = false; // `bench --skipping` instead of the sweep
 };
 
 struct LatticeVariant
@@ -557,6 +559,9 @@ void addBenchCommand(CLI::App& app, int* exitCode)
                     "error against CC trilinear at --truth-step");
     cmd->add_option("--tf", o->tf, "Transfer function for --volume (default: a ramp over the data)");
     cmd->add_option("--filter", o->filter, "CC -> BCC resampling filter for --volume")->capture_default_str();
+    cmd->add_flag("--skipping", o->skipping,
+                  "Empty-space skipping instead of the sweep: time with and without it, speed-up and largest image "
+                  "difference, on Marschner-Lobb (first --res) and --volume, both grids (--backend defaults to vulkan)");
     cmd->add_option("--report-from", o->reportFrom,
                     "Write tables and plot to --out from an earlier run's results.json, measuring nothing");
     cmd->callback([o, exitCode, be, ts] {
@@ -565,6 +570,26 @@ void addBenchCommand(CLI::App& app, int* exitCode)
                 o->backend = "vulkan";
             if (ts->count() == 0)
                 o->truthStep = 0.1;
+        }
+        if (o->skipping) {
+            if (!o->reportFrom.empty() || o->quick) {
+                *exitCode = error(kExitUsage, "--skipping excludes --report-from and --quick");
+                return;
+            }
+            SkippingBenchOptions so;
+            so.out = o->out;
+            so.backend = be->count() ? o->backend : "vulkan";
+            so.device = o->device;
+            so.validate = o->validate;
+            so.threads = o->threads;
+            so.res = o->res.empty() ? 64 : o->res.front();
+            so.size = o->size;
+            so.repeat = o->repeat;
+            so.volume = o->volume;
+            so.tf = o->tf;
+            so.filter = o->filter;
+            *exitCode = runSkippingBench(so);
+            return;
         }
         *exitCode = runBench(*o);
     });

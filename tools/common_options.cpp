@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 
 #include "args.hpp"
 #include "cpu_raycaster.hpp"
@@ -168,6 +170,8 @@ void BackendOptions::add(CLI::App& cmd)
         ->check(CLI::Range(0, 256))
         ->capture_default_str();
     cmd.add_flag("--validate", validate, "Enable the Khronos validation layer; exit 3 on any message");
+    cmd.add_flag("--no-cache", noCache,
+                 "Neither read nor write the Vulkan pipeline cache ($XDG_CACHE_HOME/bccray, else ~/.cache/bccray)");
 }
 
 Result<void> BackendOptions::check() const
@@ -177,12 +181,36 @@ Result<void> BackendOptions::check() const
     return {};
 }
 
+namespace {
+
+// The user's cache directory for bccray (XDG base directories), created if missing; "" if there is
+// none, and then runs go without a cache.
+std::string pipelineCacheDir()
+{
+    std::filesystem::path dir;
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x == '/')
+        dir = x;
+    else if (const char* h = std::getenv("HOME"); h && *h)
+        dir = std::filesystem::path(h) / ".cache";
+    else
+        return {};
+    dir /= "bccray";
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    return ec ? std::string() : dir.string();
+}
+
+} // namespace
+
 Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
 {
     ContextOptions co;
     co.validation = validate;
     co.device = device;
-    auto s = VulkanSession::open(co);
+    RendererOptions ro;
+    if (!noCache)
+        ro.pipelineCacheDir = pipelineCacheDir();
+    auto s = VulkanSession::open(co, ro);
     if (!s)
         return fail(s.error());
     return std::make_unique<VulkanSession>(std::move(*s));

@@ -54,6 +54,7 @@ struct BackendOptions
     std::string device;
     bool validate = false;
     int threads = 0;
+    bool noCache = false;
 
     void add(CLI::App& cmd);
     bool vulkan() const { return backend == "vulkan"; }

@@ -137,7 +137,18 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         j["width"] = out.width;
         j["height"] = out.height;
         j["step"] = frame->stepCC;
+        std::uint64_t rays = 0;
+        for (auto n : out.samples)
+            rays += n > 0 ? 1 : 0;
+        j["rays"] = out.pixels.size();
+        j["rays_in_volume"] = rays; // rays that took a sample
         j["samples"] = out.totalSamples();
+        j["skipping"] = frame->params.macro.w > 0;
+        j["macrocells"] = std::uint64_t(frame->params.macro.x) * std::uint64_t(frame->params.macro.y) *
+                          std::uint64_t(frame->params.macro.z);
+        j["macrocells_skippable"] =
+            rs.mode == RenderMode::MIP ? 0 : std::count(frame->cells.begin(), frame->cells.end(), 0.0f);
+        j["macrocells_leapt"] = out.totalLeapt();
         j["pipeline_ms"] = pipelineMs;
         j["upload_ms"] = uploadMs;
         const Timing t = summarize(renderMs);

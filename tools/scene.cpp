@@ -331,7 +331,8 @@ void addRenderFlags(CLI::App& cmd, RenderOptions& o)
     cmd.add_option("--adaptive-depth", o.adaptiveDepth, "Most bisections per sample interval")->capture_default_str();
     cmd.add_option("--jitter", o.jitter,
                    "Jitter each ray's start by a per-pixel pseudo-random fraction of the step, from this seed, or off (default: off)");
-    cmd.add_flag("--stats", o.stats, "Print one JSON line of statistics on stdout");
+    cmd.add_flag("--stats", o.stats, "Print one JSON line of statistics on stdout (rays, samples, macrocells leapt, times)");
+    cmd.add_flag("--no-skip", o.noSkip, "Do not leap over empty space (the image is the same; for comparison)");
     cmd.add_option("--repeat", o.repeat, "Timed renders after the warm-up; --stats reports their median, min, max")
         ->check(CLI::Range(1, 1000))
         ->capture_default_str();
@@ -372,6 +373,7 @@ Result<RenderOptions> effectiveOptions(const CLI::App& cmd, const RenderOptions&
     o.output = cli.output;
     o.stats = cli.stats;
     o.repeat = cli.repeat;
+    o.noSkip = cli.noSkip;
     if (o.eye.empty() && (!o.center.empty() || !o.up.empty()))
         return fail("camera centre and up need a camera eye (--eye or camera.eye)");
     return o;
@@ -443,6 +445,7 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
     rs.isoValue = o.iso;
     rs.isoColor = *isoColor;
     rs.jitterSeed = seed;
+    rs.skipEmpty = !o.noSkip;
     if (!o.eye.empty()) {
         auto eye = parseVec3("eye", o.eye);
         if (!eye)

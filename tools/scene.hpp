@@ -57,6 +57,7 @@ struct RenderOptions
     std::string output = "bccray.png";
     bool stats = false;
     int repeat = 1;
+    bool noSkip = false; // not part of a scene: the image is the same either way
 };
 
 // Registers the flags of every option on `cmd`, bound to `o`.

@@ -49,6 +49,9 @@
 // Outside this many steps a ray stops regardless, so that no ray loops forever.
 #define BCC_MAX_STEPS_DEFAULT 1000000
 
+// Most texel buffers a volume may be split into (bricks.glsl).
+#define BCC_MAX_BRICKS 8
+
 BCC_NAMESPACE_BEGIN
 
 struct RenderParams
@@ -80,6 +83,8 @@ struct RenderParams
     ivec4 features;    // x: mode (BCC_MODE_*), y: shading (0/1), z: pre-classification (0/1),
                        // w: voxel type (BCC_VOXEL_*)
     ivec4 jitter;      // x: jittered ray starts (0/1), y: seed (bits), zw: unused (0)
+    ivec4 macro;       // empty-space skipping (engine/macrocells.hpp): xyz: blocks along x, y, z;
+                       // w: block edge in lattice units (0: no skipping)
 };
 
 BCC_NAMESPACE_END

@@ -4,8 +4,9 @@
 // include guard (see lattice.h).
 //
 // The including side supplies `int activeScheme()`, `bool adaptiveEnabled()`, `int stackAxis()`,
-// `int renderMode()`, `bool shadingEnabled()`, `bool preclassEnabled()`, `bool jitterEnabled()`
-// (constants in a shader, so unused paths compile out), `float sampleWorld(vec3)` (the scheme at a
+// `int renderMode()`, `bool shadingEnabled()`, `bool preclassEnabled()`, `bool jitterEnabled()`,
+// `bool skippingEnabled()` (constants in a shader, so unused paths compile out), `float
+// cellInfo(int)` (the macrocell table, engine/macrocells.hpp), `float sampleWorld(vec3)` (the scheme at a
 // world position; the CPU side can substitute the analytic function for ground truth),
 // `float reconstructAt(vec3)` (the same at lattice coordinates), `void selectChannel(int, int)`
 // (what fetchVoxel() returns: the value for channel -1, else channel c of the pre-classified,
@@ -24,12 +25,18 @@
 // level L stands for a step of step/2^L and classifies with the table for that step.
 // Shading (Blinn-Phong, headlight): the normal is the gradient of the same reconstruction by
 // central differences one lattice unit apart on each axis; lighting is two-sided.
+// Empty-space skipping (P.macro.w > 0): after a sample, if its macrocell is one the ray may skip,
+// the ray leaps along the run of such cells (a DDA over the cell grid) and resumes on the same
+// sample positions, one sample before the first one past the run (two where a sample also opens an
+// interval: adaptive refinement and iso, which evaluate that one without compositing it). The
+// samples left out lie in skipped cells, where they contribute nothing: the image is unchanged.
 
 struct RayResult
 {
     vec4 color;    // rgb: composited over the background, a: accumulated opacity
     uint samples;  // sample positions evaluated along the ray (gradients and pre-classified
                    // channels are extra reconstructions at those positions)
+    uint leapt;    // macrocells the ray leapt over
 };
 
 struct March
@@ -252,6 +259,71 @@ BCC_INLINE vec2 refineIso(vec3 eye, vec3 dir, float ta, float sa, float tb, floa
     return vec2(clamp(t, a, b), float(BCC_ISO_BISECTIONS));
 }
 
+// The macrocell holding lattice coordinates q (the outer cells of an axis extend beyond it).
+BCC_INLINE ivec3 cellOf(vec3 q)
+{
+    float b = float(P.macro.w);
+    return ivec3(clamp(int(floor(q.x / b)), 0, P.macro.x - 1), clamp(int(floor(q.y / b)), 0, P.macro.y - 1),
+                 clamp(int(floor(q.z / b)), 0, P.macro.z - 1));
+}
+
+BCC_INLINE float cellAt(ivec3 c)
+{
+    return cellInfo((c.z * P.macro.y + c.y) * P.macro.x + c.x);
+}
+
+// Where the ray, at lattice coordinates qe + t*dq, leaves cell c (of 0..last) along one axis
+// (3e38: never).
+BCC_INLINE float cellExit(int c, int last, float qe, float dq)
+{
+    float b = float(P.macro.w);
+    if (dq > 0.0f && c < last) {
+        precise float t = (float(c + 1) * b - qe) / dq;
+        return t;
+    }
+    if (dq < 0.0f && c > 0) {
+        precise float t = (float(c) * b - qe) / dq;
+        return t;
+    }
+    return 3.0e38f;
+}
+
+// From the sample at t, lattice coordinates q: if its cell is skippable (its entry below thr),
+// walks the run of skippable cells the ray passes and returns (where the run ends, or tFar if the
+// ray leaves the box first; cells leapt; 0). Otherwise returns (t, 0, where the ray leaves the cell).
+BCC_INLINE vec3 leap(vec3 qe, vec3 dq, float t, vec3 q, float thr, float tFar)
+{
+    ivec3 c = cellOf(q);
+    vec3 e = vec3(cellExit(c.x, P.macro.x - 1, qe.x, dq.x), cellExit(c.y, P.macro.y - 1, qe.y, dq.y),
+                  cellExit(c.z, P.macro.z - 1, qe.z, dq.z));
+    if (!(cellAt(c) < thr))
+        return vec3(t, 0.0f, minComponent(e));
+    float tEnd = t;
+    float crossed = 0.0f;
+    // Each step enters a new cell, so a ray crosses at most the sum of the cell counts.
+    int guard = P.macro.x + P.macro.y + P.macro.z;
+    for (int i = 0; i < guard; ++i) {
+        crossed += 1.0f;
+        float tx = minComponent(e);
+        tEnd = max(tEnd, tx);
+        if (tEnd >= tFar)
+            return vec3(tFar, crossed, 0.0f);
+        if (e.x == tx) {
+            c.x += dq.x > 0.0f ? 1 : -1;
+            e.x = cellExit(c.x, P.macro.x - 1, qe.x, dq.x);
+        } else if (e.y == tx) {
+            c.y += dq.y > 0.0f ? 1 : -1;
+            e.y = cellExit(c.y, P.macro.y - 1, qe.y, dq.y);
+        } else {
+            c.z += dq.z > 0.0f ? 1 : -1;
+            e.z = cellExit(c.z, P.macro.z - 1, qe.z, dq.z);
+        }
+        if (!(cellAt(c) < thr))
+            break;
+    }
+    return vec3(tEnd, crossed, 0.0f);
+}
+
 BCC_INLINE RayResult castRay(int px, int py)
 {
     precise vec3 eye = xyz(P.eye) + (float(px) + 0.5f) * xyz(P.startDx) + (float(py) + 0.5f) * xyz(P.startDy);
@@ -308,7 +380,18 @@ BCC_INLINE RayResult castRay(int px, int py)
     float vMax = -3.0e38f;
     bool hit = false;
     float tHit = 0.0f;
-    for (int k = 0; k < steps; ++k) {
+    // Skipping: the ray in lattice coordinates, qe + t*dq; the next t at which to test a cell.
+    bool skip = skippingEnabled();
+    precise vec3 qe = (eye - xyz(P.latticeOrigin)) * xyz(P.latticeScale);
+    precise vec3 dqs = dir * xyz(P.latticeScale);
+    float tCheck = -3.0e38f;
+    uint leapt = 0u;
+    // After a leap that resumes with an interval (refinement, iso), the first sample only opens it.
+    int back = (adaptive || mode == BCC_MODE_ISO) ? 2 : 1;
+    bool opening = false;
+    bool havePrev = false;
+    int k = 0;
+    while (k < steps) {
         precise float n = nFirst + float(k) * nDir;
         float t;
         float value;
@@ -328,13 +411,15 @@ BCC_INLINE RayResult castRay(int px, int py)
                 q = latticeAt(eye, dir, t);
         }
         m.samples += 1u;
-        if (mode == BCC_MODE_MIP) {
+        if (opening) {
+            opening = false;
+        } else if (mode == BCC_MODE_MIP) {
             if (value > vMax)
                 vMax = value;
         } else if (mode == BCC_MODE_ISO) {
             precise float s = value - P.surface.x;
             precise float sPrev = vPrev - P.surface.x;
-            if (k > 0 && ((s < 0.0f) != (sPrev < 0.0f))) {
+            if (havePrev && ((s < 0.0f) != (sPrev < 0.0f))) {
                 vec2 r = refineIso(eye, dir, tPrev, sPrev, t, s);
                 tHit = r.x;
                 m.samples += uint(r.y);
@@ -344,7 +429,7 @@ BCC_INLINE RayResult castRay(int px, int py)
         } else {
             // Without refinement the sample is composited directly: refine()'s stack arrays would
             // live in scratch memory on a GPU (3.5x slower on lavapipe, measured).
-            if (adaptive && k > 0)
+            if (adaptive && havePrev)
                 m = refine(m, eye, dir, tPrev, vPrev, t, value, q, int(P.sampling.y));
             else
                 m = composite(m, value, q, dir, 0);
@@ -353,6 +438,37 @@ BCC_INLINE RayResult castRay(int px, int py)
         }
         tPrev = t;
         vPrev = value;
+        havePrev = true;
+        if (skip && t >= tCheck) {
+            if (!planes && !needQ)
+                q = latticeAt(eye, dir, t);
+            vec3 r = leap(qe, dqs, t, q, mode == BCC_MODE_MIP ? vMax : 0.5f, tFar);
+            if (r.y == 0.0f) {
+                tCheck = r.z;
+            } else {
+                leapt += uint(r.y);
+                if (r.x >= tFar)
+                    break;
+                tCheck = r.x;
+                // The first sample at or after the run's end, as an index k.
+                float kEnd;
+                if (planes) {
+                    precise float qa = qEye + r.x * dq;
+                    kEnd = dq > 0.0f ? ceil(qa / h) - nFirst : nFirst - floor(qa / h);
+                } else {
+                    precise float ne = r.x / P.boxMin.w - jit;
+                    kEnd = ceil(ne) - nFirst;
+                }
+                kEnd = min(kEnd, float(steps));
+                int kNext = int(kEnd) - back;
+                if (kNext > k) {
+                    k = kNext;
+                    opening = back == 2;
+                    continue;
+                }
+            }
+        }
+        k += 1;
     }
     if (mode == BCC_MODE_MIP && m.samples > 0u) {
         vec4 c = classify(vMax, 0);
@@ -368,5 +484,6 @@ BCC_INLINE RayResult castRay(int px, int py)
     RayResult res;
     res.color = vec4(rgb.x, rgb.y, rgb.z, m.alpha);
     res.samples = m.samples;
+    res.leapt = leapt;
     return res;
 }

@@ -1,0 +1,55 @@
+// macrocells.hpp - empty-space skipping: a coarse grid of blocks over the lattice, each holding the
+// range of the samples that a reconstruction anywhere in the block can read, and from it, per
+// frame, which blocks a ray may leap over without changing the image.
+//
+// Blocks are cubes of cellSize lattice units (CC voxels, or BCC half cube sides) in lattice
+// coordinates q: block c covers c*cellSize <= q < (c+1)*cellSize on each axis; the first and the
+// last block of an axis extend to infinity (points outside the lattice read its border samples).
+// A block's range is the minimum and maximum of every stored sample whose lattice position lies
+// within `margin` of the block: the largest support among the grid's schemes (CC: 1 voxel; BCC:
+// 3 half cube sides, the sheared and barycentric footprints) plus one unit, so that a sample
+// position computed with float rounding, or a ray leaving a block a little late, is still covered.
+// The range is widened by a relative 1e-5 so that interpolation rounding stays inside it too.
+#pragma once
+
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "volume.hpp"
+
+namespace bccray {
+
+struct Frame;
+
+struct MacrocellGrid
+{
+    glm::ivec3 cells{0}; // blocks along x, y, z
+    int cellSize = 0;    // lattice units per block edge
+    int margin = 0;      // lattice units a block's range reaches beyond the block
+    std::vector<float> lo, hi; // widened range per block, index (z*cells.y + y)*cells.x + x
+                               // (-inf/+inf for a block that reads a NaN)
+
+    std::size_t count() const { return lo.size(); }
+};
+
+// Block edge and margin for a grid (lattice units).
+int macrocellSize(Grid g);
+int macrocellMargin(Grid g);
+// Blocks along each axis for a lattice (at least one).
+glm::ivec3 macrocellCount(const Lattice& l);
+
+// One pass over the samples.
+MacrocellGrid buildMacrocells(const Volume& vol);
+
+// What the render shader tests per block for the frame's mode (RenderParams.macro):
+//   dvr: 1 where some point of the block can get a non-zero opacity at any refinement level of the
+//        frame's table (post-classified: an interpolated value in the range; pre-classified: a
+//        sample in the range), else 0;
+//   iso: 1 where the isovalue lies in the block's range, else 0 (a ray crossing no surface there);
+//   mip: the block's maximum (a ray skips blocks that cannot raise its maximum).
+// A block is skipped where its entry is below the ray's threshold (0.5 for dvr and iso, the running
+// maximum for mip).
+std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame);
+
+} // namespace bccray

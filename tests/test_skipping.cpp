@@ -1,0 +1,457 @@
+// Skipping what a scene does not need: the macrocell grid against the reconstructions it must
+// bound, images with and without empty-space skipping (equal bit for bit, on both backends),
+// volumes split into several texel buffers, a 512^3 uint16 volume, and the pipeline cache.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "macrocells.hpp"
+#include "support.hpp"
+
+using namespace bccray;
+
+namespace {
+
+// A ball of data in air: inside r < 0.55 a rippled ramp, outside zero, so that most of the box is
+// empty space and most macrocells can be skipped.
+double ball(glm::dvec3 p)
+{
+    const double r = glm::length(p);
+    if (r >= 0.55)
+        return 0.0;
+    return (1.0 - r / 0.55) * (0.7 + 0.3 * std::sin(7.0 * p.x) * std::cos(5.0 * p.y));
+}
+
+Volume ballVolume(Grid grid, int N)
+{
+    auto lat = syntheticLattice(grid, N);
+    REQUIRE(lat.ok());
+    Volume vol;
+    vol.lattice = *lat;
+    vol.boxMin = glm::dvec3(-1.0);
+    vol.boxMax = glm::dvec3(1.0);
+    auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
+    for (std::size_t i = 0; i < data.size(); ++i)
+        data[i] = float(ball(vol.lattice.position(vol.lattice.indexOf(i))));
+    vol.updateRange();
+    return vol;
+}
+
+// Air transparent: zero opacity up to 0.05, then a ramp.
+TransferFunction airTransparent(double scale = 1.0)
+{
+    TransferFunction tf;
+    tf.points = {{0.0, {0, 0, 0, 0}},
+                 {0.05 * scale, {0, 0, 0, 0}},
+                 {0.3 * scale, {1.0, 0.6, 0.3, 0.15}},
+                 {0.6 * scale, {0.9, 0.9, 0.5, 0.5}},
+                 {1.0 * scale, {1, 1, 1, 0.9}}};
+    return tf;
+}
+
+std::string tagOf(Scheme s, const std::string& what)
+{
+    return std::string(gridName(schemeGrid(s))) + "_" + std::string(interpName(s)) + "_" + what;
+}
+
+// The cell of lattice coordinates q, as the shader finds it (shaders/shared/raymarch.h: cellOf).
+std::size_t cellIndex(const MacrocellGrid& g, glm::vec3 q)
+{
+    glm::ivec3 c;
+    for (int a = 0; a < 3; ++a)
+        c[a] = std::clamp(int(std::floor(q[a] / float(g.cellSize))), 0, g.cells[a] - 1);
+    return (std::size_t(c.z) * std::size_t(g.cells.y) + std::size_t(c.y)) * std::size_t(g.cells.x) + std::size_t(c.x);
+}
+
+struct Mode
+{
+    const char* name;
+    RenderMode mode;
+    bool preclass;
+    double adaptive;
+    bool shading;
+    bool jitter;
+};
+
+const Mode kModes[] = {
+    {"dvr", RenderMode::DVR, false, 0.0, true, false},
+    {"dvr-pre", RenderMode::DVR, true, 0.0, false, false},
+    {"dvr-adaptive", RenderMode::DVR, false, 0.02, false, false},
+    {"dvr-jitter", RenderMode::DVR, false, 0.0, false, true},
+    {"iso", RenderMode::ISO, false, 0.0, true, false},
+    {"mip", RenderMode::MIP, false, 0.0, false, false},
+};
+
+// Every scheme of `grid` in every mode from a generic and an axis-aligned view: the image with
+// skipping equals the image without it, bit for bit, on the CPU, and skipping did leap. The Vulkan
+// render with skipping equals the CPU's (pixels, sample counts and cells leapt) for every scheme in
+// dvr and, in the other modes, for the grid's default scheme and a plane-locked one: every new
+// pipeline costs lavapipe a compilation, and the skipping code differs only between free-step and
+// plane-locked schemes.
+void imagesUnchanged(Grid grid)
+{
+    const Volume vol = ballVolume(grid, 24);
+    const MacrocellGrid cells = buildMacrocells(vol);
+    const TransferFunction tf = airTransparent();
+    VulkanSession* vk = test::vulkan();
+    int renders = 0;
+    for (Scheme scheme : allSchemes()) {
+        if (schemeGrid(scheme) != grid)
+            continue;
+        for (const Mode& m : kModes) {
+            if (m.jitter && planeLocked(scheme))
+                continue; // jitter is for free-step schemes (refused otherwise)
+            for (int view = 0; view < 2; ++view) {
+                const std::string tag = tagOf(scheme, std::string(m.name) + (view ? "_axis" : "_orbit"));
+                CAPTURE(tag);
+                RenderSettings rs;
+                rs.width = rs.height = 40;
+                rs.mode = m.mode;
+                rs.preclassify = m.preclass;
+                rs.adaptiveThreshold = m.adaptive;
+                rs.shading.enabled = m.shading;
+                rs.isoValue = 0.3;
+                if (m.jitter)
+                    rs.jitterSeed = 7u;
+                if (view == 0) {
+                    OrbitView ov;
+                    ov.azimuthDeg = 30;
+                    ov.elevationDeg = 35;
+                    rs.camera = orbitCamera(vol, ov);
+                } else {
+                    rs.camera.eye = {0.0, 0.0, 3.5};
+                    rs.camera.up = {0, 1, 0};
+                }
+                auto on = prepareFrame(vol, tf, rs, scheme, &cells);
+                REQUIRE_MESSAGE(on.ok(), on.error());
+                REQUIRE(on->params.macro.w > 0);
+                rs.skipEmpty = false;
+                auto off = prepareFrame(vol, tf, rs, scheme);
+                REQUIRE(off.ok());
+                REQUIRE(off->params.macro.w == 0);
+                const RenderOutput a = renderCpu(vol, *on, scheme);
+                const RenderOutput b = renderCpu(vol, *off, scheme);
+                const test::ImageDiff d = test::compareImages(a, b);
+                CHECK_MESSAGE(d.maxFloat == 0.0f, "skipping changed the image: max float diff " << d.maxFloat
+                                                      << " first at (" << d.firstX << ", " << d.firstY << ") "
+                                                      << test::writeDiffImage(tag, a, b));
+                CHECK(a.totalLeapt() > 0);
+                CHECK(b.totalLeapt() == 0);
+                // mip may take more samples than it saves on a view where the maximum comes late.
+                if (m.mode != RenderMode::MIP)
+                    CHECK(a.totalSamples() < b.totalSamples());
+                ++renders;
+                const bool onDevice = m.mode == RenderMode::DVR && !m.preclass && m.adaptive == 0.0 && !m.jitter
+                                          ? true
+                                          : view == 0 && (scheme == defaultScheme(grid) ||
+                                                          scheme == (grid == Grid::CC ? Scheme::CCBilinear
+                                                                                      : Scheme::BCCBilinearMid));
+                if (!vk || !onDevice)
+                    continue;
+                auto gpu = renderVulkan(*vk, vol, *on, scheme);
+                REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+                test::checkValidationClean();
+                const test::ImageDiff g = test::compareImages(gpu->output, a);
+                CHECK_MESSAGE(g.maxFloat == 0.0f, "vulkan != cpu with skipping: " << g.maxFloat << " "
+                                                      << test::writeDiffImage(tag + "_vk", gpu->output, a));
+                CHECK(g.samplesEqual);
+            }
+        }
+    }
+    MESSAGE(gridName(grid) << ": " << renders << " scheme/mode/view cases, skipping == no skipping");
+}
+
+} // namespace
+
+TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's range")
+{
+    // Random data, so that no scheme's value is bounded by accident; points all over the lattice
+    // and beyond it, and on and beside the cell faces.
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    for (Grid grid : {Grid::CC, Grid::BCC}) {
+        Volume vol;
+        vol.lattice.grid = grid;
+        vol.lattice.dims = grid == Grid::CC ? glm::ivec3(30, 21, 17) : glm::ivec3(15, 11, 34);
+        vol.boxMin = vol.lattice.boundsMin();
+        vol.boxMax = vol.lattice.boundsMax();
+        auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
+        for (float& v : data)
+            v = unit(rng) * 100.0f - 50.0f;
+        vol.updateRange();
+        const MacrocellGrid g = buildMacrocells(vol);
+        CHECK(g.cells == macrocellCount(vol.lattice));
+        CHECK(g.count() > 8);
+        const glm::vec3 ext = grid == Grid::CC ? glm::vec3(vol.lattice.dims - 1)
+                                               : glm::vec3(2 * vol.lattice.dims.x - 1, 2 * vol.lattice.dims.y - 1,
+                                                           vol.lattice.dims.z - 1);
+        std::uniform_real_distribution<float> across(-4.0f, 1.0f);
+        int checked = 0;
+        for (Scheme scheme : allSchemes()) {
+            if (schemeGrid(scheme) != grid)
+                continue;
+            for (int axis = 0; axis < 3; ++axis)
+                for (int i = 0; i < 1500; ++i) {
+                    glm::vec3 q;
+                    for (int a = 0; a < 3; ++a) {
+                        q[a] = -3.0f + unit(rng) * (ext[a] + 6.0f);
+                        // Every third point on or right beside a cell face.
+                        if (i % 3 == 0)
+                            q[a] = std::round(q[a] / float(g.cellSize)) * float(g.cellSize) + across(rng) * 1e-3f;
+                    }
+                    ShearFrame sf{axis, i % 2 ? 1 : -1, i % 4 < 2 ? 1 : -1};
+                    const float v = reconstructAtLattice(vol, scheme, q, sf);
+                    const std::size_t c = cellIndex(g, q);
+                    CAPTURE(tagOf(scheme, "range"));
+                    CAPTURE(q.x);
+                    CAPTURE(q.y);
+                    CAPTURE(q.z);
+                    REQUIRE(g.lo[c] <= v);
+                    REQUIRE(v <= g.hi[c]);
+                    ++checked;
+                }
+        }
+        MESSAGE(gridName(grid) << ": " << checked << " reconstructions inside their cell's range");
+    }
+}
+
+TEST_CASE("macrocells: what a frame may skip follows its transfer function and mode")
+{
+    const Volume vol = ballVolume(Grid::CC, 24);
+    const MacrocellGrid g = buildMacrocells(vol);
+    RenderSettings rs;
+    rs.width = rs.height = 8;
+    auto f = prepareFrame(vol, airTransparent(), rs, Scheme::CCTrilinear, &g);
+    REQUIRE(f.ok());
+    REQUIRE(f->cells.size() == g.count());
+    std::size_t empty = 0;
+    for (std::size_t i = 0; i < g.count(); ++i) {
+        // Air (range below the opaque part, 0.05) is skippable; a cell reaching into the ball is not.
+        if (g.hi[i] < 0.04f)
+            CHECK(f->cells[i] == 0.0f);
+        if (g.hi[i] > 0.06f)
+            CHECK(f->cells[i] == 1.0f);
+        empty += f->cells[i] == 0.0f ? 1 : 0;
+    }
+    CHECK(empty > g.count() / 2);
+    CHECK(f->params.macro == glm::ivec4(g.cells, g.cellSize));
+
+    // No zero-opacity range: nothing to skip, and the frame runs without skipping.
+    TransferFunction opaque;
+    opaque.points = {{0.0, {1, 1, 1, 0.01}}, {1.0, {1, 1, 1, 0.5}}};
+    auto all = prepareFrame(vol, opaque, rs, Scheme::CCTrilinear, &g);
+    REQUIRE(all.ok());
+    CHECK(all->params.macro.w == 0);
+    CHECK(all->cells.empty());
+
+    // iso: cells whose range holds the isovalue.
+    rs.mode = RenderMode::ISO;
+    rs.isoValue = 0.4;
+    auto iso = prepareFrame(vol, airTransparent(), rs, Scheme::CCTrilinear, &g);
+    REQUIRE(iso.ok());
+    for (std::size_t i = 0; i < g.count(); ++i)
+        CHECK(iso->cells[i] == (g.lo[i] <= 0.4f && 0.4f <= g.hi[i] ? 1.0f : 0.0f));
+    // mip: each cell's maximum.
+    rs.mode = RenderMode::MIP;
+    auto mip = prepareFrame(vol, airTransparent(), rs, Scheme::CCTrilinear, &g);
+    REQUIRE(mip.ok());
+    CHECK(mip->cells == g.hi);
+
+    // A grid built for another volume is refused.
+    const Volume other = ballVolume(Grid::CC, 16);
+    rs.mode = RenderMode::DVR;
+    auto wrong = prepareFrame(other, airTransparent(), rs, Scheme::CCTrilinear, &g);
+    CHECK_FALSE(wrong.ok());
+}
+
+TEST_CASE("skipping leaves every image unchanged: CC schemes")
+{
+    imagesUnchanged(Grid::CC);
+}
+
+TEST_CASE("skipping leaves every image unchanged: BCC schemes")
+{
+    imagesUnchanged(Grid::BCC);
+}
+
+TEST_CASE("bricks: a volume split into several texel buffers renders and probes as one")
+{
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    for (Grid grid : {Grid::CC, Grid::BCC}) {
+        Volume vol = ballVolume(grid, 20);
+        // uint16, so that the brick split is not at a multiple of 4 bytes.
+        Volume typed = vol;
+        typed.allocate(VoxelType::UInt16);
+        auto& words = std::get<std::vector<std::uint16_t>>(typed.samples);
+        for (std::size_t i = 0; i < words.size(); ++i)
+            words[i] = std::uint16_t(std::lround(vol.floats()[i] * 60000.0f));
+        typed.updateRange();
+        const std::uint64_t n = typed.sampleCount();
+        std::uint64_t brick = 1;
+        while (brick * 8 < n)
+            brick *= 2; // 5..8 bricks, the last one partial
+        CAPTURE(gridName(grid));
+        CAPTURE(n);
+        CAPTURE(brick);
+
+        RenderSettings rs;
+        rs.width = rs.height = 32;
+        rs.camera = orbitCamera(typed, OrbitView{});
+        const Scheme scheme = defaultScheme(grid);
+        auto frame = prepareFrame(typed, airTransparent(60000.0), rs, scheme);
+        REQUIRE_MESSAGE(frame.ok(), frame.error());
+        vk->maxBrickSamples = 0;
+        auto whole = renderVulkan(*vk, typed, *frame, scheme);
+        REQUIRE_MESSAGE(whole.ok(), whole.error());
+        std::vector<glm::vec3> points;
+        std::mt19937 rng(3);
+        std::uniform_real_distribution<float> u(-1.1f, 1.1f);
+        for (int i = 0; i < 4000; ++i)
+            points.push_back({u(rng), u(rng), u(rng)});
+        const sh::RenderParams pp = probeParams(typed, frame->shear);
+        auto probeWhole = probeVulkan(*vk, typed, pp, scheme, points);
+        REQUIRE(probeWhole.ok());
+
+        vk->maxBrickSamples = brick;
+        auto gv = vk->renderer->createVolume(typed, brick);
+        REQUIRE_MESSAGE(gv.ok(), gv.error());
+        CHECK(gv->brickCount >= 5);
+        CHECK(gv->brickCount <= 8);
+        vk->renderer->destroyVolume(*gv);
+        auto split = renderVulkan(*vk, typed, *frame, scheme);
+        auto probeSplit = probeVulkan(*vk, typed, pp, scheme, points);
+        vk->maxBrickSamples = 0;
+        REQUIRE_MESSAGE(split.ok(), split.error());
+        REQUIRE(probeSplit.ok());
+        test::checkValidationClean();
+        const test::ImageDiff d = test::compareImages(split->output, whole->output);
+        CHECK(d.maxFloat == 0.0f);
+        CHECK(d.samplesEqual);
+        CHECK(*probeSplit == *probeWhole);
+        const RenderOutput cpu = renderCpu(typed, *frame, scheme);
+        CHECK(test::compareImages(cpu, split->output).maxFloat == 0.0f);
+
+        // More bricks than the shader has bindings for: refused, with the reason.
+        auto tooMany = vk->renderer->createVolume(typed, brick / 4);
+        REQUIRE_FALSE(tooMany.ok());
+        CHECK(tooMany.error().find("texel buffers") != std::string::npos);
+    }
+}
+
+TEST_CASE("a 512^3 uint16 volume (256 MiB) renders on the device and matches the CPU")
+{
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    // 2^27 samples, 256 MiB: twice maxStorageBufferRange on lavapipe. Rendered whole and split into
+    // four bricks of 2^25 samples (what a device with a smaller texel-buffer limit gets).
+    Volume vol;
+    vol.lattice.grid = Grid::CC;
+    vol.lattice.dims = glm::ivec3(512);
+    vol.lattice.origin = glm::dvec3(-1.0);
+    vol.lattice.spacing = glm::dvec3(2.0 / 511.0);
+    vol.boxMin = glm::dvec3(-1.0);
+    vol.boxMax = glm::dvec3(1.0);
+    vol.allocate(VoxelType::UInt16);
+    auto& words = std::get<std::vector<std::uint16_t>>(vol.samples);
+    for (int k = 0; k < 512; ++k)
+        for (int j = 0; j < 512; ++j)
+            for (int i = 0; i < 512; ++i) {
+                const glm::dvec3 p = vol.lattice.position({i, j, k});
+                // The ball, with a fine integer texture that only the full resolution resolves.
+                const double v = ball(p) * 50000.0;
+                words[vol.lattice.linearIndex({i, j, k})] =
+                    std::uint16_t(v > 0.0 ? std::lround(v) + ((i ^ j ^ k) & 255) : 0);
+            }
+    vol.updateRange();
+    REQUIRE(vol.byteSize() == std::size_t(256) << 20);
+
+    RenderSettings rs;
+    rs.width = rs.height = 48;
+    rs.step = 1.0;
+    rs.camera = orbitCamera(vol, OrbitView{});
+    const Scheme scheme = Scheme::CCTrilinear;
+    const MacrocellGrid cells = buildMacrocells(vol);
+    auto frame = prepareFrame(vol, airTransparent(50000.0), rs, scheme, &cells);
+    REQUIRE_MESSAGE(frame.ok(), frame.error());
+    const RenderOutput cpu = renderCpu(vol, *frame, scheme);
+    for (std::uint64_t brick : {std::uint64_t(0), std::uint64_t(1) << 25}) {
+        CAPTURE(brick);
+        vk->maxBrickSamples = brick;
+        auto gpu = renderVulkan(*vk, vol, *frame, scheme);
+        vk->maxBrickSamples = 0;
+        REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+        test::checkValidationClean();
+        const test::ImageDiff d = test::compareImages(gpu->output, cpu);
+        CHECK(d.maxFloat == 0.0f);
+        CHECK(d.samplesEqual);
+        // The ball covers about a tenth of the image, opaque.
+        CHECK(std::count_if(gpu->output.pixels.begin(), gpu->output.pixels.end(),
+                            [](const glm::vec4& p) { return p.a > 0.5f; }) > 48 * 48 / 20);
+        CHECK(gpu->output.totalLeapt() > 0);
+    }
+}
+
+TEST_CASE("pipeline cache: written when a renderer goes, read by the next, a bad file ignored")
+{
+    if (!test::vulkan())
+        return;
+    const std::string dir = test::scratchDir("pipeline-cache");
+    const Volume vol = ballVolume(Grid::CC, 12);
+    RenderSettings rs;
+    rs.width = rs.height = 8;
+    auto frame = prepareFrame(vol, airTransparent(), rs, Scheme::CCTrilinear);
+    REQUIRE(frame.ok());
+    ContextOptions co;
+    co.validation = true;
+    RendererOptions ro;
+    ro.pipelineCacheDir = dir;
+    auto cacheFile = [&] {
+        for (const auto& e : std::filesystem::directory_iterator(dir))
+            if (e.path().extension() == ".bin")
+                return e.path();
+        return std::filesystem::path();
+    };
+    RenderOutput first;
+    for (int run = 0; run < 3; ++run) {
+        CAPTURE(run);
+        if (run == 2) { // garbage where the cache was: ignored, then replaced
+            std::FILE* g = std::fopen(cacheFile().c_str(), "wb");
+            REQUIRE(g != nullptr);
+            std::fputs("not a pipeline cache, but long enough to have a header", g);
+            std::fclose(g);
+        }
+        {
+            auto s = VulkanSession::open(co, ro);
+            REQUIRE_MESSAGE(s.ok(), s.error());
+            auto r = renderVulkan(*s, vol, *frame, Scheme::CCTrilinear);
+            REQUIRE_MESSAGE(r.ok(), r.error());
+            CHECK(s->context->validationMessages().empty());
+            if (run == 0)
+                first = r->output;
+            else
+                CHECK(test::compareImages(r->output, first).maxFloat == 0.0f);
+        } // the renderer writes the cache as it goes
+        // At least the header, naming this device (lavapipe keeps nothing more: it does not cache
+        // compiled pipelines).
+        const auto path = cacheFile();
+        REQUIRE_FALSE(path.empty());
+        REQUIRE(std::filesystem::file_size(path) >= 16 + VK_UUID_SIZE);
+        std::uint32_t head[4] = {};
+        std::FILE* f = std::fopen(path.c_str(), "rb");
+        REQUIRE(f != nullptr);
+        CHECK(std::fread(head, sizeof(head), 1, f) == 1);
+        std::fclose(f);
+        CHECK(head[1] == VK_PIPELINE_CACHE_HEADER_VERSION_ONE);
+        CHECK(head[2] == test::vulkan()->context->properties().vendorID);
+        CHECK(head[3] == test::vulkan()->context->properties().deviceID);
+    }
+}
