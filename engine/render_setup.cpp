@@ -301,8 +301,17 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         fr.stepCC = s.step;
         fr.stepWorld = s.step * eqMin;
     }
-    // A ray through the box must fit the step budget, or it would be cut off silently.
-    const double longest = glm::length(vol.boxMax - vol.boxMin) / fr.stepWorld;
+    // A ray through the box must fit the step budget, or it would be cut off silently. The most
+    // sample positions a ray can have: free steps, a chord of length l holds floor(l / step) + 1
+    // (both ends on positions), l <= the box diagonal; plane-locked, a ray crosses at most the
+    // box's extent along the stack axis over the plane step, plus one - whatever its direction,
+    // where the central ray's step (stepWorld) undercounts the rays more nearly along the axis.
+    const double longest =
+        (planeStep > 0.0
+             ? (vol.boxMax[fr.shear.axis] - vol.boxMin[fr.shear.axis]) * vol.lattice.latticeScale()[fr.shear.axis] /
+                   planeStep
+             : glm::length(vol.boxMax - vol.boxMin) / fr.stepWorld) +
+        1.0;
     if (longest > double(s.maxSteps))
         return fail("step " + std::to_string(fr.stepCC) + " needs up to " + std::to_string(std::llround(longest)) +
                     " samples along a ray through the box, more than the limit of " + std::to_string(s.maxSteps));

@@ -45,3 +45,6 @@ add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
 bccray_engine_test(test_resample unit test_resample.cpp)
 bccray_engine_test(test_io unit test_io.cpp)
+# Adversarial numerics (issue 7): points on and one ulp beside every cell boundary, extreme rays
+# and settings; BCCRAY_STRESS_LONG=1 (or --long) runs 10^6+ cases.
+bccray_test(test_stress stress test_stress.cpp)
