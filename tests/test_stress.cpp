@@ -437,6 +437,7 @@ ProbeTally probeScheme(const Volume& vol, Scheme scheme, ShearFrame frame, const
     std::vector<glm::dvec3> qs;    // exact lattice coordinates of each point
     std::vector<int> baseOf;       // index of each point's base point
     std::vector<Feature> features; // per base point
+    const double qHi = 2.0 * double(std::max({l.dims.x, l.dims.y, l.dims.z})) + 8.0;
     auto toWorld = [&](glm::dvec3 q, glm::vec3& p) {
         const glm::dvec3 w = l.origin + q / s;
         p = glm::vec3(w);
@@ -465,8 +466,12 @@ ProbeTally probeScheme(const Volume& vol, Scheme scheme, ShearFrame frame, const
                 }
                 pts.push_back(pn);
                 // The lattice coordinates the schemes see: worldToLattice rounds p - o once, and
-                // the scale is a power of two (exact), so they are the float nearest (p - o) s.
-                qs.push_back(glm::dvec3(glm::vec3((glm::dvec3(pn) - l.origin) * s)));
+                // the scale is a power of two (exact), so they are the float nearest (p - o) s,
+                // clamped to [-8, 2 max(dims) + 8] (lattice.h; a few base points, pushed off by a
+                // feature's snap, lie beyond -8, where the sheared scheme's values still vary).
+                glm::dvec3 qn = glm::dvec3(glm::vec3((glm::dvec3(pn) - l.origin) * s));
+                qn = glm::clamp(qn, glm::dvec3(-8.0), glm::dvec3(qHi));
+                qs.push_back(qn);
                 baseOf.push_back(b);
             }
         }
@@ -548,7 +553,6 @@ ProbeTally probeScheme(const Volume& vol, Scheme scheme, ShearFrame frame, const
     if (!interpolatingOnly(scheme))
         CHECK(worst <= 1.0);
     tally.worst[int(scheme)] = worst;
-    if (std::getenv("STRESS_DEBUG")) MESSAGE(where << " " << schemeTag(scheme) << " worst " << worst << " L " << L << " M " << M << " R " << R);
     return tally;
 }
 
@@ -702,10 +706,14 @@ struct NamedMode
 
 constexpr NamedMode kModes[] = {
     {"dvr", RenderMode::DVR, false, false, false},   {"dvr-shaded", RenderMode::DVR, true, false, false},
-    {"preclass-shaded", RenderMode::DVR, true, true, false}, {"adaptive", RenderMode::DVR, true, false, true},
+    {"preclass", RenderMode::DVR, false, true, false}, {"adaptive", RenderMode::DVR, true, false, true},
     {"mip", RenderMode::MIP, false, false, false},   {"iso", RenderMode::ISO, false, false, false},
     {"iso-shaded", RenderMode::ISO, true, false, false},
 };
+// Shaded pre-classification: on a cold shader cache lavapipe takes ~4 s per dispatch of it on
+// these machines (measured), so the default run renders it once (test_features renders it on
+// five schemes); the long run in every combination.
+constexpr NamedMode kPreclassShaded = {"preclass-shaded", RenderMode::DVR, true, true, false};
 
 void applyMode(RenderSettings& rs, const NamedMode& m, double iso)
 {
@@ -843,6 +851,51 @@ TEST_CASE("stress probe: 1x1x1 and 2x2x2 lattices and constant samples and extre
     MESSAGE("tiny, constant and extreme volumes: " << describe(t));
 }
 
+TEST_CASE("stress probe: non-finite and huge world positions give finite values on both backends")
+{
+    // worldToLattice clamps lattice coordinates to a few cells beyond the lattice (NaN to the low
+    // end), so every position reads border samples: finite, and the same on both backends.
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    const float big = std::numeric_limits<float>::max(), tiny = std::numeric_limits<float>::denorm_min();
+    const float specials[] = {nan, -nan, inf, -inf, big, -big, tiny, -tiny, 0.0f, -0.0f, 1e30f, -1e30f, 3e9f, -3e9f};
+    std::vector<glm::vec3> pts;
+    for (float x : specials)
+        for (float y : specials)
+            for (float z : {nan, inf, -big, 0.0f, 2.5f, 1e30f})
+                pts.emplace_back(x, y, z);
+    std::size_t cases = 0;
+    for (Grid g : {Grid::CC, Grid::BCC}) {
+        const Volume vol = makeVolume(g, {5, 4, 6}, {1e6, -3, 0}, 1.0, 81);
+        for (Scheme scheme : allSchemes()) {
+            if (schemeGrid(scheme) != g)
+                continue;
+            for (const ShearFrame& f : framesOf(scheme)) {
+                CAPTURE(schemeTag(scheme));
+                const auto params = probeParams(vol, f);
+                const std::vector<float> cpu = probeCpu(vol, params, scheme, pts);
+                std::size_t bad = 0;
+                for (std::size_t i = 0; i < pts.size(); ++i)
+                    if (!std::isfinite(cpu[i]) && bad++ < 3)
+                        FAIL_CHECK("value " << cpu[i] << " at (" << pts[i].x << ", " << pts[i].y << ", " << pts[i].z << ")");
+                CHECK(bad == 0);
+                if (VulkanSession* vk = test::vulkan()) {
+                    auto gpu = probeVulkan(*vk, vol, params, scheme, pts);
+                    REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+                    test::checkValidationClean();
+                    std::size_t differ = 0;
+                    for (std::size_t i = 0; i < pts.size(); ++i)
+                        if (std::bit_cast<std::uint32_t>((*gpu)[i]) != std::bit_cast<std::uint32_t>(cpu[i]) && differ++ < 3)
+                            FAIL_CHECK("vulkan " << (*gpu)[i] << " != cpu " << cpu[i] << " at (" << pts[i].x << ", "
+                                                 << pts[i].y << ", " << pts[i].z << ")");
+                    CHECK(differ == 0);
+                }
+                cases += pts.size();
+            }
+        }
+    }
+    MESSAGE("non-finite and huge positions: " << cases << " probe points");
+}
+
 // =============================================================================================
 // Rays.
 
@@ -908,7 +961,8 @@ TEST_CASE("stress rays: exactly axis-aligned and diagonal rays through lattice p
                         rs.camera = lookAlong(targets[ti].p, d, dists[k]);
                         rs.shading.enabled = true;
                         rs.step = 0.5;
-                        if (planeLocked(scheme) && rng.below(2) == 0)
+                        // Long: plane-locked schemes in mip too (their own sampling loop end).
+                        if (longMode() && planeLocked(scheme) && rng.below(2) == 0)
                             rs.mode = RenderMode::MIP;
                         const std::string tag = std::string(targets[ti].name) + " dir " + str(dirs[di]) + " dist " +
                                                 std::to_string(dists[k]);
@@ -936,8 +990,11 @@ TEST_CASE("stress rays: cameras along axes and diagonals and inside the volume a
 {
     RenderTally t;
     const TransferFunction tf = TransferFunction::defaultPreset();
+    // Origins 0, 1e4 and 1e6 (float positions there are 1/16 apart: coarse sample positions,
+    // still the same on both backends).
     const Volume vols[] = {makeVolume(Grid::CC, {7, 6, 5}, {0, 0, 0}, 1.0, 41),
-                           makeVolume(Grid::BCC, {5, 4, 8}, {1e4, 1e4, 1e4}, 2.0, 42)};
+                           makeVolume(Grid::BCC, {5, 4, 8}, {1e4, 1e4, 1e4}, 2.0, 42),
+                           makeVolume(Grid::CC, {5, 5, 5}, {1e6, -1e6, 1e6}, 1.0, 43)};
     const double diagEl = std::atan(1.0 / std::sqrt(2.0)) * 180.0 / std::numbers::pi;
     struct Cam
     {
@@ -1026,10 +1083,14 @@ TEST_CASE("stress rays: 1x1x1 and 2x2x2 and constant volumes with degenerate tra
         for (const NamedTf& tf : tfs) {
             std::vector<std::pair<Scheme, const NamedMode*>> todo;
             if (longMode()) {
-                for (Scheme s : schemes)
+                for (Scheme s : schemes) {
                     for (const NamedMode& m : kModes)
                         todo.push_back({s, &m});
+                    todo.push_back({s, &kPreclassShaded});
+                }
             } else {
+                if (vname == "bcc 2^3" && &tf == &tfs.front())
+                    todo.push_back({schemes.back(), &kPreclassShaded});
                 for (std::size_t k = 0; k < 3; ++k) {
                     const std::size_t pk = (3 * combo + k) % pairs;
                     todo.push_back({schemes[pk % schemes.size()], &kModes[pk % nModes]});
@@ -1135,10 +1196,15 @@ TEST_CASE("stress rays: the step cap bounds every ray and a frame prepareFrame a
         for (Scheme scheme : allSchemes()) {
             if (schemeGrid(scheme) != vol.lattice.grid)
                 continue;
-            for (const V& v : views)
-                for (RenderMode mode : {RenderMode::DVR, RenderMode::MIP})
+            // Default: two views in dvr (few pipelines to compile); long: all four, dvr and mip.
+            for (std::size_t vi = 0; vi < std::size(views); ++vi)
+                for (RenderMode mode : {RenderMode::DVR, RenderMode::MIP}) {
+                    if (!longMode() && (mode == RenderMode::MIP || vi == 1 || vi == 2))
+                        continue;
+                    const V& v = views[vi];
                     capCase(vol, lookAlong(vol.boxCenter(), glm::normalize(v.dir), 2.5 * vol.boundingRadius(), 50.0),
                             scheme, mode, v.name);
+                }
         }
     for (const Volume& vol : longVols)
         for (Scheme scheme : allSchemes()) {
