@@ -47,4 +47,4 @@ bccray_engine_test(test_resample unit test_resample.cpp)
 bccray_engine_test(test_io unit test_io.cpp)
 # Adversarial numerics (issue 7): points on and one ulp beside every cell boundary, extreme rays
 # and settings; BCCRAY_STRESS_LONG=1 (or --long) runs 10^6+ cases.
-bccray_test(test_stress stress test_stress.cpp)
+bccray_test(test_stress stress test_stress_probe.cpp test_stress_rays.cpp)
