@@ -59,8 +59,16 @@ function(bccray_spirv shader variant defines)
   set(BCCRAY_SPIRV_HEADERS ${BCCRAY_SPIRV_HEADERS} ${out} PARENT_SCOPE)
   set(BCCRAY_SPIRV_INCLUDES "${BCCRAY_SPIRV_INCLUDES}#include \"${shader}_${variant}.spv.h\"\n" PARENT_SCOPE)
 endfunction()
+# For work on the shaders: compile only these schemes (a list of BCCRAY_SCHEMES names), so that a
+# change to a shared header rebuilds a few modules instead of 80; the others report that no SPIR-V
+# is embedded. Empty (the default): every scheme.
+set(BCCRAY_SPIRV_ONLY "" CACHE STRING "Compile only these schemes' shaders (development builds)")
 set(index 0)
 foreach(scheme IN LISTS BCCRAY_SCHEMES)
+  if(BCCRAY_SPIRV_ONLY AND NOT scheme IN_LIST BCCRAY_SPIRV_ONLY)
+    math(EXPR index "${index} + 1")
+    continue()
+  endif()
   bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}")
   string(APPEND BCCRAY_SPIRV_PROBE_CASES "    case ${index}: return bccray_spirv_probe_${scheme};\n")
   set(fs 0)

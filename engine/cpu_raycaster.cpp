@@ -29,7 +29,25 @@ public:
         default: return static_cast<const float*>(voxels)[index];
         }
     }
-    vec4 fetchTF(int entry) const { return tfTable[entry]; }
+    // Counting transparent classifications (countTransparentSamples): classify() reads the two
+    // table entries it interpolates one after the other.
+    TransparencyCount* counts = nullptr;
+    bool secondEntry = false;
+    float firstOpacity = 0.0f;
+
+    vec4 fetchTF(int entry)
+    {
+        const vec4 v = tfTable[entry];
+        if (counts) {
+            if (secondEntry) {
+                ++counts->classified;
+                counts->transparent += !(firstOpacity > 0.0f) && !(v.w > 0.0f) ? 1 : 0;
+            }
+            firstOpacity = v.w;
+            secondEntry = !secondEntry;
+        }
+        return v;
+    }
     float cellInfo(int index) const { return cellTable[index]; }
 
 #include "shared/classify.h"
@@ -190,6 +208,20 @@ std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme
                             const std::vector<glm::vec3>& worldPoints)
 {
     return probeCpu(vol, frame.params, scheme, worldPoints);
+}
+
+TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame, Scheme scheme)
+{
+    TransparencyCount total;
+    if (frame.params.features.x != BCC_MODE_DVR || frame.params.features.z != 0)
+        return total;
+    sh::CpuKernel k = makeKernel(vol, frame, scheme);
+    k.P.macro.w = 0; // every sample, as without skipping
+    k.counts = &total;
+    for (int y = 0; y < frame.params.image.y; ++y)
+        for (int x = 0; x < frame.params.image.x; ++x)
+            k.castRay(x, y);
+    return total;
 }
 
 float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear)

@@ -29,6 +29,16 @@ RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int
 // the frame asks for pre-classification (the function has no lattice samples).
 RenderOutput renderAnalytic(const Volume& vol, const Frame& frame, double (*f)(glm::dvec3), int threads = 0);
 
+// The samples a post-classified dvr render classifies, and how many of them classify as fully
+// transparent: what skipping perfect to the sample would leave out (bench --skipping reports it
+// beside what the macrocells leave out). Counted without skipping, on one thread; zero for other
+// modes and for pre-classification.
+struct TransparencyCount
+{
+    std::uint64_t classified = 0, transparent = 0;
+};
+TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame, Scheme scheme);
+
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
 // `params` (probeParams()); threads = 0 uses every core.
 std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,

@@ -691,12 +691,12 @@ TEST_CASE("cli: bench --skipping reports both grids, the speed-up and an unchang
         text.append(buf, n);
     std::fclose(f);
     auto j = nlohmann::json::parse(text);
-    REQUIRE(j["rows"].size() == 2);
+    REQUIRE(j["rows"].size() == 4); // both grids, shaded and not
     for (const auto& row : j["rows"]) {
         CHECK(row["max_float_diff"] == 0.0);
         CHECK(row["speedup"].get<double>() > 0.0);
         CHECK(row["samples_skip"].get<long long>() <= row["samples_no_skip"].get<long long>());
     }
     CHECK(j["rows"][0]["grid"] == "cc");
-    CHECK(j["rows"][1]["grid"] == "bcc");
+    CHECK(j["rows"][2]["grid"] == "bcc");
 }

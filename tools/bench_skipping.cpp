@@ -34,12 +34,14 @@ struct Case
 struct Row
 {
     std::string volume, grid, interp, backend;
+    bool shaded = true;
     double offMs = 0.0, onMs = 0.0;   // medians
     double pairedRatio = 0.0;         // median over the repeats of off/on, each pair back to back
     float maxDiff = 0.0f;             // largest float channel difference between the images
     int maxDiff8 = 0;                 // the same in 8-bit
     std::uint64_t samplesOff = 0, samplesOn = 0, leapt = 0, rays = 0;
     std::size_t cells = 0, skippable = 0;
+    TransparencyCount empty; // of the samples without skipping (dvr, CPU count)
 };
 
 std::string fmt(const char* f, double v)
@@ -64,15 +66,18 @@ void compare(const RenderOutput& a, const RenderOutput& b, Row& row)
 std::string tableOf(const std::vector<Row>& rows)
 {
     std::ostringstream t;
-    t << "| volume | grid | scheme | backend | no skip ms | skip ms | speed-up | paired | max diff | samples saved | "
-         "cells skippable | cells leapt per ray |\n";
-    t << "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    t << "| volume | grid | scheme | shading | backend | no skip ms | skip ms | speed-up | paired | max diff | "
+         "samples in empty space | samples left out | cells skippable | cells leapt per ray |\n";
+    t << "|---|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const Row& r : rows) {
         const double saved = r.samplesOff > 0 ? 1.0 - double(r.samplesOn) / double(r.samplesOff) : 0.0;
-        t << "| " << r.volume << " | " << r.grid << " | " << r.interp << " | " << r.backend << " | "
-          << fmt("%.1f", r.offMs) << " | " << fmt("%.1f", r.onMs) << " | " << fmt("%.2f", r.offMs / r.onMs) << "x | "
-          << fmt("%.2f", r.pairedRatio) << "x | " << (r.maxDiff == 0.0f ? std::string("0") : fmt("%.3g", r.maxDiff))
-          << " | " << fmt("%.1f", 100.0 * saved) << "% | "
+        const double empty = r.empty.classified ? double(r.empty.transparent) / double(r.empty.classified) : 0.0;
+        t << "| " << r.volume << " | " << r.grid << " | " << r.interp << " | " << (r.shaded ? "phong" : "none")
+          << " | " << r.backend << " | " << fmt("%.1f", r.offMs) << " | " << fmt("%.1f", r.onMs) << " | "
+          << fmt("%.2f", r.offMs / r.onMs) << "x | " << fmt("%.2f", r.pairedRatio) << "x | "
+          << (r.maxDiff == 0.0f ? std::string("0") : fmt("%.3g", r.maxDiff)) << " | "
+          << (r.empty.classified ? fmt("%.1f", 100.0 * empty) + "%" : std::string("-")) << " | "
+          << fmt("%.1f", 100.0 * saved) << "% | "
           << fmt("%.1f", r.cells ? 100.0 * double(r.skippable) / double(r.cells) : 0.0) << "% | "
           << fmt("%.1f", r.rays ? double(r.leapt) / double(r.rays) : 0.0) << " |\n";
     }
@@ -172,7 +177,8 @@ int runSkippingBench(const SkippingBenchOptions& o)
     std::unique_ptr<VulkanSession> session = std::move(*opened);
 
     std::vector<Row> rows;
-    for (const Case& c : cases) {
+    for (const Case& c : cases)
+    for (bool shaded : {true, false}) {
         const Volume& vol = *c.vol;
         const Scheme scheme = defaultScheme(vol.lattice.grid);
         const MacrocellGrid cells = buildMacrocells(vol);
@@ -180,11 +186,16 @@ int runSkippingBench(const SkippingBenchOptions& o)
         rs.width = size->x;
         rs.height = size->y;
         rs.camera = orbitCamera(vol, c.view);
+        rs.shading.enabled = shaded;
         auto on = prepareFrame(vol, *c.tf, rs, scheme, &cells);
         rs.skipEmpty = false;
+        rs.shading.enabled = false; // the count does not depend on shading
+        auto counting = prepareFrame(vol, *c.tf, rs, scheme);
+        rs.shading.enabled = shaded;
         auto off = prepareFrame(vol, *c.tf, rs, scheme);
-        if (!on || !off)
-            return error(kExitUsage, on ? off.error() : on.error());
+        if (!on || !off || !counting)
+            return error(kExitUsage, !on ? on.error() : off ? counting.error() : off.error());
+        const TransparencyCount empty = countTransparentSamples(vol, *counting, scheme);
         for (int backend = 0; backend < 2; ++backend) {
             const bool gpu = backend == 0;
             if ((gpu && !session) || (!gpu && o.backend == "vulkan"))
@@ -194,8 +205,10 @@ int runSkippingBench(const SkippingBenchOptions& o)
             row.grid = std::string(gridName(vol.lattice.grid));
             row.interp = std::string(interpName(scheme));
             row.backend = gpu ? "vulkan" : "cpu";
-            std::fprintf(stderr, "bccray bench --skipping: %s %s %s (%s)\n", row.volume.c_str(), row.grid.c_str(),
-                         row.interp.c_str(), row.backend.c_str());
+            row.shaded = shaded;
+            row.empty = empty;
+            std::fprintf(stderr, "bccray bench --skipping: %s %s %s %s (%s)\n", row.volume.c_str(), row.grid.c_str(),
+                         row.interp.c_str(), shaded ? "shaded" : "unshaded", row.backend.c_str());
             std::vector<double> offMs, onMs, ratios;
             RenderOutput imgOff, imgOn;
             // Pairs back to back, the order alternating, so that drift of the machine hits both.
@@ -249,11 +262,17 @@ int runSkippingBench(const SkippingBenchOptions& o)
                              {"max_float_diff", r.maxDiff}, {"max_8bit_diff", r.maxDiff8},
                              {"samples_no_skip", r.samplesOff}, {"samples_skip", r.samplesOn},
                              {"macrocells", r.cells},      {"macrocells_skippable", r.skippable},
-                             {"macrocells_leapt", r.leapt}, {"rays", r.rays}});
+                             {"macrocells_leapt", r.leapt}, {"rays", r.rays},
+                             {"shading", r.shaded ? "phong" : "none"},
+                             {"samples_classified", r.empty.classified},
+                             {"samples_transparent", r.empty.transparent}});
     const std::string table = tableOf(rows);
     const std::string md = "# Empty-space skipping\n\nDevice: " + j["device"].get<std::string>() + ", " + o.size +
-                           ", default scheme of each grid, shaded, step 0.5; median of " + std::to_string(o.repeat) +
-                           " renders each, with and without skipping, back to back.\n\n" + table;
+                           ", default scheme of each grid, step 0.5; median of " + std::to_string(o.repeat) +
+                           " renders each, with and without skipping, back to back. *Samples in empty space*: the share of the "
+                           "samples taken without skipping whose classification is fully transparent (what skipping "
+                           "to the sample could leave out); *samples left out*: what the macrocells left out.\n\n" +
+                           table;
     if (auto w = writeText(o.out + "/skipping.json", j.dump(2) + "\n"); !w)
         return error(kExitFailure, w.error());
     if (auto w = writeText(o.out + "/skipping.md", md); !w)
