@@ -29,14 +29,14 @@ glm::ivec3 latticeExtent(const Lattice& l)
 }
 
 // For every lattice coordinate 0..extent along one axis, the first and last cell whose range the
-// sample there belongs to: cell c reaches from c*size - margin to (c+1)*size + margin, the outer
+// sample there belongs to: cell c reaches from c*size - below to (c+1)*size + above, the outer
 // cells to infinity.
-std::vector<glm::ivec2> cellSpans(int extent, int cells, int size, int margin)
+std::vector<glm::ivec2> cellSpans(int extent, int cells, int size, int below, int above)
 {
     std::vector<glm::ivec2> spans(std::size_t(extent) + 1);
     for (int q = 0; q <= extent; ++q) {
-        const int c0 = std::clamp(-floorDiv(margin - q, size) - 1, 0, cells - 1); // ceil((q - margin)/size) - 1
-        const int c1 = std::clamp(floorDiv(q + margin, size), 0, cells - 1);
+        const int c0 = std::clamp(-floorDiv(above - q, size) - 1, 0, cells - 1); // ceil((q - above)/size) - 1
+        const int c1 = std::clamp(floorDiv(q + below, size), 0, cells - 1);
         spans[std::size_t(q)] = {c0, c1};
     }
     return spans;
@@ -46,9 +46,9 @@ template <class T>
 void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
 {
     const glm::ivec3 ext = latticeExtent(l);
-    const auto sx = cellSpans(ext.x, g.cells.x, g.cellSize, g.margin);
-    const auto sy = cellSpans(ext.y, g.cells.y, g.cellSize, g.margin);
-    const auto sz = cellSpans(ext.z, g.cells.z, g.cellSize, g.margin);
+    const auto sx = cellSpans(ext.x, g.cells.x, g.cellSize, g.marginBelow, g.marginAbove);
+    const auto sy = cellSpans(ext.y, g.cells.y, g.cellSize, g.marginBelow, g.marginAbove);
+    const auto sz = cellSpans(ext.z, g.cells.z, g.cellSize, g.marginBelow, g.marginAbove);
     const bool bcc = l.grid == Grid::BCC;
     const glm::ivec3 n = l.dims;
     std::size_t index = 0;
@@ -90,9 +90,9 @@ int macrocellSize(Grid g)
     return g == Grid::CC ? 8 : 12;
 }
 
-int macrocellMargin(Grid g)
+glm::ivec2 macrocellMargins(Grid g)
 {
-    return g == Grid::CC ? 2 : 4;
+    return g == Grid::CC ? glm::ivec2(1, 2) : glm::ivec2(4, 4);
 }
 
 glm::ivec3 macrocellCount(const Lattice& l)
@@ -107,7 +107,9 @@ MacrocellGrid buildMacrocells(const Volume& vol)
     MacrocellGrid g;
     g.cells = macrocellCount(vol.lattice);
     g.cellSize = macrocellSize(vol.lattice.grid);
-    g.margin = macrocellMargin(vol.lattice.grid);
+    const glm::ivec2 m = macrocellMargins(vol.lattice.grid);
+    g.marginBelow = m.x;
+    g.marginAbove = m.y;
     const std::size_t n = std::size_t(g.cells.x) * std::size_t(g.cells.y) * std::size_t(g.cells.z);
     g.lo.assign(n, std::numeric_limits<float>::infinity());
     g.hi.assign(n, -std::numeric_limits<float>::infinity());

@@ -6,9 +6,11 @@
 // coordinates q: block c covers c*cellSize <= q < (c+1)*cellSize on each axis; the first and the
 // last block of an axis extend to infinity (points outside the lattice read its border samples).
 // A block's range is the minimum and maximum of every stored sample whose lattice position lies
-// within `margin` of the block: the largest support among the grid's schemes (CC: 1 voxel; BCC:
-// 3 half cube sides, the sheared and barycentric footprints) plus one unit, so that a sample
-// position computed with float rounding, or a ray leaving a block a little late, is still covered.
+// within the margins of the block: the largest support among the grid's schemes plus one unit,
+// so that a sample position computed with float rounding, or a ray leaving a block a little late,
+// is still covered. CC schemes read samples from floor(q) (nearest: round(q)) to floor(q) + 1, so
+// 1 below and 2 above; BCC schemes up to 3 half cube sides either way (the sheared and barycentric
+// footprints), so 4 and 4.
 // The range is widened by a relative 1e-5 so that interpolation rounding stays inside it too.
 #pragma once
 
@@ -26,16 +28,16 @@ struct MacrocellGrid
 {
     glm::ivec3 cells{0}; // blocks along x, y, z
     int cellSize = 0;    // lattice units per block edge
-    int margin = 0;      // lattice units a block's range reaches beyond the block
+    int marginBelow = 0, marginAbove = 0; // lattice units a block's range reaches beyond the block
     std::vector<float> lo, hi; // widened range per block, index (z*cells.y + y)*cells.x + x
                                // (-inf/+inf for a block that reads a NaN)
 
     std::size_t count() const { return lo.size(); }
 };
 
-// Block edge and margin for a grid (lattice units).
+// Block edge and margins for a grid (lattice units).
 int macrocellSize(Grid g);
-int macrocellMargin(Grid g);
+glm::ivec2 macrocellMargins(Grid g); // below, above
 // Blocks along each axis for a lattice (at least one).
 glm::ivec3 macrocellCount(const Lattice& l);
 

@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -176,9 +177,13 @@ int runSkippingBench(const SkippingBenchOptions& o)
         return error(kExitFailure, opened.error());
     std::unique_ptr<VulkanSession> session = std::move(*opened);
 
-    std::vector<Row> rows;
+    std::vector<std::pair<const Case*, bool>> jobs; // (case, shaded)
     for (const Case& c : cases)
-    for (bool shaded : {true, false}) {
+        for (bool shaded : {true, false})
+            jobs.emplace_back(&c, shaded);
+    std::vector<Row> rows;
+    for (const auto& [job, shaded] : jobs) {
+        const Case& c = *job;
         const Volume& vol = *c.vol;
         const Scheme scheme = defaultScheme(vol.lattice.grid);
         const MacrocellGrid cells = buildMacrocells(vol);

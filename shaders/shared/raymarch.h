@@ -288,40 +288,51 @@ BCC_INLINE float cellExit(int c, int last, float qe, float dq)
     return 3.0e38f;
 }
 
-// From the sample at t, lattice coordinates q: if its cell is skippable (its entry below thr),
-// walks the run of skippable cells the ray passes and returns (where the run ends, or tFar if the
-// ray leaves the box first; cells leapt; 0). Otherwise returns (t, 0, where the ray leaves the cell).
-BCC_INLINE vec3 leap(vec3 qe, vec3 dq, float t, vec3 q, float thr, float tFar)
+// The ray's walk through the macrocells (a 3D DDA): the current cell and, per axis, the t where
+// the ray enters the next cell along that axis (3e38: never).
+struct Dda
 {
-    ivec3 c = cellOf(q);
-    vec3 e = vec3(cellExit(c.x, P.macro.x - 1, qe.x, dq.x), cellExit(c.y, P.macro.y - 1, qe.y, dq.y),
-                  cellExit(c.z, P.macro.z - 1, qe.z, dq.z));
-    if (!(cellAt(c) < thr))
-        return vec3(t, 0.0f, minComponent(e));
-    float tEnd = t;
-    float crossed = 0.0f;
-    // Each step enters a new cell, so a ray crosses at most the sum of the cell counts.
-    int guard = P.macro.x + P.macro.y + P.macro.z;
-    for (int i = 0; i < guard; ++i) {
-        crossed += 1.0f;
-        float tx = minComponent(e);
-        tEnd = max(tEnd, tx);
-        if (tEnd >= tFar)
-            return vec3(tFar, crossed, 0.0f);
-        if (e.x == tx) {
-            c.x += dq.x > 0.0f ? 1 : -1;
-            e.x = cellExit(c.x, P.macro.x - 1, qe.x, dq.x);
-        } else if (e.y == tx) {
-            c.y += dq.y > 0.0f ? 1 : -1;
-            e.y = cellExit(c.y, P.macro.y - 1, qe.y, dq.y);
-        } else {
-            c.z += dq.z > 0.0f ? 1 : -1;
-            e.z = cellExit(c.z, P.macro.z - 1, qe.z, dq.z);
-        }
-        if (!(cellAt(c) < thr))
-            break;
+    ivec3 cell;
+    vec3 tNext;
+};
+
+BCC_INLINE Dda ddaStart(vec3 q, vec3 qe, vec3 dq)
+{
+    Dda d;
+    d.cell = cellOf(q);
+    d.tNext = vec3(cellExit(d.cell.x, P.macro.x - 1, qe.x, dq.x), cellExit(d.cell.y, P.macro.y - 1, qe.y, dq.y),
+                   cellExit(d.cell.z, P.macro.z - 1, qe.z, dq.z));
+    return d;
+}
+
+// Into the next cell along the ray.
+BCC_INLINE Dda ddaStep(Dda d, vec3 qe, vec3 dq)
+{
+    float tx = minComponent(d.tNext);
+    if (d.tNext.x == tx) {
+        d.cell.x += dq.x > 0.0f ? 1 : -1;
+        d.tNext.x = cellExit(d.cell.x, P.macro.x - 1, qe.x, dq.x);
+    } else if (d.tNext.y == tx) {
+        d.cell.y += dq.y > 0.0f ? 1 : -1;
+        d.tNext.y = cellExit(d.cell.y, P.macro.y - 1, qe.y, dq.y);
+    } else {
+        d.cell.z += dq.z > 0.0f ? 1 : -1;
+        d.tNext.z = cellExit(d.cell.z, P.macro.z - 1, qe.z, dq.z);
     }
-    return vec3(tEnd, crossed, 0.0f);
+    return d;
+}
+
+// The index k of the first sample at or after t on the ray's sample positions (see castRay):
+// free-step t = (nFirst + k + jit)*step; plane-locked where q_A = qEye + t*dq crosses n*h,
+// n = nFirst + k*sign(dq).
+BCC_INLINE float sampleIndexAt(float t, bool planes, float qEye, float dq, float h, float nFirst, float jit)
+{
+    if (planes) {
+        precise float qa = qEye + t * dq;
+        return dq > 0.0f ? ceil(qa / h) - nFirst : nFirst - floor(qa / h);
+    }
+    precise float n = t / P.boxMin.w - jit;
+    return ceil(n) - nFirst;
 }
 
 BCC_INLINE RayResult castRay(int px, int py)
@@ -380,95 +391,131 @@ BCC_INLINE RayResult castRay(int px, int py)
     float vMax = -3.0e38f;
     bool hit = false;
     float tHit = 0.0f;
-    // Skipping: the ray in lattice coordinates, qe + t*dq; the next t at which to test a cell.
+    // Skipping: the ray in lattice coordinates, qe + t*dq, and its walk through the cells. The
+    // samples are marched in segments [k, kStop) exactly as without skipping; between segments,
+    // the walk leaps over the run of skippable cells that holds the last sample, if any, and finds
+    // where the next run begins, which ends the next segment. (Testing cells per sample instead
+    // costs lavapipe's SIMD lanes more than it saves: a rare branch there is taken by all lanes.)
     bool skip = skippingEnabled();
     precise vec3 qe = (eye - xyz(P.latticeOrigin)) * xyz(P.latticeScale);
     precise vec3 dqs = dir * xyz(P.latticeScale);
-    float tCheck = -3.0e38f;
+    Dda dda;
+    dda.cell = ivec3(0, 0, 0);
+    dda.tNext = vec3(0.0f, 0.0f, 0.0f);
+    // Each step of the walk enters a new cell, so a ray crosses at most the sum of the cell counts.
+    int guard = P.macro.x + P.macro.y + P.macro.z;
     uint leapt = 0u;
     // After a leap that resumes with an interval (refinement, iso), the first sample only opens it.
     int back = (adaptive || mode == BCC_MODE_ISO) ? 2 : 1;
     bool opening = false;
     bool havePrev = false;
+    bool walking = false;
+    bool done = false;
     int k = 0;
-    while (k < steps) {
-        precise float n = nFirst + float(k) * nDir;
-        float t;
-        float value;
-        vec3 q = vec3(0.0f, 0.0f, 0.0f);
-        if (planes) {
-            precise float qa = n * h;
-            t = (qa - qEye) / dq;
-            precise vec3 p = eye + t * dir;
-            q = worldToLattice(p);
-            q[axis] = qa;
-            value = reconstructScheme(activeScheme(), q);
-        } else {
-            precise float tj = (n + jit) * P.boxMin.w;
-            t = tj;
-            value = sampleAt(eye, dir, t);
-            if (needQ)
-                q = latticeAt(eye, dir, t);
-        }
-        m.samples += 1u;
-        if (opening) {
-            opening = false;
-        } else if (mode == BCC_MODE_MIP) {
-            if (value > vMax)
-                vMax = value;
-        } else if (mode == BCC_MODE_ISO) {
-            precise float s = value - P.surface.x;
-            precise float sPrev = vPrev - P.surface.x;
-            if (havePrev && ((s < 0.0f) != (sPrev < 0.0f))) {
-                vec2 r = refineIso(eye, dir, tPrev, sPrev, t, s);
-                tHit = r.x;
-                m.samples += uint(r.y);
-                hit = true;
-                break;
-            }
-        } else {
-            // Without refinement the sample is composited directly: refine()'s stack arrays would
-            // live in scratch memory on a GPU (3.5x slower on lavapipe, measured).
-            if (adaptive && havePrev)
-                m = refine(m, eye, dir, tPrev, vPrev, t, value, q, int(P.sampling.y));
-            else
-                m = composite(m, value, q, dir, 0);
-            if (m.alpha >= ert)
-                break;
-        }
-        tPrev = t;
-        vPrev = value;
-        havePrev = true;
-        if (skip && t >= tCheck) {
-            if (!planes && !needQ)
-                q = latticeAt(eye, dir, t);
-            vec3 r = leap(qe, dqs, t, q, mode == BCC_MODE_MIP ? vMax : 0.5f, tFar);
-            if (r.y == 0.0f) {
-                tCheck = r.z;
-            } else {
-                leapt += uint(r.y);
-                if (r.x >= tFar)
-                    break;
-                tCheck = r.x;
-                // The first sample at or after the run's end, as an index k.
-                float kEnd;
-                if (planes) {
-                    precise float qa = qEye + r.x * dq;
-                    kEnd = dq > 0.0f ? ceil(qa / h) - nFirst : nFirst - floor(qa / h);
-                } else {
-                    precise float ne = r.x / P.boxMin.w - jit;
-                    kEnd = ceil(ne) - nFirst;
+    while (k < steps && !done) {
+        int kStop = steps;
+        if (skip && k == 0) {
+            kStop = 1; // the first sample starts the walk
+        } else if (skip) {
+            if (!walking)
+                dda = ddaStart(latticeAt(eye, dir, tPrev), qe, dqs);
+            walking = true;
+            for (int g = 0; g < guard && minComponent(dda.tNext) <= tPrev; ++g)
+                dda = ddaStep(dda, qe, dqs);
+            float thr = mode == BCC_MODE_MIP ? vMax : 0.5f;
+            if (cellAt(dda.cell) < thr) {
+                // The last sample is in a skippable run: leap to its end (or out of the box).
+                float tEnd = tPrev;
+                leapt += 1u;
+                for (int g = 0; g < guard; ++g) {
+                    float tx = minComponent(dda.tNext);
+                    tEnd = max(tEnd, tx);
+                    if (tx >= tFar)
+                        break;
+                    dda = ddaStep(dda, qe, dqs);
+                    if (!(cellAt(dda.cell) < thr))
+                        break;
+                    leapt += 1u;
                 }
-                kEnd = min(kEnd, float(steps));
-                int kNext = int(kEnd) - back;
-                if (kNext > k) {
+                if (tEnd >= tFar)
+                    break;
+                int kNext = int(min(sampleIndexAt(tEnd, planes, qEye, dq, h, nFirst, jit), float(steps))) - back;
+                if (kNext >= k) {
                     k = kNext;
                     opening = back == 2;
-                    continue;
                 }
             }
+            // The run of cells the ray marches ends where it enters the next skippable cell; the
+            // segment takes the samples up to the first one there, whose cell the walk then tests.
+            // mip ends every segment at the next cell: its threshold rises as the ray goes.
+            float tRun = tFar;
+            for (int g = 0; g < guard; ++g) {
+                float tx = minComponent(dda.tNext);
+                if (tx >= tFar)
+                    break;
+                dda = ddaStep(dda, qe, dqs);
+                if (mode == BCC_MODE_MIP || cellAt(dda.cell) < thr) {
+                    tRun = tx;
+                    break;
+                }
+            }
+            if (tRun < tFar) {
+                int kRun = int(min(sampleIndexAt(tRun, planes, qEye, dq, h, nFirst, jit), float(steps)));
+                kStop = min(steps, max(k + 1, kRun + 1));
+            }
         }
-        k += 1;
+        for (; k < kStop; ++k) {
+            precise float n = nFirst + float(k) * nDir;
+            float t;
+            float value;
+            vec3 q = vec3(0.0f, 0.0f, 0.0f);
+            if (planes) {
+                precise float qa = n * h;
+                t = (qa - qEye) / dq;
+                precise vec3 p = eye + t * dir;
+                q = worldToLattice(p);
+                q[axis] = qa;
+                value = reconstructScheme(activeScheme(), q);
+            } else {
+                precise float tj = (n + jit) * P.boxMin.w;
+                t = tj;
+                value = sampleAt(eye, dir, t);
+                if (needQ)
+                    q = latticeAt(eye, dir, t);
+            }
+            m.samples += 1u;
+            if (opening) {
+                opening = false;
+            } else if (mode == BCC_MODE_MIP) {
+                if (value > vMax)
+                    vMax = value;
+            } else if (mode == BCC_MODE_ISO) {
+                precise float s = value - P.surface.x;
+                precise float sPrev = vPrev - P.surface.x;
+                if (havePrev && ((s < 0.0f) != (sPrev < 0.0f))) {
+                    vec2 r = refineIso(eye, dir, tPrev, sPrev, t, s);
+                    tHit = r.x;
+                    m.samples += uint(r.y);
+                    hit = true;
+                    done = true;
+                    break;
+                }
+            } else {
+                // Without refinement the sample is composited directly: refine()'s stack arrays
+                // would live in scratch memory on a GPU (3.5x slower on lavapipe, measured).
+                if (adaptive && havePrev)
+                    m = refine(m, eye, dir, tPrev, vPrev, t, value, q, int(P.sampling.y));
+                else
+                    m = composite(m, value, q, dir, 0);
+                if (m.alpha >= ert) {
+                    done = true;
+                    break;
+                }
+            }
+            tPrev = t;
+            vPrev = value;
+            havePrev = true;
+        }
     }
     if (mode == BCC_MODE_MIP && m.samples > 0u) {
         vec4 c = classify(vMax, 0);
