@@ -684,11 +684,66 @@ Result<Volume> nrrdLattice(const Nrrd* n, glm::ivec3 dims)
     return vol;
 }
 
+// What Teem must not see, found by fuzz_nrrd. Teem reads more formats than NRRD under any name
+// (plain text, PNM, VTK, ...), which bccray refuses anyway, and its text reader leaks on malformed
+// input, as does its NRRD reader on a first line that only begins with the magic: a file whose
+// first line is not the NRRD magic never reaches Teem. Its parsers of per-axis fields and of
+// `data file` leak when they come before `dimension` (an error anyway: the number of axes is
+// not known yet), so that order is refused here.
+Result<void> checkNrrdHeader(const std::string& path)
+{
+    auto file = openInput(path);
+    if (!file)
+        return fail(file.error());
+    static const std::string_view kNeedDimension[] = {"sizes", "spacings", "thicknesses", "axis mins", "axismins",
+                                                      "axis maxs", "axismaxs", "centers", "centerings", "labels",
+                                                      "units", "kinds", "space directions", "data file", "datafile"};
+    struct LineBuffer // getline's
+    {
+        char* data = nullptr;
+        std::size_t cap = 0;
+        ~LineBuffer() { std::free(data); }
+    } buf;
+    // The header's lines up to the blank line that ends it (the first 1 MiB of them: a header
+    // beyond that is left to Teem).
+    std::uint64_t seen = 0;
+    for (int lineNo = 0; seen < (1u << 20); ++lineNo) {
+        const ssize_t len = ::getline(&buf.data, &buf.cap, file->get());
+        if (len < 0)
+            break;
+        seen += std::uint64_t(len);
+        std::string_view text(buf.data, std::size_t(len));
+        text = text.substr(0, text.find_first_of("\r\n"));
+        if (lineNo == 0) {
+            if (text.size() == 8 && text.substr(0, 7) == "NRRD000" && text[7] >= '1' && text[7] <= '5')
+                continue;
+            std::string shown;
+            for (char c : text.substr(0, 60))
+                shown += c >= 32 && c < 127 ? c : '?';
+            return fileError(path, "not a NRRD file (it starts '" + shown + "', not with a line NRRD0001..NRRD0005)");
+        }
+        if (text.empty())
+            break;
+        const std::size_t colon = text.find(':');
+        if (text[0] == '#' || colon == std::string_view::npos || text.substr(colon).starts_with(":="))
+            continue;
+        const std::string_view field = text.substr(0, colon);
+        if (field == "dimension")
+            break;
+        for (std::string_view n : kNeedDimension)
+            if (field == n)
+                return fileError(path, "the field '" + std::string(field) + "' comes before 'dimension'");
+    }
+    return {};
+}
+
 Result<Volume> readNrrdLocked(const std::string& path)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
         return fail(fileSize.error());
+    if (auto header = checkNrrdHeader(path); !header)
+        return fail(header.error());
     TeemQuiet quiet;
 
     // Pass 1: the header only. keepNrrdDataFileOpen leaves the (single) data file open where the
@@ -855,6 +910,37 @@ std::optional<NiftiClaims> niftiClaims(const std::string& path)
     return c;
 }
 
+// nifticlib prints to stderr, whatever its debug level, about a header shorter than its version's
+// size and about an unknown datatype (found by fuzz_nifti): both are checked here first, so that
+// the error is bccray's one line. gzread reads gzip and plain files alike.
+Result<void> checkNiftiHeader(const std::string& path)
+{
+    std::unique_ptr<char, decltype(&std::free)> hdrName(nifti_findhdrname(path.c_str()), &std::free);
+    if (!hdrName)
+        return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");
+    gzFile g = gzopen(hdrName.get(), "rb");
+    if (!g)
+        return fileError(hdrName.get(), std::string("cannot open: ") + std::strerror(errno));
+    unsigned char h[540];
+    const int n = gzread(g, h, sizeof h);
+    gzclose(g);
+    std::int32_t size = 0;
+    if (n >= 4)
+        std::memcpy(&size, h, 4);
+    const bool swapped = size != 348 && size != 540;
+    if (swapped)
+        size = std::int32_t(__builtin_bswap32(std::uint32_t(size)));
+    if ((size != 348 && size != 540) || n < size)
+        return fileError(hdrName.get(), "not a NIfTI file, or its header is corrupt or truncated");
+    std::uint16_t dt = 0;
+    std::memcpy(&dt, h + (size == 348 ? 70 : 12), 2);
+    if (swapped)
+        dt = __builtin_bswap16(dt);
+    if (!fileTypeOfNifti(std::int16_t(dt)))
+        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(std::int16_t(dt)));
+    return {};
+}
+
 // nifticlib parses the header; the data - one flat array at vox_offset - is read here, because
 // nifti_image_load allocates before it knows the file holds the data, stops inflating before the
 // gzip trailer (no CRC check) and reports failures only on stderr.
@@ -868,6 +954,8 @@ Result<Volume> readNiftiImpl(const std::string& path)
 
     // The header's claims first, checked before nifticlib (which prints to stderr about some
     // broken headers whatever the debug level) makes anything of them.
+    if (auto h = checkNiftiHeader(path); !h)
+        return fail(h.error());
     const auto claims = niftiClaims(path);
     if (!claims)
         return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");
