@@ -10,6 +10,15 @@ endif()
 
 option(BCCRAY_WERROR "Treat compiler warnings as errors" OFF)
 option(BCCRAY_BUILD_TESTS "Build the test suite" ON)
+option(BCCRAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (tools/sanitize.sh)" OFF)
+option(BCCRAY_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; tools/fuzz.sh)" OFF)
+# The shaders compile to the same SPIR-V in every configuration, and the sanitizer and fuzzing
+# builds are extra builds beside a normal one: they can take its headers instead of compiling
+# them again (minutes). The directory must be up to date with shaders/ (a finished build's).
+set(BCCRAY_SPIRV_FROM "" CACHE PATH "Copy the *.spv.h headers from this generated/ directory of another build instead of compiling the shaders")
+if(BCCRAY_SPIRV_FROM AND NOT EXISTS ${BCCRAY_SPIRV_FROM}/probe_cc_trilinear.spv.h)
+  message(FATAL_ERROR "BCCRAY_SPIRV_FROM=${BCCRAY_SPIRV_FROM} holds no SPIR-V headers (build that build first)")
+endif()
 
 find_package(Vulkan REQUIRED)
 find_package(glm CONFIG REQUIRED)
@@ -28,6 +37,21 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 if(BCCRAY_WERROR)
   add_compile_options(-Werror)
+endif()
+if(BCCRAY_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "BCCRAY_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++): libFuzzer is part of clang")
+endif()
+if(BCCRAY_SANITIZE OR BCCRAY_FUZZ)
+  # Every project target; the system libraries (Teem, nifticlib, zlib, the Vulkan loader, Mesa)
+  # stay uninstrumented. A UB report is an error that stops the process, so a test cannot pass
+  # over one.
+  set(BCCRAY_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_compile_options(${BCCRAY_SANITIZER_FLAGS})
+  add_link_options(${BCCRAY_SANITIZER_FLAGS})
+endif()
+if(BCCRAY_FUZZ)
+  # Coverage feedback from all project code; the fuzz targets link libFuzzer's main (tests/fuzz).
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # --- shaders: compiled at build time, embedded as uint32 arrays (build tree only) ---
@@ -49,13 +73,23 @@ set(BCCRAY_SPIRV_PROBE_CASES "")
 # several times faster, and the code runs faster.
 function(bccray_spirv shader variant defines)
   set(out ${BCCRAY_GEN_DIR}/${shader}_${variant}.spv.h)
-  add_custom_command(
-    OUTPUT ${out}
-    COMMAND ${GLSLANG_VALIDATOR} -V -Os --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
-            --vn bccray_spirv_${shader}_${variant} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
-    DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHARED_HEADERS}
-    COMMENT "glslang: ${shader}.comp (${variant})"
-    VERBATIM)
+  if(BCCRAY_SPIRV_FROM)
+    set(from ${BCCRAY_SPIRV_FROM}/${shader}_${variant}.spv.h)
+    add_custom_command(
+      OUTPUT ${out}
+      COMMAND ${CMAKE_COMMAND} -E copy ${from} ${out}
+      DEPENDS ${from}
+      COMMENT "SPIR-V: ${shader}_${variant}.spv.h from ${BCCRAY_SPIRV_FROM}"
+      VERBATIM)
+  else()
+    add_custom_command(
+      OUTPUT ${out}
+      COMMAND ${GLSLANG_VALIDATOR} -V -Os --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
+              --vn bccray_spirv_${shader}_${variant} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHARED_HEADERS}
+      COMMENT "glslang: ${shader}.comp (${variant})"
+      VERBATIM)
+  endif()
   set(BCCRAY_SPIRV_HEADERS ${BCCRAY_SPIRV_HEADERS} ${out} PARENT_SCOPE)
   set(BCCRAY_SPIRV_INCLUDES "${BCCRAY_SPIRV_INCLUDES}#include \"${shader}_${variant}.spv.h\"\n" PARENT_SCOPE)
 endfunction()
@@ -122,7 +156,7 @@ target_link_libraries(bccray_host PUBLIC bccray_engine Vulkan::Vulkan)
 
 # --- the bccray command ---
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
-  tools/bench_command.cpp tools/bench_report.cpp tools/resample_command.cpp tools/scene.cpp
+  tools/bench_command.cpp tools/bench_report.cpp tools/resample_command.cpp tools/scene.cpp tools/points.cpp
   tools/common_options.cpp
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
@@ -131,4 +165,7 @@ target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlo
 if(BCCRAY_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(BCCRAY_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -10,6 +10,17 @@ if(BCCRAY_LVP_ICD)
   list(GET BCCRAY_LVP_ICD 0 BCCRAY_LVP_ICD_FIRST)
   list(APPEND BCCRAY_TEST_ENV "VK_DRIVER_FILES=${BCCRAY_LVP_ICD_FIRST}" "VK_ICD_FILENAMES=${BCCRAY_LVP_ICD_FIRST}")
 endif()
+if(BCCRAY_SANITIZE)
+  # The Vulkan loader, lavapipe (Mesa, LLVM) and the validation layer are not instrumented but
+  # allocate through ASan's malloc; lsan.supp silences the leaks they leave (never project code).
+  # The full unwinder on malloc gives whole leak stacks through those frame-pointer-less
+  # libraries, which the suppressions match on.
+  set(BCCRAY_SANITIZER_ENV
+    "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0:strict_string_checks=1:detect_stack_use_after_return=1"
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+  list(APPEND BCCRAY_TEST_ENV ${BCCRAY_SANITIZER_ENV})
+endif()
 set(BCCRAY_TEST_OUTPUT_DIR ${CMAKE_BINARY_DIR}/test-output)
 file(MAKE_DIRECTORY ${BCCRAY_TEST_OUTPUT_DIR})
 
@@ -33,7 +44,12 @@ target_compile_definitions(bccray_engine_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR
 function(bccray_engine_test name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE bccray_engine_test_main)
-  doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0 PROPERTIES LABELS "${label}")
+  if(BCCRAY_SANITIZE)
+    doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0
+      PROPERTIES ENVIRONMENT "${BCCRAY_SANITIZER_ENV}" LABELS "${label}")
+  else()
+    doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0 PROPERTIES LABELS "${label}")
+  endif()
 endfunction()
 
 bccray_test(test_lattice unit test_lattice.cpp)

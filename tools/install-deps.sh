@@ -14,6 +14,7 @@ packages=(
   doctest-dev                          # tests
   mricron-data                         # tests: the ch2.nii.gz template
   gnuplot-nox                          # bccray bench: time_vs_error.png
+  clang libclang-rt-14-dev             # tools/fuzz.sh: libFuzzer, clang's ASan and UBSan runtimes
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,11 +1,10 @@
 #include "probe_command.hpp"
 
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +12,7 @@
 #include "args.hpp"
 #include "common_options.hpp"
 #include "cpu_raycaster.hpp"
+#include "points.hpp"
 
 namespace bccray::cli {
 
@@ -27,72 +27,17 @@ struct ProbeOptions
     ShearOptions shear;
 };
 
-const char* skipSpace(const char* p, const char* end)
+Result<std::vector<glm::vec3>> readPointsFile(const std::string& path)
 {
-    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r'))
-        ++p;
-    return p;
-}
-
-// Parses "x y z" (whitespace separated, finite in single precision); false on anything else.
-bool parsePoint(const char* p, const char* end, glm::vec3* out)
-{
-    for (int c = 0; c < 3; ++c) {
-        p = skipSpace(p, end);
-        double v = 0.0;
-        auto [next, ec] = std::from_chars(p, end, v);
-        if (ec != std::errc() || next == p || !std::isfinite(float(v)))
-            return false;
-        if (next < end && *next != ' ' && *next != '\t' && *next != '\r')
-            return false;
-        (*out)[c] = float(v);
-        p = next;
-    }
-    return skipSpace(p, end) == end;
-}
-
-Result<std::vector<glm::vec3>> readPoints(const std::string& path)
-{
-    std::FILE* f = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
+    if (path == "-")
+        return readPoints(stdin, "stdin");
+    if (std::error_code ec; std::filesystem::is_directory(path, ec))
+        return fail(path + ": is a directory, not a points file");
+    std::FILE* f = std::fopen(path.c_str(), "rb");
     if (!f)
         return fail("cannot open points file '" + path + "': " + std::strerror(errno));
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> closer(path == "-" ? nullptr : f, &std::fclose);
-    std::vector<glm::vec3> pts;
-    char* line = nullptr;
-    std::size_t cap = 0;
-    ssize_t len;
-    std::size_t lineNo = 0, blankSince = 0; // blank lines are allowed at the end only
-    bool bad = false;
-    std::string text;
-    while ((len = ::getline(&line, &cap, f)) >= 0) {
-        ++lineNo;
-        const char* end = line + len;
-        if (end > line && end[-1] == '\n')
-            --end;
-        if (skipSpace(line, end) == end) {
-            if (!blankSince)
-                blankSince = lineNo;
-            continue;
-        }
-        glm::vec3 p;
-        if (blankSince || !parsePoint(line, end, &p)) {
-            if (blankSince)
-                lineNo = blankSince;
-            for (const char* c = line; c < end && text.size() < 60; ++c)
-                text += (*c >= 32 && *c < 127) ? *c : '?';
-            bad = true;
-            break;
-        }
-        pts.push_back(p);
-    }
-    const bool readError = std::ferror(f) != 0;
-    std::free(line);
-    const std::string where = path == "-" ? "stdin" : path;
-    if (bad)
-        return fail(where + ":" + std::to_string(lineNo) + ": expected three numbers 'x y z' (finite in single precision), got '" +
-                    (blankSince == lineNo ? std::string() : text) + "'");
-    if (readError)
-        return fail("reading " + where + " failed");
+    auto pts = readPoints(f, path);
+    std::fclose(f);
     return pts;
 }
 
@@ -118,7 +63,7 @@ int runProbe(const ProbeOptions& o)
         return error(kExitUsage, "--view-dir must not be zero");
     RenderSettings rs;
     o.shear.apply(rs);
-    auto pts = readPoints(o.points);
+    auto pts = readPointsFile(o.points);
     if (!pts)
         return error(kExitUsage, pts.error());
     const sh::RenderParams params = probeParams(*vol, shearFrameWithOverrides(*dir, rs));

@@ -228,26 +228,7 @@ Result<void> applySceneFile(const std::string& path, RenderOptions& o)
     ss << in.rdbuf();
     if (in.bad())
         return fail(path + ": cannot read scene file");
-    json j = json::parse(ss.str(), nullptr, false);
-    if (j.is_discarded())
-        return fail(path + ": not valid JSON");
-    if (!j.is_object())
-        return fail(path + ": a scene must be a JSON object");
-    const fs::path dir = fs::path(path).parent_path();
-    if (auto r = readObject(j, "", dir, o); !r)
-        return fail(path + ": " + r.error());
-    // The same contradictions the command line refuses.
-    const json* cam = j.contains("camera") ? &j["camera"] : nullptr;
-    if (cam && cam->contains("eye") && (cam->contains("azimuth") || cam->contains("elevation") || cam->contains("distance")))
-        return fail(path + ": camera.eye excludes camera.azimuth, elevation and distance (a look-at camera or an orbit)");
-    if (cam && !cam->contains("eye") && (cam->contains("center") || cam->contains("up")))
-        return fail(path + ": camera.center and camera.up need camera.eye");
-    const json* vol = j.contains("volume") ? &j["volume"] : nullptr;
-    if (vol && vol->contains("file") && (vol->contains("synth") || vol->contains("res")))
-        return fail(path + ": volume.file excludes volume.synth and volume.res");
-    if (vol && vol->contains("raw") && !vol->contains("file"))
-        return fail(path + ": volume.raw needs volume.file");
-    return {};
+    return applyScene(ss.str(), path, o);
 }
 
 void setPath(json& root, const std::string& key, json value)
@@ -288,6 +269,30 @@ Result<Shading> shadingOf(const RenderOptions& o)
 }
 
 } // namespace
+
+Result<void> applyScene(const std::string& text, const std::string& path, RenderOptions& o)
+{
+    json j = json::parse(text, nullptr, false);
+    if (j.is_discarded())
+        return fail(path + ": not valid JSON");
+    if (!j.is_object())
+        return fail(path + ": a scene must be a JSON object");
+    const fs::path dir = fs::path(path).parent_path();
+    if (auto r = readObject(j, "", dir, o); !r)
+        return fail(path + ": " + r.error());
+    // The same contradictions the command line refuses.
+    const json* cam = j.contains("camera") ? &j["camera"] : nullptr;
+    if (cam && cam->contains("eye") && (cam->contains("azimuth") || cam->contains("elevation") || cam->contains("distance")))
+        return fail(path + ": camera.eye excludes camera.azimuth, elevation and distance (a look-at camera or an orbit)");
+    if (cam && !cam->contains("eye") && (cam->contains("center") || cam->contains("up")))
+        return fail(path + ": camera.center and camera.up need camera.eye");
+    const json* vol = j.contains("volume") ? &j["volume"] : nullptr;
+    if (vol && vol->contains("file") && (vol->contains("synth") || vol->contains("res")))
+        return fail(path + ": volume.file excludes volume.synth and volume.res");
+    if (vol && vol->contains("raw") && !vol->contains("file"))
+        return fail(path + ": volume.raw needs volume.file");
+    return {};
+}
 
 void addRenderFlags(CLI::App& cmd, RenderOptions& o)
 {

@@ -76,6 +76,9 @@ struct RenderJob
     std::string note; // what was done to the volume on loading (resampling), or empty
 };
 
+// Applies the scene file `path` whose contents are `text` to `o` (paths relative to its directory).
+Result<void> applyScene(const std::string& text, const std::string& path, RenderOptions& o);
+
 // Validates the options and loads what they name.
 Result<RenderJob> prepareJob(const RenderOptions& o);
 

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan + UBSan; tests/fuzz) in build-fuzz and runs each for
+# SECONDS (default 30) from its committed seed corpus, tests/fuzz/corpus/<target>. New inputs go
+# to build-fuzz/corpus/<target> (kept between runs, never into the repository); a crash, leak, UB
+# report, timeout (10 s) or allocation beyond the limits stops the script with the input that
+# caused it in build-fuzz/findings/<target>/.
+#   tools/fuzz.sh [SECONDS] [TARGET...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-30}
+shift || true
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=($(cd tests/fuzz/corpus && ls))
+fi
+
+# The scene target links the Vulkan backend and so its SPIR-V: taken from the release build when
+# there is one (CMakeLists.txt: BCCRAY_SPIRV_FROM).
+spirv=()
+if [ -f build/CMakeCache.txt ]; then
+  cmake --build build -j2 --target bccray_host
+  spirv=(-DBCCRAY_SPIRV_FROM="$PWD/build/generated")
+fi
+cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBCCRAY_WERROR=ON \
+  -DBCCRAY_FUZZ=ON -DBCCRAY_BUILD_TESTS=OFF "${spirv[@]}"
+cmake --build build-fuzz -j2 --target "${targets[@]}"
+
+export ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+for t in "${targets[@]}"; do
+  mkdir -p "build-fuzz/corpus/$t" "build-fuzz/findings/$t"
+  log="build-fuzz/findings/$t/log"
+  # Memory: the readers bound a volume at 4 GiB, but no input of at most max_len (4 KiB by default)
+  # can legitimately need more than a few MiB (gzip expands at most 1032:1); malloc_limit_mb makes
+  # a larger allocation a finding.
+  if ! "build-fuzz/tests/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
+      -print_final_stats=1 -artifact_prefix="build-fuzz/findings/$t/" \
+      "build-fuzz/corpus/$t" "tests/fuzz/corpus/$t" < /dev/null > "$log" 2>&1; then
+    tail -n 60 "$log"
+    echo "fuzz: $t failed; reproduce with build-fuzz/tests/fuzz/$t build-fuzz/findings/$t/<file>" >&2
+    exit 1
+  fi
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+  echo "fuzz: $t: $runs executions in $seconds s, corpus $(ls "build-fuzz/corpus/$t" | wc -l) inputs"
+done
