@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -88,6 +89,9 @@ Result<TransferFunction> TransferFunction::fromJson(const std::string& text)
 
 Result<TransferFunction> TransferFunction::load(const std::string& path)
 {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        return fail(path + ": is a directory, not a transfer function file");
     std::ifstream in(path, std::ios::binary);
     if (!in)
         return fail("cannot open transfer function '" + path + "'");

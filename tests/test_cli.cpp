@@ -137,6 +137,16 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "resample --synth ml --res 8 --grid cc",
         "resample /nonexistent.nii.gz",
         "resample --synth ml --res 8 --type double",
+        // A raw layout without its dimensions, and a device for the CPU backend: ignored, they
+        // would do something else than the user said.
+        "render --raw-type uint8",
+        "render --raw-endian big",
+        "render --raw-spacing 1,1,2",
+        "render --volume /etc/hostname --raw-type uint8",
+        "render --backend cpu --device 0",
+        "probe --backend cpu --device 0 --points /dev/null",
+        "render --tf /",
+        "probe --backend cpu --points /",
     };
     for (const char* args : bad) {
         CAPTURE(args);
@@ -610,4 +620,35 @@ TEST_CASE("cli: NaN or Inf samples in a float volume are refused, naming the fir
     CHECK(fs::exists(dir + "/a.png"));
     r = runBccray("render --backend cpu " + raw + "--non-finite keep -o '" + dir + "/b.png'", dir);
     CHECK(r.code == 2);
+}
+
+TEST_CASE("cli: resample refuses an output it cannot write before resampling")
+{
+    const std::string dir = bccray::test::scratchDir("cli-resample-bad");
+    fs::create_directory(dir + "/dir.nrrd");
+    for (const std::string& out : {dir + "/out.png", dir + "/dir.nrrd", dir + "/no/such/dir/out.nrrd"}) {
+        CAPTURE(out);
+        Run r = runBccray("resample --synth ml --res 8 -o '" + out + "'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(!fs::exists(dir + "/out.png"));
+        CHECK(fs::is_empty(dir + "/dir.nrrd"));
+    }
+}
+
+TEST_CASE("cli: a volume path that is not UTF-8: --save-scene refused before rendering, --stats replaces the bytes")
+{
+    const std::string dir = bccray::test::scratchDir("cli-non-utf8");
+    const std::string vol = dir + "/v\xff.raw"; // Linux allows any bytes in a name, JSON only UTF-8
+    writeFile(vol, std::string(8, '\x40'));
+    const std::string in = "render --backend cpu --size 8x8 --volume '" + vol + "' --raw-dims 2,2,2 --raw-type uint8 ";
+    Run r = runBccray(in + "--save-scene '" + dir + "/s.json' -o '" + dir + "/o.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(!fs::exists(dir + "/o.png"));
+    CHECK(!fs::exists(dir + "/s.json"));
+    r = runBccray(in + "--stats -o '" + dir + "/o.png'", dir);
+    CHECK(r.code == 0);
+    CHECK(nlohmann::json::parse(r.out, nullptr, false).is_object());
+    CHECK(fs::exists(dir + "/o.png"));
 }

@@ -102,6 +102,11 @@ Result<void> VolumeOptions::check() const
         return fail("unknown filter '" + filter + "'; use linear, catmull-rom or bspline3");
     if (file.empty() && !rawDims.empty())
         return fail("--raw-dims needs --volume");
+    // The rest of a raw layout is meaningless without its dimensions; ignoring it would read the
+    // file some other way than the user said.
+    const VolumeOptions defaults;
+    if (rawDims.empty() && (!rawType.empty() || rawEndian != defaults.rawEndian || rawSpacing != defaults.rawSpacing))
+        return fail("--raw-type, --raw-endian and --raw-spacing describe a raw layout: they need --volume and --raw-dims");
     if (!file.empty() && !rawDims.empty())
         if (auto r = rawLayout(*this); !r)
             return fail(r.error());
@@ -174,6 +179,8 @@ Result<void> BackendOptions::check() const
 {
     if (validate && !vulkan())
         return fail("--validate applies to the Vulkan backend only");
+    if (!device.empty() && !vulkan())
+        return fail("--device applies to the Vulkan backend only");
     return {};
 }
 

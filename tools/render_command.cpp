@@ -52,7 +52,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
     if (!file)
         return error(kExitUsage, file.error());
     std::optional<AtomicFile> sceneFile;
-    nlohmann::json scene;
+    std::string sceneText;
     if (!o.saveScene.empty()) {
         std::error_code ec;
         if (std::filesystem::weakly_canonical(o.saveScene, ec) == std::filesystem::weakly_canonical(o.output, ec))
@@ -60,7 +60,13 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         auto sj = sceneJson(o, tf);
         if (!sj)
             return error(kExitUsage, sj.error());
-        scene = std::move(*sj);
+        // JSON holds UTF-8 text only, and a Linux path may be any bytes: such a scene is refused
+        // here, before the render, rather than failing once the image is written.
+        try {
+            sceneText = sj->dump(2) + "\n";
+        } catch (const nlohmann::json::type_error&) {
+            return error(kExitUsage, "--save-scene: a path in the scene is not valid UTF-8, which a JSON scene file cannot hold");
+        }
         auto sf = AtomicFile::open(o.saveScene);
         if (!sf)
             return error(kExitUsage, sf.error());
@@ -110,8 +116,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
     if (auto c = file->commit(); !c)
         return error(kExitFailure, c.error());
     if (sceneFile) {
-        const std::string text = scene.dump(2) + "\n";
-        if (std::fwrite(text.data(), 1, text.size(), sceneFile->handle()) != text.size())
+        if (std::fwrite(sceneText.data(), 1, sceneText.size(), sceneFile->handle()) != sceneText.size())
             return error(kExitFailure, "writing " + o.saveScene + " failed");
         if (auto c = sceneFile->commit(); !c)
             return error(kExitFailure, c.error());
@@ -147,7 +152,8 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         j["repeats"] = renderMs.size();
         j["render_timer"] = timestamped ? "gpu-timestamps" : "wall";
         j["total_ms"] = msSince(t0);
-        std::printf("%s\n", j.dump().c_str());
+        // Paths may be any bytes; invalid UTF-8 in them is replaced rather than thrown on.
+        std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     }
     return kExitOk;
 }

@@ -1,6 +1,7 @@
 #include "resample_command.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common_options.hpp"
+#include "image.hpp"
 #include "resample.hpp"
 #include "volume_io.hpp"
 
@@ -42,6 +44,13 @@ int runResample(const ResampleOptions& cli)
         return error(kExitUsage, "--grid must be bcc: bccray resamples CC volumes to BCC");
     if (o.output.empty())
         return error(kExitUsage, "-o OUT.nrrd is required");
+    // What writeNrrd would refuse, refused before the work.
+    std::string ext = o.output.substr(o.output.size() - std::min<std::size_t>(o.output.size(), 5));
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext != ".nrrd")
+        return error(kExitUsage, o.output + ": the output is a NRRD file and needs the extension .nrrd");
+    if (auto probe = AtomicFile::open(o.output); !probe) // writable? (its temporary goes again)
+        return error(kExitUsage, probe.error());
     std::optional<VoxelType> type;
     if (!o.type.empty()) {
         type = voxelTypeFromName(o.type);
@@ -99,7 +108,8 @@ int runResample(const ResampleOptions& cli)
             j["ml_max"] = mx;
         }
         j["total_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        std::printf("%s\n", j.dump().c_str());
+        // Paths may be any bytes; invalid UTF-8 in them is replaced rather than thrown on.
+        std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     }
     return kExitOk;
 }
