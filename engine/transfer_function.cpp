@@ -47,9 +47,10 @@ TfTable TransferFunction::tabulate(double stepCC, int entries) const
 Result<TransferFunction> TransferFunction::fromJson(const std::string& text)
 {
     nlohmann::json j;
+    // Not only parse_error: a number beyond double's range is an out_of_range (found by fuzz_tf).
     try {
         j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
         return fail(std::string("transfer function is not valid JSON: ") + e.what());
     }
     if (!j.is_array() || j.empty())

@@ -3,7 +3,9 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -183,7 +185,7 @@ TEST_CASE("cli: malformed transfer function files")
     const std::string dir = bccray::test::scratchDir("cli-tf");
     const char* bodies[] = {"", "[", "{}", "[]", "[[0,1,1,1]]", "[[0,1,1,1,2]]", "[[1,0,0,0,0],[0,0,0,0,0]]",
                             "[[0,\"a\",0,0,0]]", "[[-1e300,1,1,1,0.5],[1e300,1,1,1,0.5]]",
-                            "[[0,1,1,1,0.5],[1e-30,1,1,1,0.5]]"};
+                            "[[0,1,1,1,0.5],[1e-30,1,1,1,0.5]]", "[[1e999,1,1,1,0.5]]"};
     int i = 0;
     for (const char* body : bodies) {
         CAPTURE(body);
@@ -651,4 +653,33 @@ TEST_CASE("cli: a volume path that is not UTF-8: --save-scene refused before ren
     CHECK(r.code == 0);
     CHECK(nlohmann::json::parse(r.out, nullptr, false).is_object());
     CHECK(fs::exists(dir + "/o.png"));
+}
+
+TEST_CASE("cli: a NIfTI file nifticlib would print about (unknown datatype, short header) gives one line")
+{
+    const std::string dir = bccray::test::scratchDir("cli-nifti-bad");
+    // A NIfTI-1 .nii: 2x2x2 samples of datatype 9999 (none), then the same header cut short.
+    std::string nii(352 + 8, '\0');
+    auto put16 = [&](std::size_t at, std::int16_t v) { std::memcpy(&nii[at], &v, 2); };
+    const std::int32_t headerSize = 348;
+    std::memcpy(&nii[0], &headerSize, 4);
+    for (int i = 0; i < 4; ++i)
+        put16(40 + 2 * std::size_t(i), std::int16_t(i == 0 ? 3 : 2));
+    put16(70, 9999);
+    put16(72, 8);
+    const float one = 1.0f, offset = 352.0f;
+    for (int i = 0; i < 4; ++i)
+        std::memcpy(&nii[76 + 4 * std::size_t(i)], &one, 4);
+    std::memcpy(&nii[108], &offset, 4);
+    std::memcpy(&nii[344], "n+1", 4);
+    writeFile(dir + "/dt.nii", nii);
+    writeFile(dir + "/short.nii", nii.substr(0, 200));
+    for (const char* name : {"/dt.nii", "/short.nii"}) {
+        CAPTURE(name);
+        Run r = runBccray("render --backend cpu --size 8x8 --volume '" + dir + name + "' -o '" + dir + "/o.png'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.rfind("bccray: error: ", 0) == 0);
+        CHECK(!fs::exists(dir + "/o.png"));
+    }
 }

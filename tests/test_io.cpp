@@ -717,6 +717,13 @@ TEST_CASE("io: malformed NRRD headers and data")
     };
     checkFails(nrrd("t.nrrd", "type: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n", {1, 2, 3}),
                {"t.nrrd: truncated data (expected 64 bytes, found 3)"});
+    // Refused before Teem sees them (its parsers leak on these; found by fuzz_nrrd).
+    checkFails(nrrd("k.nrrd", "type: uchar\nkinds: space space space\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n", {1}),
+               {"k.nrrd: the field 'kinds' comes before 'dimension'"});
+    checkFails(nrrd("df.nrrd", "data file: LIST\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n", {1}),
+               {"df.nrrd: the field 'data file' comes before 'dimension'"});
+    writeText(dir + "/magic.nrrd", "NRRD0004pi\ntype: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n\n", {1});
+    checkFails(readNrrd(dir + "/magic.nrrd"), {"magic.nrrd: not a NRRD file (it starts 'NRRD0004pi'"});
     checkFails(nrrd("d2.nrrd", "type: uchar\ndimension: 2\nsizes: 4 4\nencoding: raw\n", std::vector<unsigned char>(16)),
                {"d2.nrrd: 2-D data"});
     checkFails(nrrd("d4.nrrd", "type: uchar\ndimension: 4\nsizes: 3 4 4 4\nencoding: raw\n", std::vector<unsigned char>(192)),
