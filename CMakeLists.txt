@@ -126,19 +126,20 @@ add_library(bccray_engine STATIC
   engine/volume_io.cpp)
 target_include_directories(bccray_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/engine ${BCCRAY_SHADER_DIR})
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
-# Volume files: Teem's NRRD, nifticlib (its NIfTI-2 library, which reads NIfTI-1 too), zlib.
+# Volume files: Teem's NRRD, nifticlib (its NIfTI-2 library, which reads NIfTI-1 too), zlib, libbz2.
 # Found directly: Debian 12's TeemConfig.cmake and NIFTIConfig.cmake both name library paths that
 # do not exist (Teem's build directory; /usr/lib instead of the multiarch directory). nifticlib is
 # PUBLIC so that the tests can write NIfTI files with nifticlib itself (nifti2_io.h includes
 # <znzlib.h> from the nifti directory).
 find_package(ZLIB REQUIRED)
+find_package(BZip2 REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
 target_include_directories(bccray_engine SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
-target_link_libraries(bccray_engine PUBLIC ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB)
+target_link_libraries(bccray_engine PUBLIC ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB BZip2::BZip2)
 find_package(Threads REQUIRED)
 target_link_libraries(bccray_engine PUBLIC Threads::Threads)
 

@@ -19,6 +19,7 @@
 
 #include <sys/stat.h>
 
+#include <bzlib.h>
 #include <nifti/nifti2_io.h>
 #include <teem/nrrd.h>
 #include <zlib.h>
@@ -442,6 +443,74 @@ std::optional<std::string> gzipProblem(const InflateOutcome& r, std::uint64_t sk
     return std::nullopt;
 }
 
+// bzip2 (libbz2) the same way, to the end of the stream, so that its CRCs are checked. (Teem's
+// bzip2 reader also leaks its stream state on a corrupt stream; found by fuzz_nrrd.) One stream:
+// bytes after its end are ignored.
+InflateOutcome inflateBzip2(std::FILE* f, std::uint64_t skip, void* dst, std::uint64_t size)
+{
+    InflateOutcome out;
+    bz_stream bz{};
+    if (BZ2_bzDecompressInit(&bz, 0, 0) != BZ_OK) {
+        out.zlibError = "libbz2 initialisation failed";
+        return out;
+    }
+    struct End
+    {
+        bz_stream* b;
+        ~End() { BZ2_bzDecompressEnd(b); }
+    } end{&bz};
+    std::vector<char> in(std::size_t(1) << 16), scratch(std::size_t(1) << 16);
+    constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
+    bool ended = false;
+    while (!ended) {
+        if (bz.avail_in == 0) {
+            const std::size_t got = std::fread(in.data(), 1, in.size(), f);
+            if (got == 0) {
+                if (std::ferror(f))
+                    out.zlibError = "read error";
+                break;
+            }
+            bz.next_in = in.data();
+            bz.avail_in = unsigned(got);
+        }
+        char* o;
+        std::uint64_t room;
+        if (out.produced < skip) {
+            o = scratch.data();
+            room = std::min<std::uint64_t>(scratch.size(), skip - out.produced);
+        } else if (dst && out.produced < skip + size) {
+            o = static_cast<char*>(dst) + (out.produced - skip);
+            room = std::min(kChunk, skip + size - out.produced);
+        } else {
+            o = scratch.data();
+            room = scratch.size();
+        }
+        bz.next_out = o;
+        bz.avail_out = unsigned(room);
+        const int rc = BZ2_bzDecompress(&bz);
+        out.produced += room - bz.avail_out;
+        if (rc == BZ_STREAM_END)
+            ended = true;
+        else if (rc != BZ_OK) {
+            out.zlibError = rc == BZ_DATA_ERROR_MAGIC ? "not a bzip2 stream" : "libbz2 error " + std::to_string(rc);
+            break;
+        }
+    }
+    out.complete = ended && out.zlibError.empty();
+    return out;
+}
+
+std::optional<std::string> bzip2Problem(const InflateOutcome& r, std::uint64_t skip, std::uint64_t size)
+{
+    if (!r.zlibError.empty())
+        return "corrupt bzip2 data (" + r.zlibError + ")";
+    if (r.produced < skip + size)
+        return truncatedText(size, r.produced > skip ? r.produced - skip : 0);
+    if (!r.complete)
+        return std::string("truncated bzip2 stream (it ends before its end-of-stream marker)");
+    return std::nullopt;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Teem
 
@@ -778,6 +847,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
     std::uint64_t dataStart = 0;
     const NrrdEncoding* enc = nio->encoding;
     const bool gzip = enc == nrrdEncodingGzip;
+    const bool bzip2 = enc == nrrdEncodingBzip2;
     if (dataFile) {
         const off_t pos = ftello(dataFile);
         dataStart = pos > 0 ? std::uint64_t(pos) : 0;
@@ -802,19 +872,29 @@ Result<Volume> readNrrdLocked(const std::string& path)
         return fileError(path, geometry.error());
 
     Volume vol = std::move(*geometry);
-    if (dataFile && (enc == nrrdEncodingRaw || (gzip && nio->byteSkip >= 0))) {
-        // One data file, raw or gzip: the flat array where Teem found it starts, read here straight
-        // into the samples (Teem would read into its own buffer, to be copied). gzip is inflated
-        // to the end of the stream: Teem's gzip reader stops once it has the bytes it needs,
-        // before the trailer - a corrupt stream can decode to wrong samples without an error - and
-        // leaks its stream state when inflating fails.
-        const std::uint64_t skip = gzip ? std::uint64_t(nio->byteSkip) : 0; // in the inflated stream
+    if (dataFile && (enc == nrrdEncodingRaw || ((gzip || bzip2) && nio->byteSkip >= 0))) {
+        // One data file, raw, gzip or bzip2: the flat array where Teem found it starts, read here
+        // straight into the samples (Teem would read into its own buffer, to be copied). gzip is
+        // inflated to the end of the stream: Teem's gzip reader stops once it has the bytes it
+        // needs, before the trailer - a corrupt stream can decode to wrong samples without an
+        // error - and it and Teem's bzip2 reader leak their stream state when decoding fails.
+        const std::uint64_t skip = gzip || bzip2 ? std::uint64_t(nio->byteSkip) : 0; // in the inflated stream
+        // bzip2's expansion has no useful bound (a few bytes can claim gigabytes): the stream is
+        // decoded once counting only, so that the samples are allocated only for data that is there.
+        if (bzip2) {
+            if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
+                return fileError(path, "cannot seek to the data");
+            if (auto p = bzip2Problem(inflateBzip2(dataFile, skip, nullptr, bytes), skip, bytes))
+                return fileError(path, *p);
+        }
         const bool swap = fileTypeBytes(*type) > 1 && nio->endian != airMyEndian();
         auto samples = readSamples(std::size_t(count), *type, swap, std::nullopt, [&](void* dst) {
             if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
                 return std::optional<std::string>("cannot seek to the data");
             if (gzip)
                 return gzipProblem(inflateGzip(dataFile, skip, dst, bytes), skip, bytes);
+            if (bzip2)
+                return bzip2Problem(inflateBzip2(dataFile, skip, dst, bytes), skip, bytes);
             if (std::fread(dst, 1, std::size_t(bytes), dataFile) != bytes)
                 return std::optional<std::string>(std::string("read error: ") + std::strerror(errno));
             return std::optional<std::string>();
@@ -823,7 +903,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
             return fileError(path, samples.error());
         vol.samples = std::move(*samples);
     } else {
-        // Pass 2: the other encodings (ascii, hex, bzip2), and data split over several files,
+        // Pass 2: the other encodings (ascii, hex), and data split over several files,
         // decoded (and byte swapped) by Teem.
         NrrdPtr full(nrrdNew());
         if (!full)

@@ -83,10 +83,11 @@ inline constexpr const char* kNrrdBccLayout = "z-stacked-planes odd-planes-offse
 Result<Volume> readRaw(const std::string& path, const RawLayout& layout);
 // .nrrd (attached) or .nhdr (detached data file(s)), any encoding Teem reads (raw, gzip, bzip2,
 // ascii, hex); CC, or CC/BCC with the bccray keys above. Teem parses the header and finds the data;
-// raw and gzip data in one data file are read here (straight into the samples; gzip through zlib to
-// the CRC, which Teem's reader stops short of), everything else is decoded by Teem. Data split over
-// several detached files (or gzip with a negative byte skip) is Teem's alone: no size check before
-// its allocation and no CRC check.
+// raw, gzip and bzip2 data in one data file are read here (straight into the samples; gzip through
+// zlib to the CRC, which Teem's reader stops short of; bzip2 through libbz2 to the end of its
+// stream), everything else is decoded by Teem. Data split over several detached files (or
+// compressed with a negative byte skip) is Teem's alone: no size check before its allocation and
+// no CRC check.
 Result<Volume> readNrrd(const std::string& path);
 // .nii, .nii.gz (NIfTI-1 or NIfTI-2; also a .hdr/.img pair).
 Result<Volume> readNifti(const std::string& path);

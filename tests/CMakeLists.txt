@@ -61,3 +61,4 @@ add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
 bccray_engine_test(test_resample unit test_resample.cpp)
 bccray_engine_test(test_io unit test_io.cpp)
+target_link_libraries(test_io PRIVATE BZip2::BZip2) # writes bzip2 NRRD data

@@ -21,6 +21,8 @@
 #include <vector>
 
 #include <doctest/doctest.h>
+
+#include <bzlib.h>
 #include <nifti/nifti2_io.h>
 
 #include "volume.hpp"
@@ -823,6 +825,47 @@ TEST_CASE("io: corrupt and truncated gzip in NRRD and NIfTI")
     checkFails(readNifti(dir + "/cut.nii.gz"), {cut.c_str()});
     writeBytes(dir + "/cut2.nii.gz", std::vector<unsigned char>(nii.begin(), nii.end() - 4));
     checkFails(readNifti(dir + "/cut2.nii.gz"), {"cut2.nii.gz: truncated gzip stream"});
+}
+
+TEST_CASE("io: bzip2 NRRD data: read to the end of the stream, byte skip, corrupt and truncated streams refused")
+{
+    const std::string dir = scratchDir("io_bzip2");
+    std::vector<unsigned char> samples;
+    for (int i = 0; i < 4000; ++i)
+        samples.push_back(static_cast<unsigned char>(i * 7 % 251));
+    auto bzip2 = [](const std::vector<unsigned char>& in) {
+        std::vector<unsigned char> out(in.size() + in.size() / 50 + 700);
+        auto n = unsigned(out.size());
+        REQUIRE(BZ2_bzBuffToBuffCompress(reinterpret_cast<char*>(out.data()), &n,
+                                         const_cast<char*>(reinterpret_cast<const char*>(in.data())), unsigned(in.size()),
+                                         9, 0, 0) == BZ_OK);
+        out.resize(n);
+        return out;
+    };
+    const std::string fields = "type: uchar\ndimension: 3\nsizes: 20 10 20\nencoding: bzip2\n";
+    writeText(dir + "/ok.nrrd", "NRRD0004\n" + fields + "\n", bzip2(samples));
+    auto v = readNrrd(dir + "/ok.nrrd");
+    REQUIRE_MESSAGE(v.ok(), v.error());
+    CHECK(std::get<std::vector<std::uint8_t>>(v->samples) == samples);
+
+    std::vector<unsigned char> skipped{'a', 'b', 'c'};
+    skipped.insert(skipped.end(), samples.begin(), samples.end());
+    writeText(dir + "/skip.nrrd", "NRRD0004\n" + fields + "byte skip: 3\n\n", bzip2(skipped));
+    v = readNrrd(dir + "/skip.nrrd");
+    REQUIRE_MESSAGE(v.ok(), v.error());
+    CHECK(std::get<std::vector<std::uint8_t>>(v->samples) == samples);
+
+    const auto stream = bzip2(samples);
+    auto corrupt = stream;
+    corrupt[corrupt.size() / 2] ^= 0xff;
+    writeText(dir + "/corrupt.nrrd", "NRRD0004\n" + fields + "\n", corrupt);
+    checkFails(readNrrd(dir + "/corrupt.nrrd"), {"corrupt.nrrd: corrupt bzip2 data"});
+    writeText(dir + "/cut.nrrd", "NRRD0004\n" + fields + "\n", {stream.begin(), stream.begin() + long(stream.size() / 2)});
+    checkFails(readNrrd(dir + "/cut.nrrd"), {"cut.nrrd: "});
+    // A header claiming far more than a few bytes of stream hold: refused before allocating.
+    writeText(dir + "/claim.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4096 4096 16\nencoding: bzip2\n\n",
+              bzip2({1, 2, 3}));
+    checkFails(readNrrd(dir + "/claim.nrrd"), {"claim.nrrd: truncated data (expected 268435456 bytes, found 3)"});
 }
 
 TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absurd dimensions")

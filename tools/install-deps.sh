@@ -11,6 +11,7 @@ packages=(
   libglm-dev libstb-dev                # vector maths, PNG writer
   nlohmann-json3-dev libcli11-dev      # JSON (transfer functions, --stats), command line
   libteem-dev libnifti2-dev zlib1g-dev # volume files: NRRD, NIfTI, gzip
+  libbz2-dev                           # bzip2 NRRD data
   doctest-dev                          # tests
   mricron-data                         # tests: the ch2.nii.gz template
   gnuplot-nox                          # bccray bench: time_vs_error.png

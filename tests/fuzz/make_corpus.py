@@ -2,6 +2,7 @@
 """Writes the fuzz targets' seed corpus (tests/fuzz/corpus/<target>/): small valid inputs of every
 format and variant each reader and parser accepts, so that fuzzing starts from the accepted paths.
 Run from anywhere; the files are committed, so only a change of formats needs a rerun."""
+import bz2
 import gzip
 import os
 import struct
@@ -39,6 +40,8 @@ seeds_nrrd = {
     "cc_gzip.nrrd": nrrd(b"short", (3, 2, 2), b"gzip", b"space dimension: 3\nspace origin: (1,2,3)\n"
                          b"space directions: (0.5,0,0) (0,0.5,0) (0,0,1)\n") + gz(struct.pack("<12h", *range(-6, 6))),
     "bcc_float.nrrd": nrrd(b"float", (2, 2, 4), b"raw", bcc_keys) + f32,
+    "cc_bzip2_skip.nrrd": nrrd(b"ushort", (2, 2, 1), b"bzip2", b"byte skip: 2\n")
+    + bz2.compress(b"sk" + struct.pack("<4H", 1, 2, 3, 65535)),
     "cc_ascii.nrrd": nrrd(b"ushort", (2, 2, 1), b"ascii") + b"1 2\n3 65535\n",
     "detached_gzip.nhdr": nrrd(b"uchar", (3, 2, 2), b"gzip", data_file=b"input.data")[:-1] + SPLIT + gz(u8),
     "detached_raw_skip.nhdr": nrrd(b"uchar", (3, 2, 2), b"raw", b"byte skip: 4\n", b"input.data")[:-1] + SPLIT
