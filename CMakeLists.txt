@@ -162,6 +162,12 @@ add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_comm
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(BCCRAY_SANITIZE)
+  # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
+  add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
+  target_link_options(bccray_keep_libraries_loaded INTERFACE -Wl,--export-dynamic-symbol=dlclose)
+  target_link_libraries(bccray PRIVATE bccray_keep_libraries_loaded)
+endif()
 
 if(BCCRAY_BUILD_TESTS)
   enable_testing()
