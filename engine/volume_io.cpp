@@ -19,6 +19,7 @@
 
 #include <sys/stat.h>
 
+#include <bzlib.h>
 #include <nifti/nifti2_io.h>
 #include <teem/nrrd.h>
 #include <zlib.h>
@@ -442,6 +443,74 @@ std::optional<std::string> gzipProblem(const InflateOutcome& r, std::uint64_t sk
     return std::nullopt;
 }
 
+// bzip2 (libbz2) the same way, to the end of the stream, so that its CRCs are checked. (Teem's
+// bzip2 reader also leaks its stream state on a corrupt stream; found by fuzz_nrrd.) One stream:
+// bytes after its end are ignored.
+InflateOutcome inflateBzip2(std::FILE* f, std::uint64_t skip, void* dst, std::uint64_t size)
+{
+    InflateOutcome out;
+    bz_stream bz{};
+    if (BZ2_bzDecompressInit(&bz, 0, 0) != BZ_OK) {
+        out.zlibError = "libbz2 initialisation failed";
+        return out;
+    }
+    struct End
+    {
+        bz_stream* b;
+        ~End() { BZ2_bzDecompressEnd(b); }
+    } end{&bz};
+    std::vector<char> in(std::size_t(1) << 16), scratch(std::size_t(1) << 16);
+    constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
+    bool ended = false;
+    while (!ended) {
+        if (bz.avail_in == 0) {
+            const std::size_t got = std::fread(in.data(), 1, in.size(), f);
+            if (got == 0) {
+                if (std::ferror(f))
+                    out.zlibError = "read error";
+                break;
+            }
+            bz.next_in = in.data();
+            bz.avail_in = unsigned(got);
+        }
+        char* o;
+        std::uint64_t room;
+        if (out.produced < skip) {
+            o = scratch.data();
+            room = std::min<std::uint64_t>(scratch.size(), skip - out.produced);
+        } else if (dst && out.produced < skip + size) {
+            o = static_cast<char*>(dst) + (out.produced - skip);
+            room = std::min(kChunk, skip + size - out.produced);
+        } else {
+            o = scratch.data();
+            room = scratch.size();
+        }
+        bz.next_out = o;
+        bz.avail_out = unsigned(room);
+        const int rc = BZ2_bzDecompress(&bz);
+        out.produced += room - bz.avail_out;
+        if (rc == BZ_STREAM_END)
+            ended = true;
+        else if (rc != BZ_OK) {
+            out.zlibError = rc == BZ_DATA_ERROR_MAGIC ? "not a bzip2 stream" : "libbz2 error " + std::to_string(rc);
+            break;
+        }
+    }
+    out.complete = ended && out.zlibError.empty();
+    return out;
+}
+
+std::optional<std::string> bzip2Problem(const InflateOutcome& r, std::uint64_t skip, std::uint64_t size)
+{
+    if (!r.zlibError.empty())
+        return "corrupt bzip2 data (" + r.zlibError + ")";
+    if (r.produced < skip + size)
+        return truncatedText(size, r.produced > skip ? r.produced - skip : 0);
+    if (!r.complete)
+        return std::string("truncated bzip2 stream (it ends before its end-of-stream marker)");
+    return std::nullopt;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Teem
 
@@ -684,11 +753,66 @@ Result<Volume> nrrdLattice(const Nrrd* n, glm::ivec3 dims)
     return vol;
 }
 
+// What Teem must not see, found by fuzz_nrrd. Teem reads more formats than NRRD under any name
+// (plain text, PNM, VTK, ...), which bccray refuses anyway, and its text reader leaks on malformed
+// input, as does its NRRD reader on a first line that only begins with the magic: a file whose
+// first line is not the NRRD magic never reaches Teem. Its parsers of per-axis fields and of
+// `data file` leak when they come before `dimension` (an error anyway: the number of axes is
+// not known yet), so that order is refused here.
+Result<void> checkNrrdHeader(const std::string& path)
+{
+    auto file = openInput(path);
+    if (!file)
+        return fail(file.error());
+    static const std::string_view kNeedDimension[] = {"sizes", "spacings", "thicknesses", "axis mins", "axismins",
+                                                      "axis maxs", "axismaxs", "centers", "centerings", "labels",
+                                                      "units", "kinds", "space directions", "data file", "datafile"};
+    struct LineBuffer // getline's
+    {
+        char* data = nullptr;
+        std::size_t cap = 0;
+        ~LineBuffer() { std::free(data); }
+    } buf;
+    // The header's lines up to the blank line that ends it (the first 1 MiB of them: a header
+    // beyond that is left to Teem).
+    std::uint64_t seen = 0;
+    for (int lineNo = 0; seen < (1u << 20); ++lineNo) {
+        const ssize_t len = ::getline(&buf.data, &buf.cap, file->get());
+        if (len < 0)
+            break;
+        seen += std::uint64_t(len);
+        std::string_view text(buf.data, std::size_t(len));
+        text = text.substr(0, text.find_first_of("\r\n"));
+        if (lineNo == 0) {
+            if (text.size() == 8 && text.substr(0, 7) == "NRRD000" && text[7] >= '1' && text[7] <= '5')
+                continue;
+            std::string shown;
+            for (char c : text.substr(0, 60))
+                shown += c >= 32 && c < 127 ? c : '?';
+            return fileError(path, "not a NRRD file (it starts '" + shown + "', not with a line NRRD0001..NRRD0005)");
+        }
+        if (text.empty())
+            break;
+        const std::size_t colon = text.find(':');
+        if (text[0] == '#' || colon == std::string_view::npos || text.substr(colon).starts_with(":="))
+            continue;
+        const std::string_view field = text.substr(0, colon);
+        if (field == "dimension")
+            break;
+        for (std::string_view n : kNeedDimension)
+            if (field == n)
+                return fileError(path, "the field '" + std::string(field) + "' comes before 'dimension'");
+    }
+    return {};
+}
+
 Result<Volume> readNrrdLocked(const std::string& path)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
         return fail(fileSize.error());
+    if (auto header = checkNrrdHeader(path); !header)
+        return fail(header.error());
     TeemQuiet quiet;
 
     // Pass 1: the header only. keepNrrdDataFileOpen leaves the (single) data file open where the
@@ -723,6 +847,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
     std::uint64_t dataStart = 0;
     const NrrdEncoding* enc = nio->encoding;
     const bool gzip = enc == nrrdEncodingGzip;
+    const bool bzip2 = enc == nrrdEncodingBzip2;
     if (dataFile) {
         const off_t pos = ftello(dataFile);
         dataStart = pos > 0 ? std::uint64_t(pos) : 0;
@@ -747,19 +872,29 @@ Result<Volume> readNrrdLocked(const std::string& path)
         return fileError(path, geometry.error());
 
     Volume vol = std::move(*geometry);
-    if (dataFile && (enc == nrrdEncodingRaw || (gzip && nio->byteSkip >= 0))) {
-        // One data file, raw or gzip: the flat array where Teem found it starts, read here straight
-        // into the samples (Teem would read into its own buffer, to be copied). gzip is inflated
-        // to the end of the stream: Teem's gzip reader stops once it has the bytes it needs,
-        // before the trailer - a corrupt stream can decode to wrong samples without an error - and
-        // leaks its stream state when inflating fails.
-        const std::uint64_t skip = gzip ? std::uint64_t(nio->byteSkip) : 0; // in the inflated stream
+    if (dataFile && (enc == nrrdEncodingRaw || ((gzip || bzip2) && nio->byteSkip >= 0))) {
+        // One data file, raw, gzip or bzip2: the flat array where Teem found it starts, read here
+        // straight into the samples (Teem would read into its own buffer, to be copied). gzip is
+        // inflated to the end of the stream: Teem's gzip reader stops once it has the bytes it
+        // needs, before the trailer - a corrupt stream can decode to wrong samples without an
+        // error - and it and Teem's bzip2 reader leak their stream state when decoding fails.
+        const std::uint64_t skip = gzip || bzip2 ? std::uint64_t(nio->byteSkip) : 0; // in the inflated stream
+        // bzip2's expansion has no useful bound (a few bytes can claim gigabytes): the stream is
+        // decoded once counting only, so that the samples are allocated only for data that is there.
+        if (bzip2) {
+            if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
+                return fileError(path, "cannot seek to the data");
+            if (auto p = bzip2Problem(inflateBzip2(dataFile, skip, nullptr, bytes), skip, bytes))
+                return fileError(path, *p);
+        }
         const bool swap = fileTypeBytes(*type) > 1 && nio->endian != airMyEndian();
         auto samples = readSamples(std::size_t(count), *type, swap, std::nullopt, [&](void* dst) {
             if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
                 return std::optional<std::string>("cannot seek to the data");
             if (gzip)
                 return gzipProblem(inflateGzip(dataFile, skip, dst, bytes), skip, bytes);
+            if (bzip2)
+                return bzip2Problem(inflateBzip2(dataFile, skip, dst, bytes), skip, bytes);
             if (std::fread(dst, 1, std::size_t(bytes), dataFile) != bytes)
                 return std::optional<std::string>(std::string("read error: ") + std::strerror(errno));
             return std::optional<std::string>();
@@ -768,7 +903,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
             return fileError(path, samples.error());
         vol.samples = std::move(*samples);
     } else {
-        // Pass 2: the other encodings (ascii, hex, bzip2), and data split over several files,
+        // Pass 2: the other encodings (ascii, hex), and data split over several files,
         // decoded (and byte swapped) by Teem.
         NrrdPtr full(nrrdNew());
         if (!full)
@@ -855,6 +990,37 @@ std::optional<NiftiClaims> niftiClaims(const std::string& path)
     return c;
 }
 
+// nifticlib prints to stderr, whatever its debug level, about a header shorter than its version's
+// size and about an unknown datatype (found by fuzz_nifti): both are checked here first, so that
+// the error is bccray's one line. gzread reads gzip and plain files alike.
+Result<void> checkNiftiHeader(const std::string& path)
+{
+    std::unique_ptr<char, decltype(&std::free)> hdrName(nifti_findhdrname(path.c_str()), &std::free);
+    if (!hdrName)
+        return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");
+    gzFile g = gzopen(hdrName.get(), "rb");
+    if (!g)
+        return fileError(hdrName.get(), std::string("cannot open: ") + std::strerror(errno));
+    unsigned char h[540];
+    const int n = gzread(g, h, sizeof h);
+    gzclose(g);
+    std::int32_t size = 0;
+    if (n >= 4)
+        std::memcpy(&size, h, 4);
+    const bool swapped = size != 348 && size != 540;
+    if (swapped)
+        size = std::int32_t(__builtin_bswap32(std::uint32_t(size)));
+    if ((size != 348 && size != 540) || n < size)
+        return fileError(hdrName.get(), "not a NIfTI file, or its header is corrupt or truncated");
+    std::uint16_t dt = 0;
+    std::memcpy(&dt, h + (size == 348 ? 70 : 12), 2);
+    if (swapped)
+        dt = __builtin_bswap16(dt);
+    if (!fileTypeOfNifti(std::int16_t(dt)))
+        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(std::int16_t(dt)));
+    return {};
+}
+
 // nifticlib parses the header; the data - one flat array at vox_offset - is read here, because
 // nifti_image_load allocates before it knows the file holds the data, stops inflating before the
 // gzip trailer (no CRC check) and reports failures only on stderr.
@@ -868,6 +1034,8 @@ Result<Volume> readNiftiImpl(const std::string& path)
 
     // The header's claims first, checked before nifticlib (which prints to stderr about some
     // broken headers whatever the debug level) makes anything of them.
+    if (auto h = checkNiftiHeader(path); !h)
+        return fail(h.error());
     const auto claims = niftiClaims(path);
     if (!claims)
         return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");

@@ -3,8 +3,10 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -139,6 +141,16 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "resample --synth ml --res 8 --grid cc",
         "resample /nonexistent.nii.gz",
         "resample --synth ml --res 8 --type double",
+        // A raw layout without its dimensions, and a device for the CPU backend: ignored, they
+        // would do something else than the user said.
+        "render --raw-type uint8",
+        "render --raw-endian big",
+        "render --raw-spacing 1,1,2",
+        "render --volume /etc/hostname --raw-type uint8",
+        "render --backend cpu --device 0",
+        "probe --backend cpu --device 0 --points /dev/null",
+        "render --tf /",
+        "probe --backend cpu --points /",
     };
     for (const char* args : bad) {
         CAPTURE(args);
@@ -175,7 +187,7 @@ TEST_CASE("cli: malformed transfer function files")
     const std::string dir = bccray::test::scratchDir("cli-tf");
     const char* bodies[] = {"", "[", "{}", "[]", "[[0,1,1,1]]", "[[0,1,1,1,2]]", "[[1,0,0,0,0],[0,0,0,0,0]]",
                             "[[0,\"a\",0,0,0]]", "[[-1e300,1,1,1,0.5],[1e300,1,1,1,0.5]]",
-                            "[[0,1,1,1,0.5],[1e-30,1,1,1,0.5]]"};
+                            "[[0,1,1,1,0.5],[1e-30,1,1,1,0.5]]", "[[1e999,1,1,1,0.5]]"};
     int i = 0;
     for (const char* body : bodies) {
         CAPTURE(body);
@@ -699,4 +711,64 @@ TEST_CASE("cli: bench --skipping reports both grids, the speed-up and an unchang
     }
     CHECK(j["rows"][0]["grid"] == "cc");
     CHECK(j["rows"][2]["grid"] == "bcc");
+}
+
+TEST_CASE("cli: resample refuses an output it cannot write before resampling")
+{
+    const std::string dir = bccray::test::scratchDir("cli-resample-bad");
+    fs::create_directory(dir + "/dir.nrrd");
+    for (const std::string& out : {dir + "/out.png", dir + "/dir.nrrd", dir + "/no/such/dir/out.nrrd"}) {
+        CAPTURE(out);
+        Run r = runBccray("resample --synth ml --res 8 -o '" + out + "'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(!fs::exists(dir + "/out.png"));
+        CHECK(fs::is_empty(dir + "/dir.nrrd"));
+    }
+}
+
+TEST_CASE("cli: a volume path that is not UTF-8: --save-scene refused before rendering, --stats replaces the bytes")
+{
+    const std::string dir = bccray::test::scratchDir("cli-non-utf8");
+    const std::string vol = dir + "/v\xff.raw"; // Linux allows any bytes in a name, JSON only UTF-8
+    writeFile(vol, std::string(8, '\x40'));
+    const std::string in = "render --backend cpu --size 8x8 --volume '" + vol + "' --raw-dims 2,2,2 --raw-type uint8 ";
+    Run r = runBccray(in + "--save-scene '" + dir + "/s.json' -o '" + dir + "/o.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(!fs::exists(dir + "/o.png"));
+    CHECK(!fs::exists(dir + "/s.json"));
+    r = runBccray(in + "--stats -o '" + dir + "/o.png'", dir);
+    CHECK(r.code == 0);
+    CHECK(nlohmann::json::parse(r.out, nullptr, false).is_object());
+    CHECK(fs::exists(dir + "/o.png"));
+}
+
+TEST_CASE("cli: a NIfTI file nifticlib would print about (unknown datatype, short header) gives one line")
+{
+    const std::string dir = bccray::test::scratchDir("cli-nifti-bad");
+    // A NIfTI-1 .nii: 2x2x2 samples of datatype 9999 (none), then the same header cut short.
+    std::string nii(352 + 8, '\0');
+    auto put16 = [&](std::size_t at, std::int16_t v) { std::memcpy(&nii[at], &v, 2); };
+    const std::int32_t headerSize = 348;
+    std::memcpy(&nii[0], &headerSize, 4);
+    for (int i = 0; i < 4; ++i)
+        put16(40 + 2 * std::size_t(i), std::int16_t(i == 0 ? 3 : 2));
+    put16(70, 9999);
+    put16(72, 8);
+    const float one = 1.0f, offset = 352.0f;
+    for (int i = 0; i < 4; ++i)
+        std::memcpy(&nii[76 + 4 * std::size_t(i)], &one, 4);
+    std::memcpy(&nii[108], &offset, 4);
+    std::memcpy(&nii[344], "n+1", 4);
+    writeFile(dir + "/dt.nii", nii);
+    writeFile(dir + "/short.nii", nii.substr(0, 200));
+    for (const char* name : {"/dt.nii", "/short.nii"}) {
+        CAPTURE(name);
+        Run r = runBccray("render --backend cpu --size 8x8 --volume '" + dir + name + "' -o '" + dir + "/o.png'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.rfind("bccray: error: ", 0) == 0);
+        CHECK(!fs::exists(dir + "/o.png"));
+    }
 }
