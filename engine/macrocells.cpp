@@ -67,8 +67,10 @@ void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
                         for (int a = cx.x; a <= cx.y; ++a) {
                             float& lo = g.lo[row + std::size_t(a)];
                             float& hi = g.hi[row + std::size_t(a)];
-                            if (v != v) {
-                                // A NaN sample: the cell can hold anything.
+                            if (!std::isfinite(v)) {
+                                // A NaN or infinite sample: interpolation next to it gives NaN,
+                                // which classifies as the table's first entry, so the cell can hold
+                                // anything.
                                 lo = -std::numeric_limits<float>::infinity();
                                 hi = std::numeric_limits<float>::infinity();
                             } else {
@@ -143,7 +145,11 @@ std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& fr
     // clamped to the table; one entry more on either side covers the rounding of x. `positive`
     // counts the entries of non-zero opacity at any level up to each entry.
     const int perLevel = int(P.tfDomain.z);
-    const int levels = perLevel > 0 ? int(frame.tf.entries.size()) / perLevel : 0;
+    if (perLevel < 2) { // prepareFrame tabulates 4096; anything less has nothing to interpolate
+        std::fill(info.begin(), info.end(), 1.0f);
+        return info;
+    }
+    const int levels = int(frame.tf.entries.size()) / perLevel;
     std::vector<int> positive(std::size_t(perLevel) + 1, 0);
     for (int e = 0; e < perLevel; ++e) {
         bool any = false;

@@ -30,7 +30,7 @@ struct MacrocellGrid
     int cellSize = 0;    // lattice units per block edge
     int marginBelow = 0, marginAbove = 0; // lattice units a block's range reaches beyond the block
     std::vector<float> lo, hi; // widened range per block, index (z*cells.y + y)*cells.x + x
-                               // (-inf/+inf for a block that reads a NaN)
+                               // (-inf/+inf for a block that reads a NaN or an infinity)
 
     std::size_t count() const { return lo.size(); }
 };

@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <cassert>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "spirv.hpp"
 #include "vk_util.hpp"
@@ -144,7 +147,8 @@ void Renderer::savePipelineCache()
         return;
     // A cache is an optimisation: failing to write it is not an error. Written under a temporary
     // name and renamed, so that a concurrent run never reads half a file.
-    const std::string tmp = cachePath_ + ".tmp" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
+    const std::string tmp = cachePath_ + ".tmp" + std::to_string(::getpid()) + "-" +
+                            std::to_string(reinterpret_cast<std::uintptr_t>(this));
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f)
         return;

@@ -1,7 +1,9 @@
 #include "support.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -74,7 +76,11 @@ ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b)
     for (std::size_t i = 0; i < a.pixels.size(); ++i) {
         bool differs = false;
         for (int c = 0; c < 4; ++c) {
-            d.maxFloat = std::max(d.maxFloat, std::abs(a.pixels[i][c] - b.pixels[i][c]));
+            const float x = a.pixels[i][c], y = b.pixels[i][c];
+            // A NaN on one side (or two NaNs of different bits) is the largest difference there is.
+            const float fd = std::abs(x - y);
+            d.maxFloat = fd == fd ? std::max(d.maxFloat, fd)
+                                : (std::bit_cast<std::uint32_t>(x) == std::bit_cast<std::uint32_t>(y) ? d.maxFloat : INFINITY);
             const int e = std::abs(int(a8[4 * i + std::size_t(c)]) - int(b8[4 * i + std::size_t(c)]));
             d.max8 = std::max(d.max8, e);
             differs = differs || e != 0;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -143,8 +144,10 @@ void imagesUnchanged(Grid grid)
                                                       << test::writeDiffImage(tag, a, b));
                 CHECK(a.totalLeapt() > 0);
                 CHECK(b.totalLeapt() == 0);
-                // mip may take more samples than it saves on a view where the maximum comes late.
-                if (m.mode != RenderMode::MIP)
+                // mip leaps only over cells below the running maximum, which may be none on a ray.
+                if (m.mode == RenderMode::MIP)
+                    CHECK(a.totalSamples() <= b.totalSamples());
+                else
                     CHECK(a.totalSamples() < b.totalSamples());
                 ++renders;
                 const bool onDevice = m.mode == RenderMode::DVR && !m.preclass && m.adaptive == 0.0 && !m.jitter
@@ -262,6 +265,22 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     auto mip = prepareFrame(vol, airTransparent(), rs, Scheme::CCTrilinear, &g);
     REQUIRE(mip.ok());
     CHECK(mip->cells == g.hi);
+
+    // A NaN or an infinity makes its cells hold anything: interpolation next to it is NaN, which
+    // classifies as the table's first entry.
+    for (float bad : {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                      std::numeric_limits<float>::quiet_NaN()}) {
+        Volume odd = vol;
+        const std::size_t at = odd.lattice.linearIndex({3, 4, 5}); // in the air
+        odd.floats()[at] = bad;
+        const MacrocellGrid og = buildMacrocells(odd);
+        const std::size_t c = cellIndex(og, glm::vec3(3.0f, 4.0f, 5.0f));
+        CHECK(og.lo[c] == -std::numeric_limits<float>::infinity());
+        CHECK(og.hi[c] == std::numeric_limits<float>::infinity());
+        auto of = prepareFrame(odd, airTransparent(), RenderSettings{}, Scheme::CCTrilinear, &og);
+        REQUIRE(of.ok());
+        CHECK(of->cells[c] == 1.0f);
+    }
 
     // A grid built for another volume is refused.
     const Volume other = ballVolume(Grid::CC, 16);
