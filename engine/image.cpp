@@ -103,4 +103,14 @@ Result<void> savePng(const std::string& path, int width, int height, const std::
     return f->commit();
 }
 
+Result<void> saveText(const std::string& path, const std::string& text)
+{
+    auto f = AtomicFile::open(path);
+    if (!f)
+        return fail(f.error());
+    if (std::fwrite(text.data(), 1, text.size(), f->handle()) != text.size())
+        return fail("writing '" + path + "' failed");
+    return f->commit();
+}
+
 } // namespace bccray

@@ -43,4 +43,7 @@ Result<void> writePng(AtomicFile& file, int width, int height, const std::vector
 // Opens, writes and commits in one go.
 Result<void> savePng(const std::string& path, int width, int height, const std::vector<std::uint8_t>& rgba);
 
+// A text file, written under a temporary name and renamed when complete.
+Result<void> saveText(const std::string& path, const std::string& text);
+
 } // namespace bccray

@@ -152,16 +152,9 @@ int finishBench(const BenchOptions& o, const BenchMeta& meta, const std::vector<
 int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
 {
     const auto t0 = std::chrono::steady_clock::now();
-    VolumeOptions vo;
-    vo.file = o.volume;
-    vo.filter = o.filter;
-    if (auto c = vo.check(); !c)
-        return error(kExitUsage, c.error());
-    auto cc = vo.load();
+    auto cc = loadCcVolume(o.volume, o.filter, "bench --volume");
     if (!cc)
         return error(kExitUsage, cc.error());
-    if (cc->lattice.grid != Grid::CC)
-        return error(kExitUsage, o.volume + " is a BCC volume: bench --volume takes a CC volume and resamples it");
     TransferFunction tf = TransferFunction::defaultPreset();
     if (!o.tf.empty()) {
         auto t = TransferFunction::load(o.tf);

@@ -43,16 +43,6 @@ double msamplesPerS(const BenchRow& r)
     return r.renderMs > 0.0 ? double(r.samples) / r.renderMs / 1e3 : 0.0;
 }
 
-Result<void> writeText(const std::string& path, const std::string& text)
-{
-    auto f = AtomicFile::open(path);
-    if (!f)
-        return fail(f.error());
-    if (std::fwrite(text.data(), 1, text.size(), f->handle()) != text.size())
-        return fail("writing '" + path + "' failed");
-    return f->commit();
-}
-
 std::string csvField(const std::string& s)
 {
     if (s.find_first_of(",\"\n") == std::string::npos)
@@ -268,9 +258,9 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
         if (pts.empty())
             continue;
         const std::string pf = dir + "/plot_" + t[0] + ".dat", ff = dir + "/front_" + t[0] + ".dat";
-        if (auto e = writeText(pf, pts); !e)
+        if (auto e = saveText(pf, pts); !e)
             return e;
-        if (auto e = writeText(ff, front); !e)
+        if (auto e = saveText(ff, front); !e)
             return e;
         plots += std::string(plots.empty() ? "plot " : ", ") + "'" + gnuplotQuoted(pf) + "' with points pt 7 ps 1.2 lc rgb '" +
                  colours[c] + "' title '" + t[1] + "', '" + gnuplotQuoted(ff) + "' with lines lw 2 lc rgb '" + colours[c] +
@@ -281,7 +271,7 @@ Result<void> plot(const std::string& dir, const BenchMeta& m, const std::vector<
         return {};
     script += plots + "\n";
     const std::string gp = dir + "/time_vs_error.gp";
-    if (auto e = writeText(gp, script); !e)
+    if (auto e = saveText(gp, script); !e)
         return e;
     auto shellQuoted = [](const std::string& x) {
         std::string q = "'";
@@ -392,11 +382,11 @@ Result<std::vector<BenchRow>> readBenchRows(const std::string& path, BenchMeta* 
 
 Result<void> writeBenchReport(const std::string& dir, const BenchMeta& meta, const std::vector<BenchRow>& rows)
 {
-    if (auto e = writeText(dir + "/results.csv", csv(rows)); !e)
+    if (auto e = saveText(dir + "/results.csv", csv(rows)); !e)
         return e;
-    if (auto e = writeText(dir + "/results.json", json(meta, rows)); !e)
+    if (auto e = saveText(dir + "/results.json", json(meta, rows)); !e)
         return e;
-    if (auto e = writeText(dir + "/tables.md", tables(meta, rows)); !e)
+    if (auto e = saveText(dir + "/tables.md", tables(meta, rows)); !e)
         return e;
     return plot(dir, meta, rows);
 }

@@ -85,16 +85,6 @@ std::string tableOf(const std::vector<Row>& rows)
     return t.str();
 }
 
-Result<void> writeText(const std::string& path, const std::string& text)
-{
-    auto f = AtomicFile::open(path);
-    if (!f)
-        return fail(f.error());
-    if (std::fwrite(text.data(), 1, text.size(), f->handle()) != text.size())
-        return fail("writing " + path + " failed");
-    return f->commit();
-}
-
 } // namespace
 
 int runSkippingBench(const SkippingBenchOptions& o)
@@ -123,16 +113,9 @@ int runSkippingBench(const SkippingBenchOptions& o)
         names.push_back("marschner-lobb N=" + std::to_string(o.res));
     }
     if (!o.volume.empty()) {
-        VolumeOptions vo;
-        vo.file = o.volume;
-        vo.filter = o.filter;
-        if (auto c = vo.check(); !c)
-            return error(kExitUsage, c.error());
-        auto cc = vo.load();
+        auto cc = loadCcVolume(o.volume, o.filter, "bench --skipping");
         if (!cc)
             return error(kExitUsage, cc.error());
-        if (cc->lattice.grid != Grid::CC)
-            return error(kExitUsage, o.volume + " is a BCC volume: bench --skipping takes a CC volume and resamples it");
         if (!o.tf.empty()) {
             auto t = TransferFunction::load(o.tf);
             if (!t)
@@ -278,9 +261,9 @@ int runSkippingBench(const SkippingBenchOptions& o)
                            "samples taken without skipping whose classification is fully transparent (what skipping "
                            "to the sample could leave out); *samples left out*: what the macrocells left out.\n\n" +
                            table;
-    if (auto w = writeText(o.out + "/skipping.json", j.dump(2) + "\n"); !w)
+    if (auto w = saveText(o.out + "/skipping.json", j.dump(2) + "\n"); !w)
         return error(kExitFailure, w.error());
-    if (auto w = writeText(o.out + "/skipping.md", md); !w)
+    if (auto w = saveText(o.out + "/skipping.md", md); !w)
         return error(kExitFailure, w.error());
     std::printf("%s", table.c_str());
     if (int v = validationStatus(session.get(), "results are suspect"); v != kExitOk)

@@ -188,6 +188,21 @@ Result<void> BackendOptions::check() const
     return {};
 }
 
+Result<Volume> loadCcVolume(const std::string& file, const std::string& filter, const std::string& command)
+{
+    VolumeOptions vo;
+    vo.file = file;
+    vo.filter = filter;
+    if (auto c = vo.check(); !c)
+        return fail(c.error());
+    auto cc = vo.load();
+    if (!cc)
+        return fail(cc.error());
+    if (cc->lattice.grid != Grid::CC)
+        return fail(file + " is a BCC volume: " + command + " takes a CC volume and resamples it");
+    return cc;
+}
+
 namespace {
 
 // The user's cache directory for bccray (XDG base directories), created if missing; "" if there is
