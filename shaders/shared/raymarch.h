@@ -25,11 +25,13 @@
 // level L stands for a step of step/2^L and classifies with the table for that step.
 // Shading (Blinn-Phong, headlight): the normal is the gradient of the same reconstruction by
 // central differences one lattice unit apart on each axis; lighting is two-sided.
-// Empty-space skipping (P.macro.w > 0): after a sample, if its macrocell is one the ray may skip,
-// the ray leaps along the run of such cells (a DDA over the cell grid) and resumes on the same
-// sample positions, one sample before the first one past the run (two where a sample also opens an
-// interval: adaptive refinement and iso, which evaluate that one without compositing it). The
-// samples left out lie in skipped cells, where they contribute nothing: the image is unchanged.
+// Empty-space skipping (P.macro.w > 0): samples are marched in segments; after a segment, if the
+// macrocell of its last sample is one the ray may skip, the ray leaps along the run of such cells
+// (a DDA over the cell grid) and resumes on the same sample positions, one sample before the first
+// one past the run (two where a sample also opens an interval: adaptive refinement and iso, which
+// evaluate that one without compositing it); the next segment ends at the first sample in the next
+// skippable run. The samples left out lie in skipped cells, where they contribute nothing: the
+// image is unchanged.
 
 struct RayResult
 {
