@@ -39,7 +39,7 @@ function(bccray_test_environment name env)
   endif()
 endfunction()
 
-add_library(bccray_test_support STATIC test_main.cpp support.cpp)
+add_library(bccray_test_support STATIC test_main.cpp support.cpp scratch.cpp)
 target_link_libraries(bccray_test_support PUBLIC bccray_host doctest::doctest)
 target_compile_definitions(bccray_test_support PUBLIC
   BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}"
@@ -56,7 +56,7 @@ function(bccray_test name label)
 endfunction()
 
 # Engine-only tests: no Vulkan, no shaders (they build without the SPIR-V).
-add_library(bccray_engine_test_main STATIC test_main.cpp)
+add_library(bccray_engine_test_main STATIC test_main.cpp scratch.cpp)
 target_link_libraries(bccray_engine_test_main PUBLIC bccray_engine doctest::doctest)
 target_compile_definitions(bccray_engine_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}")
 function(bccray_engine_test name label)

@@ -115,13 +115,5 @@ std::string writeDiffImage(const std::string& name, const RenderOutput& a, const
     return path;
 }
 
-std::string scratchDir(const std::string& name)
-{
-    std::string tmpl = std::string(BCCRAY_TEST_OUTPUT_DIR) + "/" + name + "-XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    REQUIRE(mkdtemp(buf.data()) != nullptr);
-    return std::string(buf.data());
-}
 
 } // namespace bccray::test

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cpu_raycaster.hpp"
+#include "scratch.hpp"
 #include "vulkan_backend.hpp"
 
 namespace bccray::test {
@@ -36,7 +37,5 @@ ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b);
 // Writes a | b | 16*|a-b| side by side to the test output directory; returns the path.
 std::string writeDiffImage(const std::string& name, const RenderOutput& a, const RenderOutput& b);
 
-// A fresh scratch directory for one test (unique, so parallel ctest runs never collide).
-std::string scratchDir(const std::string& name);
 
 } // namespace bccray::test

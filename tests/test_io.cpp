@@ -25,6 +25,7 @@
 #include <bzlib.h>
 #include <nifti/nifti2_io.h>
 
+#include "scratch.hpp"
 #include "volume.hpp"
 #include "volume_io.hpp"
 
@@ -32,15 +33,7 @@ using namespace bccray;
 
 namespace {
 
-// A fresh scratch directory for one test case (doctest runs each in its own process under ctest).
-std::string scratchDir(const std::string& name)
-{
-    std::string tmpl = std::string(BCCRAY_TEST_OUTPUT_DIR) + "/" + name + "-XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    REQUIRE(mkdtemp(buf.data()) != nullptr);
-    return std::string(buf.data());
-}
+using test::scratchDir;
 
 std::vector<unsigned char> readBytes(const std::string& path)
 {
