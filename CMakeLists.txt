@@ -4,27 +4,30 @@ project(bccray VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
 option(BCCRAY_WERROR "Treat compiler warnings as errors" OFF)
-option(BCCRAY_BUILD_TESTS "Build the test suite" ON)
+# Off when bccray is a subproject (add_subdirectory) of an application.
+option(BCCRAY_BUILD_TOOLS "Build the bccray command (needs CLI11, Teem, nifticlib)" ${PROJECT_IS_TOP_LEVEL})
+option(BCCRAY_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(BCCRAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (tools/sanitize.sh)" OFF)
 option(BCCRAY_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; tools/fuzz.sh)" OFF)
 # The shaders compile to the same SPIR-V in every configuration, and the sanitizer and fuzzing
 # builds are extra builds beside a normal one: they can take its headers instead of compiling
 # them again (minutes). The directory must be up to date with shaders/ (a finished build's).
 set(BCCRAY_SPIRV_FROM "" CACHE PATH "Copy the *.spv.h headers from this generated/ directory of another build instead of compiling the shaders")
-if(BCCRAY_SPIRV_FROM AND NOT EXISTS ${BCCRAY_SPIRV_FROM}/probe_cc_trilinear.spv.h)
+if(BCCRAY_SPIRV_FROM AND NOT EXISTS ${BCCRAY_SPIRV_FROM}/target_rgba8.spv.h)
   message(FATAL_ERROR "BCCRAY_SPIRV_FROM=${BCCRAY_SPIRV_FROM} holds no SPIR-V headers (build that build first)")
 endif()
 
 find_package(Vulkan REQUIRED)
 find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
-find_package(CLI11 CONFIG REQUIRED)
-find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+if(NOT BCCRAY_SPIRV_FROM)
+  find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+endif()
 
 # Bit-comparable CPU reference: no FMA contraction, no fast-math (REFERENCE.md section 3).
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
@@ -119,9 +122,15 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
   endforeach()
   math(EXPR index "${index} + 1")
 endforeach()
+# The target pass (host/renderer.hpp: RenderTarget), one module per storage-image format.
+set(index 0)
+foreach(format rgba8 rgba16f rgba32f)
+  bccray_spirv(target ${format} "-DBCC_TARGET_FORMAT=${index}")
+  math(EXPR index "${index} + 1")
+endforeach()
 configure_file(host/spirv.cpp.in ${BCCRAY_GEN_DIR}/spirv.cpp @ONLY)
 
-# --- engine: device-independent core (no Vulkan) ---
+# --- engine: device-independent core (no Vulkan, no file formats) ---
 add_library(bccray_engine STATIC
   engine/lattice.cpp
   engine/volume.cpp
@@ -131,15 +140,39 @@ add_library(bccray_engine STATIC
   engine/image.cpp
   engine/accuracy.cpp
   engine/resample.cpp
-  engine/macrocells.cpp
-  engine/volume_io.cpp)
-target_include_directories(bccray_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/engine ${BCCRAY_SHADER_DIR})
+  engine/macrocells.cpp)
+target_include_directories(bccray_engine PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/engine> $<BUILD_INTERFACE:${BCCRAY_SHADER_DIR}>)
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
-# Volume files: Teem's NRRD, nifticlib (its NIfTI-2 library, which reads NIfTI-1 too), zlib, libbz2.
-# Found directly: Debian 12's TeemConfig.cmake and NIFTIConfig.cmake both name library paths that
-# do not exist (Teem's build directory; /usr/lib instead of the multiarch directory). nifticlib is
-# PUBLIC so that the tests can write NIfTI files with nifticlib itself (nifti2_io.h includes
-# <znzlib.h> from the nifti directory).
+find_package(Threads REQUIRED)
+target_link_libraries(bccray_engine PUBLIC Threads::Threads)
+
+# --- the library an application embeds: <bccray/bccray.hpp>, bccray::bccray ---
+add_library(bccray_renderer STATIC
+  host/vk_util.cpp
+  host/renderer.cpp
+  ${BCCRAY_GEN_DIR}/spirv.cpp
+  ${BCCRAY_SPIRV_HEADERS})
+target_include_directories(bccray_renderer PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
+  PRIVATE ${BCCRAY_GEN_DIR})
+target_link_libraries(bccray_renderer PUBLIC bccray_engine Vulkan::Vulkan)
+set_target_properties(bccray_renderer PROPERTIES OUTPUT_NAME bccray EXPORT_NAME bccray)
+add_library(bccray::bccray ALIAS bccray_renderer)
+
+# Below: the bccray command and what only it and the tests need (a project that embeds bccray
+# through add_subdirectory builds the library alone, without CLI11, Teem or nifticlib).
+if(BCCRAY_BUILD_TESTS AND NOT BCCRAY_BUILD_TOOLS)
+  message(FATAL_ERROR "BCCRAY_BUILD_TESTS needs BCCRAY_BUILD_TOOLS (the tests run the bccray command)")
+endif()
+if(BCCRAY_BUILD_TOOLS)
+find_package(CLI11 CONFIG REQUIRED)
+
+# --- volume files: the readers and writers of the command and the tests (not in the library) ---
+# Teem's NRRD, nifticlib (its NIfTI-2 library, which reads NIfTI-1 too), zlib, libbz2. Found
+# directly: Debian 12's TeemConfig.cmake and NIFTIConfig.cmake both name library paths that do not
+# exist (Teem's build directory; /usr/lib instead of the multiarch directory). nifticlib is PUBLIC
+# so that the tests can write NIfTI files with nifticlib itself (nifti2_io.h includes <znzlib.h>
+# from the nifti directory).
 find_package(ZLIB REQUIRED)
 find_package(BZip2 REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
@@ -147,22 +180,17 @@ find_library(TEEM_LIBRARY teem REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
-target_include_directories(bccray_engine SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
-target_link_libraries(bccray_engine PUBLIC ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB BZip2::BZip2)
-find_package(Threads REQUIRED)
-target_link_libraries(bccray_engine PUBLIC Threads::Threads)
+add_library(bccray_io STATIC engine/volume_io.cpp)
+target_include_directories(bccray_io SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
+target_link_libraries(bccray_io PUBLIC bccray_engine ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
+  PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB BZip2::BZip2 nlohmann_json::nlohmann_json)
 
-# --- host: Vulkan backend ---
+# --- bccray's own instance, device and submit-and-wait layer (the command and the tests) ---
 add_library(bccray_host STATIC
-  host/vk_util.cpp
   host/context.cpp
-  host/renderer.cpp
   host/submit.cpp
-  host/vulkan_backend.cpp
-  ${BCCRAY_GEN_DIR}/spirv.cpp
-  ${BCCRAY_SPIRV_HEADERS})
-target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host PRIVATE ${BCCRAY_GEN_DIR})
-target_link_libraries(bccray_host PUBLIC bccray_engine Vulkan::Vulkan)
+  host/vulkan_backend.cpp)
+target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io)
 
 # --- the bccray command ---
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
@@ -178,6 +206,7 @@ if(BCCRAY_SANITIZE)
   target_link_options(bccray_keep_libraries_loaded INTERFACE -Wl,--export-dynamic-symbol=dlclose)
   target_link_libraries(bccray PRIVATE bccray_keep_libraries_loaded)
 endif()
+endif() # BCCRAY_BUILD_TOOLS
 
 if(BCCRAY_BUILD_TESTS)
   enable_testing()
@@ -185,4 +214,39 @@ if(BCCRAY_BUILD_TESTS)
 endif()
 if(BCCRAY_FUZZ)
   add_subdirectory(tests/fuzz)
+endif()
+
+# --- installation: the CMake package bccray (find_package(bccray CONFIG); README.md, "Embedding") ---
+# libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers in
+# include/bccray/ (<bccray/bccray.hpp>; their quoted includes resolve beside them, shaders/shared/
+# in include/bccray/shared/), and the bccray command. The volume file readers (bccray_io) and the
+# command's Vulkan layer (bccray_host) are not part of the package. Off by default in a subproject,
+# whose application installs what it needs.
+option(BCCRAY_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
+set_target_properties(bccray_engine PROPERTIES EXPORT_NAME engine)
+add_library(bccray::engine ALIAS bccray_engine)
+include(GNUInstallDirs)
+target_include_directories(bccray_engine PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(bccray_renderer PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+if(BCCRAY_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(BCCRAY_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bccray)
+  install(TARGETS bccray_engine bccray_renderer EXPORT bccrayTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  if(BCCRAY_BUILD_TOOLS)
+    install(TARGETS bccray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+  file(GLOB BCCRAY_ENGINE_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.hpp)
+  list(REMOVE_ITEM BCCRAY_ENGINE_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/engine/volume_io.hpp)
+  install(FILES host/bccray/bccray.hpp host/renderer.hpp host/vk_functions.hpp ${BCCRAY_ENGINE_HEADERS}
+    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray)
+  install(FILES ${BCCRAY_SHARED_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray/shared)
+  install(EXPORT bccrayTargets NAMESPACE bccray:: DESTINATION ${BCCRAY_CMAKE_DIR})
+  configure_package_config_file(cmake/bccrayConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/bccrayConfig.cmake
+    INSTALL_DESTINATION ${BCCRAY_CMAKE_DIR})
+  # 0.x: a minor version may change the API.
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bccrayConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bccrayConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/bccrayConfigVersion.cmake
+    DESTINATION ${BCCRAY_CMAKE_DIR})
 endif()

@@ -6,6 +6,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+// Static: an application that links the library and has its own stb_image_write gets no clash.
+#define STB_IMAGE_WRITE_STATIC
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STBI_WRITE_NO_STDIO
 #include <stb/stb_image_write.h>

@@ -78,6 +78,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::onMessage(VkDebugUtilsMessageSeverityFla
     std::string msg = std::string("validation ") + kind + ": " + (data && data->pMessage ? data->pMessage : "?");
     std::fprintf(stderr, "bccray: %s\n", msg.c_str());
     std::lock_guard lock(self->mutex_);
+    if (self->log_)
+        self->log_->push_back(msg);
     self->messages_.push_back(std::move(msg));
     return VK_FALSE;
 }
@@ -102,6 +104,8 @@ void Context::setName(VkObjectType type, std::uint64_t handle, const char* name)
 Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
 {
     std::unique_ptr<Context> ctx(new Context());
+    ctx->gipa_ = opts.getInstanceProcAddr;
+    ctx->log_ = opts.messageLog;
 
     std::uint32_t loaderVersion = 0;
     if (vkEnumerateInstanceVersion(&loaderVersion) != VK_SUCCESS || loaderVersion < VK_API_VERSION_1_2)

@@ -18,6 +18,12 @@ struct ContextOptions
     bool validation = false;   // enable VK_LAYER_KHRONOS_validation and count its messages
     bool synchronizationValidation = false; // with validation: also check barriers (slower)
     std::string device;        // "" (best available), an index, or a name substring
+    // Where the renderer and the submit layer get their device functions (null: the loader).
+    // Tests interpose on it to inject failures (out of memory, device lost).
+    PFN_vkGetInstanceProcAddr getInstanceProcAddr = nullptr;
+    // With validation: every message is appended here too, also those that arrive while the
+    // context is destroyed (the layer reports objects left alive at vkDestroyDevice).
+    std::shared_ptr<std::vector<std::string>> messageLog;
 };
 
 class Context
@@ -36,6 +42,7 @@ public:
     const VkPhysicalDeviceProperties& properties() const { return props_; }
     std::string deviceName() const { return props_.deviceName; }
     bool timestampsSupported() const { return timestampBits_ > 0; }
+    PFN_vkGetInstanceProcAddr getInstanceProcAddr() const { return gipa_; }
 
     // Validation-layer messages of severity warning or error seen so far.
     std::vector<std::string> validationMessages() const;
@@ -60,6 +67,8 @@ private:
     std::uint32_t timestampBits_ = 0;
     VkPhysicalDeviceProperties props_{};
     PFN_vkSetDebugUtilsObjectNameEXT setName_ = nullptr;
+    PFN_vkGetInstanceProcAddr gipa_ = nullptr;
+    std::shared_ptr<std::vector<std::string>> log_;
     mutable std::mutex mutex_;
     std::vector<std::string> messages_;
 };

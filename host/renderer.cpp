@@ -7,6 +7,9 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <exception>
+#include <functional>
+#include <new>
 #include <vector>
 
 #include <unistd.h>
@@ -31,17 +34,44 @@ bool isBrickBinding(std::uint32_t binding, std::uint32_t bricksFrom)
 {
     return binding == kVolumeBinding || binding >= bricksFrom;
 }
-constexpr std::uint32_t kGroupSize = 8;       // local_size_x/y of shaders/raycast.comp
+constexpr std::uint32_t kGroupSize = 8;       // local_size_x/y of shaders/raycast.comp and target.comp
 constexpr std::uint32_t kProbeGroupSize = 64; // local_size_x of shaders/probe.comp
 
+// -DBCC_TARGET_FORMAT of shaders/target.comp for a storage-image format, -1 if none.
+int targetFormatIndex(VkFormat f)
+{
+    switch (f) {
+    case VK_FORMAT_R8G8B8A8_UNORM: return 0;
+    case VK_FORMAT_R16G16B16A16_SFLOAT: return 1;
+    case VK_FORMAT_R32G32B32A32_SFLOAT: return 2;
+    default: return -1;
+    }
+}
+
+// No exception leaves the API: what the standard library throws inside (allocation failure)
+// becomes an error.
+template <class F>
+auto guarded(const char* what, F&& f) noexcept -> decltype(f())
+{
+    try {
+        return f();
+    } catch (const std::bad_alloc&) {
+        return Error{std::string(what) + ": out of host memory"};
+    } catch (const std::exception& e) {
+        return Error{std::string(what) + ": " + e.what()};
+    } catch (...) {
+        return Error{std::string(what) + ": unexpected exception"};
+    }
+}
+
 // Compute-shader writes -> host reads: the exit barrier of every recorded dispatch.
-void recordHostReadBarrier(VkCommandBuffer cmd)
+void recordHostReadBarrier(const VulkanFunctions& vk, VkCommandBuffer cmd, VkPipelineStageFlags srcStages,
+                                  VkAccessFlags srcAccess)
 {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.srcAccessMask = srcAccess;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
+    vk.CmdPipelineBarrier(cmd, srcStages, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
 }
 
 } // namespace
@@ -58,60 +88,122 @@ void Renderer::name(VkObjectType type, T handle, const char* n) const
     h_.setObjectName(h_.device, &info);
 }
 
+template <class T>
+void Renderer::own(VkObjectType type, T handle)
+{
+    if (handle != VK_NULL_HANDLE)
+        owned_[{type, reinterpret_cast<std::uint64_t>(handle)}] = 1;
+}
+
+template <class T>
+bool Renderer::disown(VkObjectType type, T handle)
+{
+    return handle != VK_NULL_HANDLE && owned_.erase({type, reinterpret_cast<std::uint64_t>(handle)}) == 1;
+}
+
 Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles, const RendererOptions& options)
 {
-    if (!handles.instance || !handles.physicalDevice || !handles.device)
-        return fail("renderer needs an instance, a physical device and a device");
-    std::unique_ptr<Renderer> r(new Renderer());
-    r->h_ = handles;
-    vkGetPhysicalDeviceProperties(handles.physicalDevice, &r->props_);
-    vkGetPhysicalDeviceMemoryProperties(handles.physicalDevice, &r->mem_);
+    return guarded("creating the renderer", [&]() -> Result<std::unique_ptr<Renderer>> {
+        if (!handles.instance || !handles.physicalDevice || !handles.device)
+            return fail("renderer needs an instance, a physical device and a device");
+        std::unique_ptr<Renderer> r(new Renderer());
+        if (auto e = r->init(handles, options); !e)
+            return fail(e.error()); // the destructor releases what init made
+        return r;
+    });
+}
+
+Result<void> Renderer::init(const DeviceHandles& handles, const RendererOptions& options)
+{
+    auto fns = VulkanFunctions::load(handles.getInstanceProcAddr, handles.instance, handles.device);
+    if (!fns)
+        return fail(fns.error());
+    vk_ = *fns;
+    h_ = handles;
+    alloc_ = handles.allocator;
+    options_ = options;
+    vk_.GetPhysicalDeviceProperties(handles.physicalDevice, &props_);
+    vk_.GetPhysicalDeviceMemoryProperties(handles.physicalDevice, &mem_);
+    if (props_.apiVersion < VK_API_VERSION_1_2)
+        return fail("bccray needs a Vulkan 1.2 device; " + std::string(props_.deviceName) + " is Vulkan " +
+                    std::to_string(VK_API_VERSION_MAJOR(props_.apiVersion)) + "." +
+                    std::to_string(VK_API_VERSION_MINOR(props_.apiVersion)));
     {
         std::uint32_t n = 0;
-        vkGetPhysicalDeviceQueueFamilyProperties(handles.physicalDevice, &n, nullptr);
+        vk_.GetPhysicalDeviceQueueFamilyProperties(handles.physicalDevice, &n, nullptr);
         std::vector<VkQueueFamilyProperties> fams(n);
-        vkGetPhysicalDeviceQueueFamilyProperties(handles.physicalDevice, &n, fams.data());
+        vk_.GetPhysicalDeviceQueueFamilyProperties(handles.physicalDevice, &n, fams.data());
         if (handles.queueFamily >= n)
             return fail("queue family " + std::to_string(handles.queueFamily) + " does not exist on this device");
-        r->timestampBits_ = fams[handles.queueFamily].timestampValidBits;
+        if (!(fams[handles.queueFamily].queueFlags & VK_QUEUE_COMPUTE_BIT))
+            return fail("queue family " + std::to_string(handles.queueFamily) + " has no compute queues");
+        timestampBits_ = fams[handles.queueFamily].timestampValidBits;
     }
 
-    // Host-visible coherent memory for every buffer, device-local where the device has both
-    // (lavapipe, integrated GPUs and resizable BAR); staging copies for discrete GPUs come with
-    // the embedding API.
-    const VkMemoryPropertyFlags need = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
-    int best = -1;
-    for (std::uint32_t i = 0; i < r->mem_.memoryTypeCount; ++i) {
-        const VkMemoryPropertyFlags f = r->mem_.memoryTypes[i].propertyFlags;
-        if ((f & need) != need)
-            continue;
-        if (best < 0 || ((f & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT) &&
-                         !(r->mem_.memoryTypes[best].propertyFlags & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT)))
-            best = int(i);
+    // Per-frame data: host-visible coherent memory (every device has such a type), device-local
+    // too where the device has both (lavapipe, integrated GPUs and resizable BAR). Volumes:
+    // device-local memory, written directly where it is host-visible too, else through staging.
+    const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+    const VkMemoryPropertyFlags local = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+    int bestHost = -1, bestDevice = -1;
+    for (std::uint32_t i = 0; i < mem_.memoryTypeCount; ++i) {
+        const VkMemoryPropertyFlags f = mem_.memoryTypes[i].propertyFlags;
+        if ((f & host) == host &&
+            (bestHost < 0 || ((f & local) && !(mem_.memoryTypes[bestHost].propertyFlags & local))))
+            bestHost = int(i);
+        if ((f & local) && bestDevice < 0)
+            bestDevice = int(i);
     }
-    if (best < 0)
+    if (bestHost < 0)
         return fail("the device has no host-visible coherent memory type");
-    r->memoryType_ = std::uint32_t(best);
+    hostType_ = std::uint32_t(bestHost);
+    // A device-local type that is host-visible and coherent as well is written directly.
+    deviceType_ = bestDevice < 0 ? hostType_ : std::uint32_t(bestDevice);
+    if (!options.stageUploads && (mem_.memoryTypes[hostType_].propertyFlags & local))
+        deviceType_ = hostType_;
+    stageVolumes_ = options.stageUploads || (mem_.memoryTypes[deviceType_].propertyFlags & host) != host;
 
-    r->raycast_.name = "raycast";
-    r->raycast_.bindings = kRaycastBindings;
-    r->raycast_.spirv = &raycastSpirv;
-    r->probe_.name = "probe";
-    r->probe_.bindings = kProbeBindings;
-    r->probe_.spirv = [](int scheme, int) { return probeSpirv(scheme); };
-    if (auto e = r->createKernel(r->raycast_); !e)
+    raycast_.name = "raycast";
+    raycast_.bindings = kRaycastBindings;
+    raycast_.spirv = &raycastSpirv;
+    probe_.name = "probe";
+    probe_.bindings = kProbeBindings;
+    probe_.spirv = [](int scheme, int) { return probeSpirv(scheme); };
+    if (auto e = createKernel(raycast_); !e)
         return fail(e.error());
-    if (auto e = r->createKernel(r->probe_); !e)
+    if (auto e = createKernel(probe_); !e)
         return fail(e.error());
+
+    // The target pass: the pixels buffer and a storage image; the extent as a push constant.
+    {
+        VkDescriptorSetLayoutBinding b[2]{};
+        b[0] = {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+        b[1] = {1, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+        VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+        dsl.bindingCount = 2;
+        dsl.pBindings = b;
+        if (VkResult e = vk_.CreateDescriptorSetLayout(h_.device, &dsl, alloc_, &targetSetLayout_); e != VK_SUCCESS)
+            return fail(vk::describe("vkCreateDescriptorSetLayout", e));
+        name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, targetSetLayout_, "bccray.target.setLayout");
+        const VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, 2 * sizeof(std::int32_t)};
+        VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+        pl.setLayoutCount = 1;
+        pl.pSetLayouts = &targetSetLayout_;
+        pl.pushConstantRangeCount = 1;
+        pl.pPushConstantRanges = &range;
+        if (VkResult e = vk_.CreatePipelineLayout(h_.device, &pl, alloc_, &targetLayout_); e != VK_SUCCESS)
+            return fail(vk::describe("vkCreatePipelineLayout", e));
+        name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, targetLayout_, "bccray.target.layout");
+    }
 
     // Pipeline cache: the driver checks the header (vendor, device, cache UUID) and ignores data
     // from another driver or version, so a stale file costs nothing but a rebuild.
     std::vector<char> data;
     if (!options.pipelineCacheDir.empty()) {
         char file[64];
-        std::snprintf(file, sizeof(file), "/pipelines-%04x-%04x.bin", r->props_.vendorID, r->props_.deviceID);
-        r->cachePath_ = options.pipelineCacheDir + file;
-        if (std::FILE* f = std::fopen(r->cachePath_.c_str(), "rb")) {
+        std::snprintf(file, sizeof(file), "/pipelines-%04x-%04x.bin", props_.vendorID, props_.deviceID);
+        cachePath_ = options.pipelineCacheDir + file;
+        if (std::FILE* f = std::fopen(cachePath_.c_str(), "rb")) {
             char buf[1 << 16];
             for (std::size_t n; (n = std::fread(buf, 1, sizeof(buf), f)) > 0;)
                 data.insert(data.end(), buf, buf + n);
@@ -123,16 +215,16 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles,
     if (data.size() >= 16 + VK_UUID_SIZE) {
         std::uint32_t head[4];
         std::memcpy(head, data.data(), sizeof(head));
-        if (head[1] == VK_PIPELINE_CACHE_HEADER_VERSION_ONE && head[2] == r->props_.vendorID &&
-            head[3] == r->props_.deviceID && std::memcmp(data.data() + 16, r->props_.pipelineCacheUUID, VK_UUID_SIZE) == 0) {
+        if (head[1] == VK_PIPELINE_CACHE_HEADER_VERSION_ONE && head[2] == props_.vendorID &&
+            head[3] == props_.deviceID && std::memcmp(data.data() + 16, props_.pipelineCacheUUID, VK_UUID_SIZE) == 0) {
             pci.initialDataSize = data.size();
             pci.pInitialData = data.data();
         }
     }
-    if (VkResult e = vkCreatePipelineCache(handles.device, &pci, nullptr, &r->cache_); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreatePipelineCache(h_.device, &pci, alloc_, &cache_); e != VK_SUCCESS)
         return fail(vk::describe("vkCreatePipelineCache", e));
-    r->name(VK_OBJECT_TYPE_PIPELINE_CACHE, r->cache_, "bccray.pipelineCache");
-    return r;
+    name(VK_OBJECT_TYPE_PIPELINE_CACHE, cache_, "bccray.pipelineCache");
+    return {};
 }
 
 void Renderer::savePipelineCache()
@@ -140,10 +232,10 @@ void Renderer::savePipelineCache()
     if (cachePath_.empty() || !cache_)
         return;
     std::size_t size = 0;
-    if (vkGetPipelineCacheData(h_.device, cache_, &size, nullptr) != VK_SUCCESS || size == 0)
+    if (vk_.GetPipelineCacheData(h_.device, cache_, &size, nullptr) != VK_SUCCESS || size == 0)
         return;
     std::vector<char> data(size);
-    if (vkGetPipelineCacheData(h_.device, cache_, &size, data.data()) != VK_SUCCESS)
+    if (vk_.GetPipelineCacheData(h_.device, cache_, &size, data.data()) != VK_SUCCESS)
         return;
     // A cache is an optimisation: failing to write it is not an error. Written under a temporary
     // name and renamed, so that a concurrent run never reads half a file.
@@ -170,13 +262,13 @@ Result<void> Renderer::createKernel(Kernel& k)
     VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     dsl.bindingCount = k.totalBindings();
     dsl.pBindings = b;
-    if (VkResult e = vkCreateDescriptorSetLayout(h_.device, &dsl, nullptr, &k.setLayout); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreateDescriptorSetLayout(h_.device, &dsl, alloc_, &k.setLayout); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateDescriptorSetLayout", e));
     name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, k.setLayout, (std::string("bccray.") + k.name + ".setLayout").c_str());
     VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     pl.setLayoutCount = 1;
     pl.pSetLayouts = &k.setLayout;
-    if (VkResult e = vkCreatePipelineLayout(h_.device, &pl, nullptr, &k.layout); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreatePipelineLayout(h_.device, &pl, alloc_, &k.layout); e != VK_SUCCESS)
         return fail(vk::describe("vkCreatePipelineLayout", e));
     name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, k.layout, (std::string("bccray.") + k.name + ".layout").c_str());
     return {};
@@ -185,11 +277,11 @@ Result<void> Renderer::createKernel(Kernel& k)
 void Renderer::destroyKernel(Kernel& k)
 {
     for (auto& entry : k.pipelines)
-        vkDestroyPipeline(h_.device, entry.second, nullptr);
+        vk_.DestroyPipeline(h_.device, entry.second, alloc_);
     if (k.layout)
-        vkDestroyPipelineLayout(h_.device, k.layout, nullptr);
+        vk_.DestroyPipelineLayout(h_.device, k.layout, alloc_);
     if (k.setLayout)
-        vkDestroyDescriptorSetLayout(h_.device, k.setLayout, nullptr);
+        vk_.DestroyDescriptorSetLayout(h_.device, k.setLayout, alloc_);
     k = Kernel{};
 }
 
@@ -248,7 +340,7 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
     smi.codeSize = code.size_bytes();
     smi.pCode = code.data();
     VkShaderModule module = VK_NULL_HANDLE;
-    if (VkResult e = vkCreateShaderModule(h_.device, &smi, nullptr, &module); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreateShaderModule(h_.device, &smi, alloc_, &module); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateShaderModule", e));
     // constant_id i is constants[i] (ids a kernel does not declare are ignored).
     // Ids 4..6 are compile-time feature sets now; their entries are ignored.
@@ -274,8 +366,8 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
     cpi.stage.pSpecializationInfo = &spec;
     cpi.layout = k.layout;
     VkPipeline pipe = VK_NULL_HANDLE;
-    VkResult e = vkCreateComputePipelines(h_.device, cache_, 1, &cpi, nullptr, &pipe);
-    vkDestroyShaderModule(h_.device, module, nullptr);
+    VkResult e = vk_.CreateComputePipelines(h_.device, cache_, 1, &cpi, alloc_, &pipe);
+    vk_.DestroyShaderModule(h_.device, module, alloc_);
     if (e != VK_SUCCESS)
         return fail(vk::describe("vkCreateComputePipelines", e));
     k.pipelines.emplace(slotKey, pipe);
@@ -294,33 +386,75 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
 
 Result<VkPipeline> Renderer::pipeline(const GpuVolume& vol, Scheme scheme, const Frame& frame)
 {
-    return kernelPipeline(raycast_, scheme, variantOf(vol, frame));
+    return guarded("creating a pipeline", [&] { return kernelPipeline(raycast_, scheme, variantOf(vol, frame)); });
 }
 
-Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buffers, const GpuVolume& vol,
+Result<VkPipeline> Renderer::targetPipeline(VkFormat format)
+{
+    if (auto it = targetPipelines_.find(format); it != targetPipelines_.end())
+        return it->second;
+    const auto code = targetSpirv(targetFormatIndex(format));
+    if (code.empty())
+        return fail("no target pass for image format " + std::to_string(int(format)));
+    VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    smi.codeSize = code.size_bytes();
+    smi.pCode = code.data();
+    VkShaderModule module = VK_NULL_HANDLE;
+    if (VkResult e = vk_.CreateShaderModule(h_.device, &smi, alloc_, &module); e != VK_SUCCESS)
+        return fail(vk::describe("vkCreateShaderModule", e));
+    VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    cpi.stage.module = module;
+    cpi.stage.pName = "main";
+    cpi.layout = targetLayout_;
+    VkPipeline pipe = VK_NULL_HANDLE;
+    VkResult e = vk_.CreateComputePipelines(h_.device, cache_, 1, &cpi, alloc_, &pipe);
+    vk_.DestroyShaderModule(h_.device, module, alloc_);
+    if (e != VK_SUCCESS)
+        return fail(vk::describe("vkCreateComputePipelines", e));
+    targetPipelines_.emplace(format, pipe);
+    name(VK_OBJECT_TYPE_PIPELINE, pipe, "bccray.target");
+    return pipe;
+}
+
+Result<void> Renderer::allocateSet(VkDescriptorSetLayout layout, std::span<const VkDescriptorPoolSize> sizes,
                                    VkDescriptorPool* pool, VkDescriptorSet* set, const char* n)
 {
-    const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1},
-                                        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS}};
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
-    dpi.poolSizeCount = 2;
-    dpi.pPoolSizes = ps;
-    if (VkResult e = vkCreateDescriptorPool(h_.device, &dpi, nullptr, pool); e != VK_SUCCESS)
+    dpi.poolSizeCount = std::uint32_t(sizes.size());
+    dpi.pPoolSizes = sizes.data();
+    if (VkResult e = vk_.CreateDescriptorPool(h_.device, &dpi, alloc_, pool); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateDescriptorPool", e));
+    own(VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool);
     name(VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool, n);
     VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
     dai.descriptorPool = *pool;
     dai.descriptorSetCount = 1;
-    dai.pSetLayouts = &k.setLayout;
-    if (VkResult e = vkAllocateDescriptorSets(h_.device, &dai, set); e != VK_SUCCESS)
+    dai.pSetLayouts = &layout;
+    if (VkResult e = vk_.AllocateDescriptorSets(h_.device, &dai, set); e != VK_SUCCESS)
         return fail(vk::describe("vkAllocateDescriptorSets", e));
     name(VK_OBJECT_TYPE_DESCRIPTOR_SET, *set, n);
+    return {};
+}
+
+Result<void> Renderer::allocateKernelSet(const Kernel& k, VkDescriptorPool* pool, VkDescriptorSet* set,
+                                         const char* n)
+{
+    const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1},
+                                        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS}};
+    return allocateSet(k.setLayout, ps, pool, set, n);
+}
+
+void Renderer::writeSet(const Kernel& k, VkDescriptorSet set, const GpuBuffer* const* buffers,
+                        const GpuVolume& vol) const
+{
     VkDescriptorBufferInfo infos[kMaxBindings];
     VkWriteDescriptorSet writes[kMaxBindings];
     for (std::uint32_t i = 0; i < k.totalBindings(); ++i) {
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        writes[i].dstSet = *set;
+        writes[i].dstSet = set;
         writes[i].dstBinding = i;
         writes[i].descriptorCount = 1;
         if (isBrickBinding(i, k.bindings)) {
@@ -334,23 +468,66 @@ Result<void> Renderer::allocateSet(const Kernel& k, const GpuBuffer* const* buff
             writes[i].pBufferInfo = &infos[i];
         }
     }
-    vkUpdateDescriptorSets(h_.device, k.totalBindings(), writes, 0, nullptr);
-    return {};
+    vk_.UpdateDescriptorSets(h_.device, k.totalBindings(), writes, 0, nullptr);
+}
+
+void Renderer::releaseOwned()
+{
+    // Views before their buffers, buffers before their memory.
+    for (VkObjectType type : {VK_OBJECT_TYPE_DESCRIPTOR_POOL, VK_OBJECT_TYPE_QUERY_POOL, VK_OBJECT_TYPE_BUFFER_VIEW,
+                              VK_OBJECT_TYPE_BUFFER, VK_OBJECT_TYPE_DEVICE_MEMORY}) {
+        for (auto it = owned_.begin(); it != owned_.end();) {
+            if (it->first.first != type) {
+                ++it;
+                continue;
+            }
+            const std::uint64_t handle = it->first.second;
+            switch (type) {
+            case VK_OBJECT_TYPE_DESCRIPTOR_POOL:
+                vk_.DestroyDescriptorPool(h_.device, reinterpret_cast<VkDescriptorPool>(handle), alloc_);
+                break;
+            case VK_OBJECT_TYPE_QUERY_POOL:
+                vk_.DestroyQueryPool(h_.device, reinterpret_cast<VkQueryPool>(handle), alloc_);
+                break;
+            case VK_OBJECT_TYPE_BUFFER_VIEW:
+                vk_.DestroyBufferView(h_.device, reinterpret_cast<VkBufferView>(handle), alloc_);
+                break;
+            case VK_OBJECT_TYPE_BUFFER:
+                vk_.DestroyBuffer(h_.device, reinterpret_cast<VkBuffer>(handle), alloc_);
+                break;
+            default:
+                vk_.FreeMemory(h_.device, reinterpret_cast<VkDeviceMemory>(handle), alloc_);
+                break;
+            }
+            it = owned_.erase(it);
+        }
+    }
+    live_.clear();
 }
 
 Renderer::~Renderer()
 {
-    if (liveObjects_ != 0)
-        std::fprintf(stderr, "bccray: renderer destroyed with %d volume(s)/frame(s) still alive\n", liveObjects_);
-    assert(liveObjects_ == 0 && "destroy every GpuVolume and GpuFrame before the Renderer");
-    savePipelineCache();
+    if (!vk_.DestroyPipeline)
+        return; // the functions never loaded: nothing was made
+    try {
+        savePipelineCache();
+    } catch (...) {
+        // A cache is an optimisation; running out of memory while saving it is not an error.
+    }
+    releaseOwned();
     destroyKernel(raycast_);
     destroyKernel(probe_);
+    for (auto& entry : targetPipelines_)
+        vk_.DestroyPipeline(h_.device, entry.second, alloc_);
+    if (targetLayout_)
+        vk_.DestroyPipelineLayout(h_.device, targetLayout_, alloc_);
+    if (targetSetLayout_)
+        vk_.DestroyDescriptorSetLayout(h_.device, targetSetLayout_, alloc_);
     if (cache_)
-        vkDestroyPipelineCache(h_.device, cache_, nullptr);
+        vk_.DestroyPipelineCache(h_.device, cache_, alloc_);
 }
 
-Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBufferUsageFlags usage)
+Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBufferUsageFlags usage, Memory memory)
 {
     GpuBuffer b;
     b.size = size < 16 ? 16 : size;
@@ -358,24 +535,41 @@ Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBuf
     bci.size = b.size;
     bci.usage = usage;
     bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-    if (VkResult e = vkCreateBuffer(h_.device, &bci, nullptr, &b.buffer); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreateBuffer(h_.device, &bci, alloc_, &b.buffer); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateBuffer", e));
+    own(VK_OBJECT_TYPE_BUFFER, b.buffer);
     VkMemoryRequirements req;
-    vkGetBufferMemoryRequirements(h_.device, b.buffer, &req);
-    if (!(req.memoryTypeBits & (1u << memoryType_))) {
-        vkDestroyBuffer(h_.device, b.buffer, nullptr);
-        return fail("storage buffers cannot live in host-visible memory on this device");
+    vk_.GetBufferMemoryRequirements(h_.device, b.buffer, &req);
+    // The chosen type, else any type the buffer allows with the same essential properties.
+    std::uint32_t type = memory == Memory::Host ? hostType_ : deviceType_;
+    const VkMemoryPropertyFlags need =
+        memory == Memory::Host ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+                               : mem_.memoryTypes[deviceType_].propertyFlags &
+                                     (VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
+                                      VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    if (!(req.memoryTypeBits & (1u << type))) {
+        type = ~0u;
+        for (std::uint32_t i = 0; i < mem_.memoryTypeCount && type == ~0u; ++i)
+            if ((req.memoryTypeBits & (1u << i)) && (mem_.memoryTypes[i].propertyFlags & need) == need)
+                type = i;
+        if (type == ~0u) {
+            destroyBuffer(b);
+            return fail(std::string("no memory type on this device can hold ") + n);
+        }
     }
     VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     mai.allocationSize = req.size;
-    mai.memoryTypeIndex = memoryType_;
-    if (VkResult e = vkAllocateMemory(h_.device, &mai, nullptr, &b.memory); e != VK_SUCCESS) {
-        vkDestroyBuffer(h_.device, b.buffer, nullptr);
+    mai.memoryTypeIndex = type;
+    if (VkResult e = vk_.AllocateMemory(h_.device, &mai, alloc_, &b.memory); e != VK_SUCCESS) {
+        b.memory = VK_NULL_HANDLE;
+        destroyBuffer(b);
         return fail(vk::describe((std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n).c_str(), e));
     }
-    VkResult e = vkBindBufferMemory(h_.device, b.buffer, b.memory, 0);
-    if (e == VK_SUCCESS)
-        e = vkMapMemory(h_.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
+    own(VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory);
+    VkResult e = vk_.BindBufferMemory(h_.device, b.buffer, b.memory, 0);
+    const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+    if (e == VK_SUCCESS && (mem_.memoryTypes[type].propertyFlags & host) == host)
+        e = vk_.MapMemory(h_.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
     if (e != VK_SUCCESS) {
         destroyBuffer(b);
         return fail(vk::describe("binding or mapping buffer memory", e));
@@ -387,31 +581,87 @@ Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBuf
 
 void Renderer::destroyBuffer(GpuBuffer& b)
 {
-    if (b.buffer)
-        vkDestroyBuffer(h_.device, b.buffer, nullptr);
-    if (b.memory)
-        vkFreeMemory(h_.device, b.memory, nullptr);
+    if (disown(VK_OBJECT_TYPE_BUFFER, b.buffer))
+        vk_.DestroyBuffer(h_.device, b.buffer, alloc_);
+    if (disown(VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory))
+        vk_.FreeMemory(h_.device, b.memory, alloc_); // unmaps
     b = GpuBuffer{};
 }
 
-Result<GpuVolume> Renderer::createVolume(const Volume& vol, std::uint64_t maxBrickSamples)
+Result<void> Renderer::submitAndWait(VkQueue queue, const std::function<void(VkCommandBuffer)>& fill)
+{
+    VkCommandPool pool = VK_NULL_HANDLE;
+    VkFence fence = VK_NULL_HANDLE;
+    auto finish = [&](Result<void> status) {
+        if (fence)
+            vk_.DestroyFence(h_.device, fence, alloc_);
+        if (pool)
+            vk_.DestroyCommandPool(h_.device, pool, alloc_); // frees the command buffer
+        return status;
+    };
+    VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    cpi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+    cpi.queueFamilyIndex = h_.queueFamily;
+    if (VkResult e = vk_.CreateCommandPool(h_.device, &cpi, alloc_, &pool); e != VK_SUCCESS) {
+        pool = VK_NULL_HANDLE;
+        return finish(fail(vk::describe("vkCreateCommandPool", e)));
+    }
+    name(VK_OBJECT_TYPE_COMMAND_POOL, pool, "bccray.upload.pool");
+    VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    cai.commandPool = pool;
+    cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    cai.commandBufferCount = 1;
+    VkCommandBuffer cmd = VK_NULL_HANDLE;
+    if (VkResult e = vk_.AllocateCommandBuffers(h_.device, &cai, &cmd); e != VK_SUCCESS)
+        return finish(fail(vk::describe("vkAllocateCommandBuffers", e)));
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    if (VkResult e = vk_.BeginCommandBuffer(cmd, &bi); e != VK_SUCCESS)
+        return finish(fail(vk::describe("vkBeginCommandBuffer", e)));
+    fill(cmd);
+    if (VkResult e = vk_.EndCommandBuffer(cmd); e != VK_SUCCESS)
+        return finish(fail(vk::describe("vkEndCommandBuffer", e)));
+    VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    if (VkResult e = vk_.CreateFence(h_.device, &fci, alloc_, &fence); e != VK_SUCCESS) {
+        fence = VK_NULL_HANDLE;
+        return finish(fail(vk::describe("vkCreateFence", e)));
+    }
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &cmd;
+    if (VkResult e = vk_.QueueSubmit(queue, 1, &si, fence); e != VK_SUCCESS)
+        return finish(fail(vk::describe("vkQueueSubmit (volume upload)", e)));
+    if (VkResult e = vk_.WaitForFences(h_.device, 1, &fence, VK_TRUE, UINT64_MAX); e != VK_SUCCESS)
+        return finish(fail(vk::describe("vkWaitForFences (volume upload)", e)));
+    return finish({});
+}
+
+Result<GpuVolume> Renderer::createVolume(const Volume& vol, const VolumeUpload& upload)
+{
+    return guarded("uploading the volume", [&] { return uploadVolume(vol, upload); });
+}
+
+Result<GpuVolume> Renderer::uploadVolume(const Volume& vol, const VolumeUpload& upload)
 {
     const std::uint64_t count = vol.sampleCount();
     if (count == 0 || count != vol.lattice.sampleCount())
         return fail("volume data does not match its lattice");
+    if (stageVolumes_ && !upload.commands && !upload.queue)
+        return fail("this device's volume memory is not host-visible: createVolume needs a command buffer "
+                    "or a queue to upload through (VolumeUpload)");
     const std::size_t bytes = vol.byteSize();
     const std::uint64_t width = bytes / count;
     const VkFormat format = width == 1 ? VK_FORMAT_R8_UINT : width == 2 ? VK_FORMAT_R16_UINT : VK_FORMAT_R32_UINT;
     VkFormatProperties fp{};
-    vkGetPhysicalDeviceFormatProperties(h_.physicalDevice, format, &fp);
+    vk_.GetPhysicalDeviceFormatProperties(h_.physicalDevice, format, &fp);
     if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
         return fail("the device cannot read " + std::string(voxelTypeName(vol.type())) +
                     " samples from a uniform texel buffer");
     // Bricks of a power of two of samples (the shader splits an index with a shift), as large as
     // one texel buffer allows.
     std::uint64_t limit = props_.limits.maxTexelBufferElements;
-    if (maxBrickSamples > 0)
-        limit = std::min<std::uint64_t>(limit, maxBrickSamples);
+    if (upload.maxBrickSamples > 0)
+        limit = std::min<std::uint64_t>(limit, upload.maxBrickSamples);
     int shift = 0;
     while (shift < 30 && (std::uint64_t(1) << (shift + 1)) <= limit)
         ++shift;
@@ -427,7 +677,7 @@ Result<GpuVolume> Renderer::createVolume(const Volume& vol, std::uint64_t maxBri
     v.lattice = vol.lattice;
     v.type = vol.type();
     v.brickShift = shift;
-    ++liveObjects_; // from here on destroyVolume() releases whatever was made
+    adopt(v); // from here on destroyVolume() releases whatever was made
     v.brickCount = int(brickCount);
     auto fails = [&](const std::string& why) -> Result<GpuVolume> {
         destroyVolume(v);
@@ -438,134 +688,363 @@ Result<GpuVolume> Renderer::createVolume(const Volume& vol, std::uint64_t maxBri
         const std::uint64_t first = b * per;
         const std::uint64_t n = std::min(per, count - first);
         const std::string label = "bccray.volume.brick" + std::to_string(b);
-        auto buf = createBuffer(n * width, label.c_str(), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+        auto buf = createBuffer(n * width, label.c_str(),
+                                VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+                                    (stageVolumes_ ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
+                                Memory::Device);
         if (!buf)
             return fails(buf.error());
         v.bricks[b] = *buf;
-        std::memcpy(buf->mapped, src + first * width, n * width);
+        void* dst = buf->mapped;
+        if (stageVolumes_) {
+            auto st = createBuffer(n * width, (label + ".staging").c_str(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+            if (!st)
+                return fails(st.error());
+            v.staging[b] = *st;
+            dst = st->mapped;
+        }
+        std::memcpy(dst, src + first * width, n * width);
         VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
         vci.buffer = buf->buffer;
         vci.format = format;
         vci.offset = 0;
         vci.range = VK_WHOLE_SIZE;
-        if (VkResult e = vkCreateBufferView(h_.device, &vci, nullptr, &v.views[b]); e != VK_SUCCESS)
+        if (VkResult e = vk_.CreateBufferView(h_.device, &vci, alloc_, &v.views[b]); e != VK_SUCCESS) {
+            v.views[b] = VK_NULL_HANDLE;
             return fails(vk::describe("vkCreateBufferView", e));
+        }
+        own(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]);
         name(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b], (label + ".view").c_str());
     }
+    if (!stageVolumes_)
+        return v;
+    // Staging copies, then one barrier: transfer writes -> the shaders' reads.
+    auto record = [&](VkCommandBuffer cmd) {
+        for (int b = 0; b < v.brickCount; ++b) {
+            const VkBufferCopy region{0, 0, v.staging[b].size};
+            vk_.CmdCopyBuffer(cmd, v.staging[b].buffer, v.bricks[b].buffer, 1, &region);
+        }
+        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        vk_.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
+                               0, nullptr, 0, nullptr);
+    };
+    if (upload.commands) {
+        record(upload.commands);
+        return v;
+    }
+    if (auto e = submitAndWait(upload.queue, record); !e)
+        return fails(e.error());
+    finishUpload(v);
     return v;
+}
+
+void Renderer::finishUpload(GpuVolume& v)
+{
+    for (auto& b : v.staging)
+        destroyBuffer(b);
 }
 
 void Renderer::destroyVolume(GpuVolume& v)
 {
-    if (v.brickCount == 0)
-        return;
+    if (!mine(v))
+        return; // never made, already destroyed, or another renderer's
+    live_.erase(v.id);
     for (int b = 0; b < v.brickCount; ++b) {
-        if (v.views[b])
-            vkDestroyBufferView(h_.device, v.views[b], nullptr);
+        if (disown(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]))
+            vk_.DestroyBufferView(h_.device, v.views[b], alloc_);
         destroyBuffer(v.bricks[b]);
+        destroyBuffer(v.staging[b]);
     }
     v = GpuVolume{};
-    --liveObjects_;
 }
 
-Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps)
+Result<void> Renderer::ensureBuffer(GpuBuffer& b, VkDeviceSize size, const char* n, VkBufferUsageFlags usage,
+                                    Memory memory)
 {
+    if (b.buffer && b.size >= size)
+        return {};
+    auto made = createBuffer(size, n, usage, memory);
+    if (!made)
+        return fail(made.error());
+    destroyBuffer(b);
+    b = *made;
+    return {};
+}
+
+Result<void> Renderer::writeFrame(GpuFrame& f, const GpuVolume& vol, const Frame& frame)
+{
+    if (!mine(vol))
+        return fail("the volume is not this renderer's, or was destroyed");
     if (voxelCode(vol.type) != frame.params.features.w)
         return fail("the frame was prepared for " + std::to_string(frame.params.features.w) +
                     "-coded voxels, the volume holds " + std::string(voxelTypeName(vol.type)));
+    if (frame.params.image.x != f.width || frame.params.image.y != f.height)
+        return fail("the frame is " + std::to_string(frame.params.image.x) + "x" + std::to_string(frame.params.image.y) +
+                    ", the GpuFrame " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                    ": create a new frame for a new image size");
     if (frame.params.macro.w > 0 &&
         frame.cells.size() != std::size_t(frame.params.macro.x) * std::size_t(frame.params.macro.y) *
                                   std::size_t(frame.params.macro.z))
         return fail("the frame's macrocell table does not match its grid");
-    auto p = pipeline(vol, scheme, frame);
+    if (frame.tf.entries.empty())
+        return fail("the frame has no transfer-function table");
+    auto p = kernelPipeline(raycast_, f.scheme, variantOf(vol, frame));
     if (!p)
         return fail(p.error());
-    GpuFrame f;
-    f.variant = variantOf(vol, frame).key();
-    f.pipeline = *p;
-    f.width = frame.params.image.x;
-    f.height = frame.params.image.y;
-    f.scheme = scheme;
-    const VkDeviceSize pixels = VkDeviceSize(f.width) * VkDeviceSize(f.height);
-    const VkDeviceSize limit = props_.limits.maxStorageBufferRange;
-    if (pixels * sizeof(glm::vec4) > limit)
-        return fail("image of " + std::to_string(f.width) + "x" + std::to_string(f.height) +
-                    " exceeds this device's maxStorageBufferRange");
-    ++liveObjects_; // from here on destroyFrame() releases whatever was made
-    f.live = true;
-    auto fails = [&](const std::string& why) -> Result<GpuFrame> {
-        destroyFrame(f);
-        return fail(why);
-    };
-    auto make = [&](GpuBuffer& dst, VkDeviceSize size, const char* n) {
-        auto b = createBuffer(size, n);
-        if (!b)
-            return Result<void>(fail(b.error()));
-        dst = *b;
-        return Result<void>();
-    };
-    if (auto e = make(f.params, sizeof(sh::RenderParams), "bccray.frame.params"); !e)
-        return fails(e.error());
-    if (auto e = make(f.tf, frame.tf.entries.size() * sizeof(glm::vec4), "bccray.frame.transfer"); !e)
-        return fails(e.error());
-    if (auto e = make(f.pixels, pixels * sizeof(glm::vec4), "bccray.frame.pixels"); !e)
-        return fails(e.error());
-    if (auto e = make(f.counts, 2 * pixels * sizeof(std::uint32_t), "bccray.frame.counts"); !e)
-        return fails(e.error());
-    if (auto e = make(f.cells, frame.cells.size() * sizeof(float), "bccray.frame.macrocells"); !e)
-        return fails(e.error());
-    std::memcpy(f.params.mapped, &frame.params, sizeof(sh::RenderParams));
-    std::memcpy(f.tf.mapped, frame.tf.entries.data(), frame.tf.entries.size() * sizeof(glm::vec4));
-    if (!frame.cells.empty())
-        std::memcpy(f.cells.mapped, frame.cells.data(), frame.cells.size() * sizeof(float));
-
-    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts, &f.cells};
-    if (auto e = allocateSet(raycast_, bufs, vol, &f.pool, &f.set, "bccray.frame.set"); !e)
-        return fails(e.error());
-
-    if (timestamps) {
-        VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        qpi.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        qpi.queryCount = 2;
-        if (VkResult e = vkCreateQueryPool(h_.device, &qpi, nullptr, &f.timestamps); e != VK_SUCCESS)
-            return fails(vk::describe("vkCreateQueryPool", e));
-        name(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps, "bccray.frame.timestamps");
+    // The shaders' inputs: written by the host into host-coherent memory, or, where volumes are
+    // staged (device-local memory the host cannot write), into staging buffers that recordRender
+    // copies from.
+    struct
+    {
+        GpuBuffer* buffer;
+        VkDeviceSize size;
+        const void* data;
+        const char* name;
+    } inputs[3] = {{&f.params, sizeof(sh::RenderParams), &frame.params, "bccray.frame.params"},
+                   {&f.tf, frame.tf.entries.size() * sizeof(glm::vec4), frame.tf.entries.data(), "bccray.frame.transfer"},
+                   {&f.cells, frame.cells.size() * sizeof(float), frame.cells.data(), "bccray.frame.macrocells"}};
+    for (int i = 0; i < 3; ++i) {
+        const auto& in = inputs[i];
+        void* dst = nullptr;
+        if (stageVolumes_) {
+            if (auto e = ensureBuffer(*in.buffer, in.size, in.name,
+                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, Memory::Device);
+                !e)
+                return e;
+            if (auto e = ensureBuffer(f.staging[i], in.size, (std::string(in.name) + ".staging").c_str(),
+                                      VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+                !e)
+                return e;
+            dst = f.staging[i].mapped;
+        } else {
+            if (auto e = ensureBuffer(*in.buffer, in.size, in.name); !e)
+                return e;
+            dst = in.buffer->mapped;
+        }
+        if (in.size > 0)
+            std::memcpy(dst, in.data, in.size);
+        f.inputBytes[i] = in.size;
     }
-    return f;
+    f.pipeline = *p;
+    f.variant = variantOf(vol, frame).key();
+    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts, &f.cells};
+    writeSet(raycast_, f.set, bufs, vol);
+    return {};
+}
+
+Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps)
+{
+    return guarded("creating a frame", [&]() -> Result<GpuFrame> {
+        if (int(scheme) < 0 || int(scheme) >= kSchemeCount)
+            return fail("unknown scheme " + std::to_string(int(scheme)));
+        if (schemeGrid(scheme) != vol.lattice.grid)
+            return fail("scheme " + std::string(interpName(scheme)) + " is for the " +
+                        std::string(gridName(schemeGrid(scheme))) + " grid, the volume is " +
+                        std::string(gridName(vol.lattice.grid)));
+        const int w = frame.params.image.x, h = frame.params.image.y;
+        if (w <= 0 || h <= 0)
+            return fail("image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels");
+        const VkDeviceSize pixels = VkDeviceSize(w) * VkDeviceSize(h);
+        if (pixels * sizeof(glm::vec4) > props_.limits.maxStorageBufferRange)
+            return fail("image of " + std::to_string(w) + "x" + std::to_string(h) +
+                        " exceeds this device's maxStorageBufferRange");
+        GpuFrame f;
+        f.width = w;
+        f.height = h;
+        f.scheme = scheme;
+        adopt(f); // from here on destroyFrame() releases whatever was made
+        auto fails = [&](const std::string& why) -> Result<GpuFrame> {
+            destroyFrame(f);
+            return fail(why);
+        };
+        if (auto e = ensureBuffer(f.pixels, pixels * sizeof(glm::vec4), "bccray.frame.pixels",
+                                  VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT); !e)
+            return fails(e.error());
+        if (auto e = ensureBuffer(f.counts, 2 * pixels * sizeof(std::uint32_t), "bccray.frame.counts"); !e)
+            return fails(e.error());
+        if (auto e = allocateKernelSet(raycast_, &f.pool, &f.set, "bccray.frame.set"); !e)
+            return fails(e.error());
+        if (auto e = writeFrame(f, vol, frame); !e)
+            return fails(e.error());
+        if (timestamps) {
+            VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+            qpi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+            qpi.queryCount = 2;
+            if (VkResult e = vk_.CreateQueryPool(h_.device, &qpi, alloc_, &f.timestamps); e != VK_SUCCESS) {
+                f.timestamps = VK_NULL_HANDLE;
+                return fails(vk::describe("vkCreateQueryPool", e));
+            }
+            own(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps);
+            name(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps, "bccray.frame.timestamps");
+        }
+        return f;
+    });
+}
+
+Result<void> Renderer::updateFrame(GpuFrame& f, const GpuVolume& vol, const Frame& frame)
+{
+    return guarded("updating a frame", [&]() -> Result<void> {
+        if (!mine(f))
+            return fail("the frame is not this renderer's, or was destroyed");
+        return writeFrame(f, vol, frame);
+    });
+}
+
+Result<void> Renderer::setTarget(GpuFrame& f, const RenderTarget& t)
+{
+    return guarded("setting the render target", [&]() -> Result<void> {
+        if (!mine(f))
+            return fail("the frame is not this renderer's, or was destroyed");
+        return bindTarget(f, t);
+    });
+}
+
+Result<void> Renderer::bindTarget(GpuFrame& f, const RenderTarget& t)
+{
+    const VkDeviceSize bytes = VkDeviceSize(f.width) * VkDeviceSize(f.height) * sizeof(glm::vec4);
+    switch (t.kind) {
+    case RenderTarget::Kind::None:
+        f.target = RenderTarget{};
+        return {};
+    case RenderTarget::Kind::Buffer:
+        if (!t.buffer)
+            return fail("the target buffer is null");
+        if (t.offset % 4 != 0)
+            return fail("the target buffer offset " + std::to_string(t.offset) + " is not a multiple of 4");
+        if (t.bufferSize != VK_WHOLE_SIZE && (t.offset > t.bufferSize || t.bufferSize - t.offset < bytes))
+            return fail("the target buffer holds " + std::to_string(t.bufferSize) + " bytes, the image needs " +
+                        std::to_string(bytes) + " from offset " + std::to_string(t.offset));
+        f.target = t;
+        return {};
+    case RenderTarget::Kind::Image:
+        break;
+    default:
+        return fail("unknown render target kind");
+    }
+    if (!t.imageView)
+        return fail("the target image view is null");
+    if (targetFormatIndex(t.format) < 0)
+        return fail("target image format " + std::to_string(int(t.format)) +
+                    " is none of R8G8B8A8_UNORM, R16G16B16A16_SFLOAT, R32G32B32A32_SFLOAT");
+    if (t.width != f.width || t.height != f.height)
+        return fail("the target image is " + std::to_string(t.width) + "x" + std::to_string(t.height) +
+                    ", the frame " + std::to_string(f.width) + "x" + std::to_string(f.height));
+    VkFormatProperties fp{};
+    vk_.GetPhysicalDeviceFormatProperties(h_.physicalDevice, t.format, &fp);
+    if (!(fp.optimalTilingFeatures & VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT) &&
+        !(fp.linearTilingFeatures & VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT))
+        return fail("this device cannot store to images of format " + std::to_string(int(t.format)));
+    auto pipe = targetPipeline(t.format);
+    if (!pipe)
+        return fail(pipe.error());
+    if (!f.targetPool) {
+        const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}, {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1}};
+        if (auto e = allocateSet(targetSetLayout_, ps, &f.targetPool, &f.targetSet, "bccray.frame.target"); !e)
+            return e;
+    }
+    const VkDescriptorBufferInfo pixels{f.pixels.buffer, 0, VK_WHOLE_SIZE};
+    const VkDescriptorImageInfo image{VK_NULL_HANDLE, t.imageView, VK_IMAGE_LAYOUT_GENERAL};
+    VkWriteDescriptorSet w[2]{{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET}, {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET}};
+    w[0].dstSet = f.targetSet;
+    w[0].dstBinding = 0;
+    w[0].descriptorCount = 1;
+    w[0].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    w[0].pBufferInfo = &pixels;
+    w[1].dstSet = f.targetSet;
+    w[1].dstBinding = 1;
+    w[1].descriptorCount = 1;
+    w[1].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    w[1].pImageInfo = &image;
+    vk_.UpdateDescriptorSets(h_.device, 2, w, 0, nullptr);
+    f.targetPipeline = *pipe;
+    f.target = t;
+    return {};
 }
 
 void Renderer::destroyFrame(GpuFrame& f)
 {
-    if (!f.live)
+    if (!mine(f))
         return;
-    if (f.timestamps)
-        vkDestroyQueryPool(h_.device, f.timestamps, nullptr);
-    if (f.pool)
-        vkDestroyDescriptorPool(h_.device, f.pool, nullptr);
+    live_.erase(f.id);
+    if (disown(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps))
+        vk_.DestroyQueryPool(h_.device, f.timestamps, alloc_);
+    if (disown(VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.pool))
+        vk_.DestroyDescriptorPool(h_.device, f.pool, alloc_);
+    if (disown(VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.targetPool))
+        vk_.DestroyDescriptorPool(h_.device, f.targetPool, alloc_);
     destroyBuffer(f.params);
     destroyBuffer(f.tf);
     destroyBuffer(f.pixels);
     destroyBuffer(f.counts);
     destroyBuffer(f.cells);
+    for (auto& b : f.staging)
+        destroyBuffer(b);
     f = GpuFrame{};
-    --liveObjects_;
 }
 
 void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup) const
 {
+    if (f.staging[0].buffer) {
+        // Earlier renders' reads of the inputs -> the copies' writes; the copies -> this render.
+        vk_.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
+                               nullptr, 0, nullptr, 0, nullptr);
+        const GpuBuffer* dst[3] = {&f.params, &f.tf, &f.cells};
+        for (int i = 0; i < 3; ++i) {
+            if (f.inputBytes[i] == 0)
+                continue;
+            const VkBufferCopy region{0, 0, f.inputBytes[i]};
+            vk_.CmdCopyBuffer(cmd, f.staging[i].buffer, dst[i]->buffer, 1, &region);
+        }
+        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        vk_.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
+                               nullptr, 0, nullptr);
+    }
     const bool timed = f.timestamps != VK_NULL_HANDLE && !warmup;
     if (timed) {
-        vkCmdResetQueryPool(cmd, f.timestamps, 0, 2);
-        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, f.timestamps, 0);
+        vk_.CmdResetQueryPool(cmd, f.timestamps, 0, 2);
+        vk_.CmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, f.timestamps, 0);
     }
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, f.pipeline);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raycast_.layout, 0, 1, &f.set, 0, nullptr);
+    vk_.CmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, f.pipeline);
+    vk_.CmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raycast_.layout, 0, 1, &f.set, 0, nullptr);
     const std::uint32_t gx = warmup ? 1 : (std::uint32_t(f.width) + kGroupSize - 1) / kGroupSize;
     const std::uint32_t gy = warmup ? 1 : (std::uint32_t(f.height) + kGroupSize - 1) / kGroupSize;
-    vkCmdDispatch(cmd, gx, gy, 1);
+    vk_.CmdDispatch(cmd, gx, gy, 1);
     if (timed)
-        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, f.timestamps, 1);
-    recordHostReadBarrier(cmd);
+        vk_.CmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, f.timestamps, 1);
+    if (!warmup && f.target.kind != RenderTarget::Kind::None) {
+        recordTargetPass(cmd, f);
+        recordHostReadBarrier(vk_, cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                              VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+        return;
+    }
+    recordHostReadBarrier(vk_, cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT);
+}
+
+void Renderer::recordTargetPass(VkCommandBuffer cmd, const GpuFrame& f) const
+{
+    const bool image = f.target.kind == RenderTarget::Kind::Image;
+    // The rays' pixel writes -> the target pass's reads of them.
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = image ? VK_ACCESS_SHADER_READ_BIT : VK_ACCESS_TRANSFER_READ_BIT;
+    vk_.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                           image ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb,
+                           0, nullptr, 0, nullptr);
+    if (!image) {
+        const VkBufferCopy region{0, f.target.offset, VkDeviceSize(f.width) * VkDeviceSize(f.height) * sizeof(glm::vec4)};
+        vk_.CmdCopyBuffer(cmd, f.pixels.buffer, f.target.buffer, 1, &region);
+        return;
+    }
+    vk_.CmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, f.targetPipeline);
+    vk_.CmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, targetLayout_, 0, 1, &f.targetSet, 0, nullptr);
+    const std::int32_t extent[2] = {f.width, f.height};
+    vk_.CmdPushConstants(cmd, targetLayout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(extent), extent);
+    vk_.CmdDispatch(cmd, (std::uint32_t(f.width) + kGroupSize - 1) / kGroupSize,
+                    (std::uint32_t(f.height) + kGroupSize - 1) / kGroupSize, 1);
 }
 
 std::size_t Renderer::maxProbeBatch() const
@@ -581,57 +1060,62 @@ std::size_t Renderer::maxProbeBatch() const
 Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderParams& params, Scheme scheme,
                                        std::size_t capacity)
 {
-    Variant pv;
-    pv.voxelType = voxelCode(vol.type);
-    pv.bricks = vol.brickCount;
-    pv.brickShift = vol.brickShift;
-    auto pipe = kernelPipeline(probe_, scheme, pv);
-    if (!pipe)
-        return fail(pipe.error());
-    if (capacity == 0 || capacity > maxProbeBatch())
-        return fail("probe batch of " + std::to_string(capacity) + " points is outside 1.." + std::to_string(maxProbeBatch()));
-    GpuProbe p;
-    p.scheme = scheme;
-    p.pipeline = *pipe;
-    p.capacity = capacity;
-    p.live = true;
-    ++liveObjects_;
-    auto fails = [&](const std::string& why) -> Result<GpuProbe> {
-        destroyProbe(p);
-        return fail(why);
-    };
-    struct
-    {
-        GpuBuffer* dst;
-        VkDeviceSize size;
-        const char* n;
-    } bufs[] = {{&p.params, sizeof(sh::RenderParams), "bccray.probe.params"},
-                {&p.points, capacity * sizeof(glm::vec4), "bccray.probe.points"},
-                {&p.values, capacity * sizeof(float), "bccray.probe.values"}};
-    for (auto& b : bufs) {
-        auto made = createBuffer(b.size, b.n);
-        if (!made)
-            return fails(made.error());
-        *b.dst = *made;
-    }
-    std::memcpy(p.params.mapped, &params, sizeof(sh::RenderParams));
-    const GpuBuffer* set[kProbeBindings] = {&p.params, nullptr, &p.points, &p.values};
-    if (auto e = allocateSet(probe_, set, vol, &p.pool, &p.set, "bccray.probe.set"); !e)
-        return fails(e.error());
-    return p;
+    return guarded("creating a probe", [&]() -> Result<GpuProbe> {
+        if (!mine(vol))
+            return fail("the volume is not this renderer's, or was destroyed");
+        Variant pv;
+        pv.voxelType = voxelCode(vol.type);
+        pv.bricks = vol.brickCount;
+        pv.brickShift = vol.brickShift;
+        auto pipe = kernelPipeline(probe_, scheme, pv);
+        if (!pipe)
+            return fail(pipe.error());
+        if (capacity == 0 || capacity > maxProbeBatch())
+            return fail("probe batch of " + std::to_string(capacity) + " points is outside 1.." +
+                        std::to_string(maxProbeBatch()));
+        GpuProbe p;
+        p.scheme = scheme;
+        p.pipeline = *pipe;
+        p.capacity = capacity;
+        adopt(p);
+        auto fails = [&](const std::string& why) -> Result<GpuProbe> {
+            destroyProbe(p);
+            return fail(why);
+        };
+        struct
+        {
+            GpuBuffer* dst;
+            VkDeviceSize size;
+            const char* n;
+        } bufs[] = {{&p.params, sizeof(sh::RenderParams), "bccray.probe.params"},
+                    {&p.points, capacity * sizeof(glm::vec4), "bccray.probe.points"},
+                    {&p.values, capacity * sizeof(float), "bccray.probe.values"}};
+        for (auto& b : bufs) {
+            auto made = createBuffer(b.size, b.n);
+            if (!made)
+                return fails(made.error());
+            *b.dst = *made;
+        }
+        std::memcpy(p.params.mapped, &params, sizeof(sh::RenderParams));
+        if (auto e = allocateKernelSet(probe_, &p.pool, &p.set, "bccray.probe.set"); !e)
+            return fails(e.error());
+        const GpuBuffer* set[kProbeBindings] = {&p.params, nullptr, &p.points, &p.values};
+        writeSet(probe_, p.set, set, vol);
+        return p;
+    });
 }
 
 void Renderer::destroyProbe(GpuProbe& p)
 {
-    if (!p.live)
+    if (!mine(p))
         return;
-    if (p.pool)
-        vkDestroyDescriptorPool(h_.device, p.pool, nullptr);
+    live_.erase(p.id);
+    if (disown(VK_OBJECT_TYPE_DESCRIPTOR_POOL, p.pool))
+        vk_.DestroyDescriptorPool(h_.device, p.pool, alloc_);
     destroyBuffer(p.params);
     destroyBuffer(p.points);
     destroyBuffer(p.values);
     p = GpuProbe{};
-    --liveObjects_;
 }
 
 void Renderer::setProbePoints(GpuProbe& p, const glm::vec3* points, std::size_t count) const
@@ -651,10 +1135,10 @@ void Renderer::recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const
     const std::uint32_t gy = gx == 0 ? 0 : (groups + gx - 1) / gx;
     if (groups == 0)
         return;
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipeline);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.layout, 0, 1, &p.set, 0, nullptr);
-    vkCmdDispatch(cmd, gx, gy, 1);
-    recordHostReadBarrier(cmd);
+    vk_.CmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipeline);
+    vk_.CmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, probe_.layout, 0, 1, &p.set, 0, nullptr);
+    vk_.CmdDispatch(cmd, gx, gy, 1);
+    recordHostReadBarrier(vk_, cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT);
 }
 
 const float* Renderer::probeValues(const GpuProbe& p) const
@@ -662,20 +1146,24 @@ const float* Renderer::probeValues(const GpuProbe& p) const
     return static_cast<const float*>(p.values.mapped);
 }
 
-RenderOutput Renderer::readback(const GpuFrame& f) const
+Result<RenderOutput> Renderer::readback(const GpuFrame& f) const
 {
-    RenderOutput out;
-    out.width = f.width;
-    out.height = f.height;
-    const std::size_t n = std::size_t(f.width) * std::size_t(f.height);
-    out.pixels.resize(n);
-    out.samples.resize(n);
-    out.leapt.resize(n);
-    std::memcpy(out.pixels.data(), f.pixels.mapped, n * sizeof(glm::vec4));
-    const auto* counts = static_cast<const std::uint32_t*>(f.counts.mapped);
-    std::memcpy(out.samples.data(), counts, n * sizeof(std::uint32_t));
-    std::memcpy(out.leapt.data(), counts + n, n * sizeof(std::uint32_t));
-    return out;
+    return guarded("reading the image back", [&]() -> Result<RenderOutput> {
+        if (!mine(f))
+            return fail("the frame is not this renderer's, or was destroyed");
+        RenderOutput out;
+        out.width = f.width;
+        out.height = f.height;
+        const std::size_t n = std::size_t(f.width) * std::size_t(f.height);
+        out.pixels.resize(n);
+        out.samples.resize(n);
+        out.leapt.resize(n);
+        std::memcpy(out.pixels.data(), f.pixels.mapped, n * sizeof(glm::vec4));
+        const auto* counts = static_cast<const std::uint32_t*>(f.counts.mapped);
+        std::memcpy(out.samples.data(), counts, n * sizeof(std::uint32_t));
+        std::memcpy(out.leapt.data(), counts + n, n * sizeof(std::uint32_t));
+        return out;
+    });
 }
 
 Result<double> Renderer::renderMilliseconds(const GpuFrame& f) const
@@ -683,7 +1171,7 @@ Result<double> Renderer::renderMilliseconds(const GpuFrame& f) const
     if (!f.timestamps)
         return fail("frame has no timestamp queries");
     std::uint64_t ts[2] = {0, 0};
-    VkResult e = vkGetQueryPoolResults(h_.device, f.timestamps, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+    VkResult e = vk_.GetQueryPoolResults(h_.device, f.timestamps, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
                                        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT);
     if (e != VK_SUCCESS)
         return fail(vk::describe("vkGetQueryPoolResults", e));

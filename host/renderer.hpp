@@ -1,19 +1,52 @@
-// renderer.hpp - the Vulkan backend: volumes as texel buffers, transfer functions as storage buffers, one
-// compute pipeline per reconstruction scheme, renders recorded into a caller's command buffer.
+// renderer.hpp - the Vulkan renderer that an application embeds (through <bccray/bccray.hpp>) and
+// that the `bccray` command and the tests use through a thin submit-and-wait layer (submit.hpp):
+// volumes as texel buffers, per-frame data in host-visible buffers, one compute pipeline per
+// reconstruction scheme, renders recorded into the caller's command buffer.
 //
-// The renderer never creates, submits to or owns the instance, device or queue it is given; they
-// must outlive it. Synchronisation of recordRender():
-//   on entry   the frame's buffers were written by the host (mapped, coherent) before the submit
-//              that executes the command buffer, which makes them visible; nothing else to wait on.
-//   recorded   timestamp query reset and writes (if the frame has a query pool), the dispatch.
-//   on exit    a barrier from compute-shader writes to host reads of the output buffers, so
-//              readback() is valid once the submission's fence has signalled.
+// Ownership. The renderer never creates, submits to or owns the instance, device or queue it is
+// given; they must outlive it. Everything it creates it releases: destroyVolume, destroyFrame,
+// destroyProbe release one object, and destroying the renderer releases whatever is left.
+//
+// Threads. No global state: several renderers may share a device. One renderer is used by one
+// thread at a time (thread-compatible); GpuVolume, GpuFrame and GpuProbe belong to the renderer
+// that made them.
+//
+// Errors. Every call that can fail returns Result (a value or a one-line message); no exception
+// leaves the API (an allocation failure inside becomes an error) and nothing aborts.
+//
+// Synchronisation (all on the queue family given at creation; bccray never submits, except in
+// the upload helper that is handed a VkQueue):
+//   createVolume   with a command buffer: records copies from staging buffers, then a barrier
+//                  from transfer writes to compute-shader reads. Submit it before, or in, the
+//                  command buffer that renders; call finishUpload() once it has completed.
+//   createFrame,   write the frame's parameters, transfer-function table and macrocells into
+//   updateFrame    host-coherent memory: the submit that follows makes them visible. Where volumes
+//                  are staged, that memory is a staging copy, and recordRender records its copy
+//                  into device-local buffers (below). Not while a submitted command buffer that
+//                  renders the frame is pending.
+//   recordRender   on entry: a target image is in VK_IMAGE_LAYOUT_GENERAL, and earlier accesses to
+//                  the target (image or buffer) are ordered before VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT
+//                  (image) or VK_PIPELINE_STAGE_TRANSFER_BIT (buffer) by the application's barrier.
+//                  Recorded: where volumes are staged, a barrier from earlier compute-shader reads
+//                  to transfer, the copies of the frame's inputs and a barrier from their transfer
+//                  writes to compute-shader reads; timestamp resets and writes (frames with
+//                  timestamps); the ray dispatch;
+//                  a barrier from its shader writes to the target pass's reads, the target pass
+//                  (a compute dispatch writing the image, or a copy into the buffer), and a barrier
+//                  from all of these writes to host reads (readback()).
+//                  On exit: the image is still in VK_IMAGE_LAYOUT_GENERAL, written by
+//                  VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT with VK_ACCESS_SHADER_WRITE_BIT; a buffer
+//                  target was written by VK_PIPELINE_STAGE_TRANSFER_BIT with VK_ACCESS_TRANSFER_WRITE_BIT.
+//                  The application's barrier makes these writes available to its next use.
+//   recordProbe    the dispatch and the barrier to host reads (probeValues()).
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <span>
 #include <string>
 
@@ -22,16 +55,27 @@
 #include "cpu_raycaster.hpp"
 #include "render_setup.hpp"
 #include "result.hpp"
+#include "vk_functions.hpp"
 
 namespace bccray {
 
+// The application's Vulkan objects. Instance and device are Vulkan 1.2 or later (the instance
+// created with VkApplicationInfo::apiVersion >= VK_API_VERSION_1_2: the shaders are SPIR-V 1.5);
+// no device feature or extension is needed. The device has a queue of the family below.
 struct DeviceHandles
 {
     VkInstance instance = VK_NULL_HANDLE;
     VkPhysicalDevice physicalDevice = VK_NULL_HANDLE;
     VkDevice device = VK_NULL_HANDLE;
-    std::uint32_t queueFamily = 0;
-    PFN_vkSetDebugUtilsObjectNameEXT setObjectName = nullptr; // optional
+    std::uint32_t queueFamily = 0; // a family with VK_QUEUE_COMPUTE_BIT
+    // Where every Vulkan function comes from (volk and other loaders, interposers): null is the
+    // loader's vkGetInstanceProcAddr. Device functions are resolved with the vkGetDeviceProcAddr
+    // it returns.
+    PFN_vkGetInstanceProcAddr getInstanceProcAddr = nullptr;
+    // Passed to every vkCreate*, vkAllocate* and vkDestroy*/vkFree* call (null: the driver's).
+    // Must stay valid for the renderer's lifetime.
+    const VkAllocationCallbacks* allocator = nullptr;
+    PFN_vkSetDebugUtilsObjectNameEXT setObjectName = nullptr; // optional: names bccray's objects
 };
 
 struct GpuBuffer
@@ -39,7 +83,7 @@ struct GpuBuffer
     VkBuffer buffer = VK_NULL_HANDLE;
     VkDeviceMemory memory = VK_NULL_HANDLE;
     VkDeviceSize size = 0;
-    void* mapped = nullptr;
+    void* mapped = nullptr; // null for device-local memory that the host cannot map
 };
 
 // A volume resident on the device: the samples in their own voxel type, read through R8_UINT,
@@ -50,10 +94,14 @@ struct GpuVolume
 {
     std::array<GpuBuffer, BCC_MAX_BRICKS> bricks{};
     std::array<VkBufferView, BCC_MAX_BRICKS> views{};
+    // Staging buffers of a recorded upload, released by Renderer::finishUpload (or destroyVolume).
+    std::array<GpuBuffer, BCC_MAX_BRICKS> staging{};
     int brickCount = 0;
     int brickShift = 30;
     Lattice lattice;
     VoxelType type = VoxelType::Float32;
+    std::uint64_t id = 0;        // the renderer's name for it (0: none)
+    const void* owner = nullptr; // the renderer that made it
 };
 
 struct RendererOptions
@@ -61,13 +109,78 @@ struct RendererOptions
     // Directory of the pipeline cache (pipelines-VENDOR-DEVICE.bin there), read at creation and
     // written back at destruction, so that a later run skips the driver's compilation (empty: none).
     std::string pipelineCacheDir;
+    // Volumes go to device-local memory through staging copies even where the device-local
+    // memory is host-visible too (where it is not, they always do). Tests use it to run the
+    // discrete-GPU path on lavapipe.
+    bool stageUploads = false;
 };
 
-// Per-render resources: parameters, transfer-function table, output image and sample counts.
-// Destroy with Renderer::destroyFrame.
+// How createVolume gets the samples to device-local memory that the host cannot write. Where the
+// volume memory is host-visible (lavapipe, integrated GPUs, resizable BAR) the samples are written
+// directly and neither is used, unless RendererOptions::stageUploads is set.
+struct VolumeUpload
+{
+    // Record the copies here; the application submits it (on the renderer's queue family) and
+    // calls Renderer::finishUpload once it has completed.
+    VkCommandBuffer commands = VK_NULL_HANDLE;
+    // Or: bccray records, submits on this queue of the renderer's family and waits (the helper).
+    VkQueue queue = VK_NULL_HANDLE;
+    // Bricks of at most this many samples (0: as many as one texel buffer holds; tests use small).
+    std::uint64_t maxBrickSamples = 0;
+};
+
+// Where recordRender leaves the image, besides the frame's own rgba32f buffer that readback()
+// reads. An image: a 2D storage image view of the frame's size in one of the three formats,
+// pixel (x, y) the ray of image column x and row y from the top. R8G8B8A8_UNORM holds the bytes
+// `bccray render` writes to its PNG (round(clamp(c, 0, 1) * 255), alpha opaque);
+// R16G16B16A16_SFLOAT and R32G32B32A32_SFLOAT hold the colour composited over the background and
+// the accumulated opacity. A buffer: width * height rgba32f pixels at `offset`, rows from the top.
+struct RenderTarget
+{
+    enum class Kind
+    {
+        None,
+        Image,
+        Buffer
+    };
+    Kind kind = Kind::None;
+    VkImageView imageView = VK_NULL_HANDLE;
+    VkFormat format = VK_FORMAT_UNDEFINED;
+    int width = 0, height = 0; // the image's extent: must equal the frame's
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceSize offset = 0;  // a multiple of 4
+    VkDeviceSize bufferSize = VK_WHOLE_SIZE; // the buffer's size, if the application knows it (checked)
+
+    static RenderTarget image(VkImageView view, VkFormat format, int width, int height)
+    {
+        RenderTarget t;
+        t.kind = Kind::Image;
+        t.imageView = view;
+        t.format = format;
+        t.width = width;
+        t.height = height;
+        return t;
+    }
+    static RenderTarget storageBuffer(VkBuffer buffer, VkDeviceSize offset = 0, VkDeviceSize size = VK_WHOLE_SIZE)
+    {
+        RenderTarget t;
+        t.kind = Kind::Buffer;
+        t.buffer = buffer;
+        t.offset = offset;
+        t.bufferSize = size;
+        return t;
+    }
+};
+
+// Per-render resources: parameters, transfer-function table, macrocells, output image and sample
+// counts, and the target pass. Destroy with Renderer::destroyFrame.
 struct GpuFrame
 {
     GpuBuffer params, tf, pixels, counts, cells;
+    // Where volumes are staged: the host's copies of params, tf and cells, which recordRender
+    // copies into them, and the bytes each holds.
+    std::array<GpuBuffer, 3> staging{};
+    std::array<VkDeviceSize, 3> inputBytes{};
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VkQueryPool timestamps = VK_NULL_HANDLE;
@@ -75,7 +188,12 @@ struct GpuFrame
     Scheme scheme = Scheme::CCTrilinear;
     std::uint32_t variant = 0; // the pipeline variant (features the frame uses, Renderer::variantOf)
     VkPipeline pipeline = VK_NULL_HANDLE;
-    bool live = false;         // created and not yet destroyed
+    RenderTarget target;       // setTarget's
+    VkDescriptorPool targetPool = VK_NULL_HANDLE;
+    VkDescriptorSet targetSet = VK_NULL_HANDLE; // the image pass's
+    VkPipeline targetPipeline = VK_NULL_HANDLE;
+    std::uint64_t id = 0;      // the renderer's name for it (0: none)
+    const void* owner = nullptr; // the renderer that made it
 };
 
 // Points evaluated by one scheme on the device (`bccray probe`). Destroy with Renderer::destroyProbe.
@@ -88,13 +206,16 @@ struct GpuProbe
     std::size_t count = 0;    // points in the current batch
     Scheme scheme = Scheme::CCTrilinear;
     VkPipeline pipeline = VK_NULL_HANDLE;
-    bool live = false;
+    std::uint64_t id = 0;
+    const void* owner = nullptr;
 };
 
 class Renderer
 {
 public:
     static Result<std::unique_ptr<Renderer>> create(const DeviceHandles& handles, const RendererOptions& options = {});
+    // Releases every pipeline and every volume, frame and probe not yet destroyed. The device
+    // must be idle as far as the renderer's work is concerned.
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
@@ -103,22 +224,31 @@ public:
     // uses if it does not exist yet (createFrame does it otherwise).
     Result<VkPipeline> pipeline(const GpuVolume& vol, Scheme scheme, const Frame& frame);
 
-    // Uploads the samples, in bricks of at most maxBrickSamples (0: as many as the device's
-    // texel buffers hold; tests use small bricks). Fails if the volume needs more than
-    // BCC_MAX_BRICKS bricks or the device memory is short.
-    Result<GpuVolume> createVolume(const Volume& vol, std::uint64_t maxBrickSamples = 0);
+    // Uploads the samples (VolumeUpload says how). Fails if the volume needs more than
+    // BCC_MAX_BRICKS bricks or the device memory is short; nothing is left allocated then.
+    Result<GpuVolume> createVolume(const Volume& vol, const VolumeUpload& upload = {});
+    // Releases the staging buffers of a recorded upload, once its command buffer has completed.
+    void finishUpload(GpuVolume& v);
     void destroyVolume(GpuVolume& v);
 
     // Allocates the frame's buffers and writes params and transfer function; timestamps adds a
     // query pool for render timing. The scheme's pipeline is created on its first frame.
     Result<GpuFrame> createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps);
+    // A new frame (camera, settings, transfer function) of the same volume, scheme and image size
+    // into an existing GpuFrame, growing its buffers where needed; keeps the target.
+    Result<void> updateFrame(GpuFrame& f, const GpuVolume& vol, const Frame& frame);
+    // Where recordRender writes (RenderTarget); Kind::None: only the frame's own buffer. Not
+    // while a submitted command buffer that renders the frame is pending.
+    Result<void> setTarget(GpuFrame& f, const RenderTarget& target);
     void destroyFrame(GpuFrame& f);
 
-    // Records the render. warmup dispatches a single workgroup, enough to make the driver compile
-    // the pipeline, so that a following full render measures rendering alone.
+    // Records the render (synchronisation above). warmup dispatches a single workgroup and no
+    // target pass, enough to make the driver compile the pipelines, so that a following full
+    // render measures rendering alone.
     void recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup = false) const;
 
-    RenderOutput readback(const GpuFrame& f) const;
+    // The frame's image and sample counts, after the submission has completed.
+    Result<RenderOutput> readback(const GpuFrame& f) const;
 
     // Probing: `params` needs the lattice and shear fields only (probeParams()). A batch is
     // written with setProbePoints, recorded with recordProbe (same synchronisation as
@@ -133,6 +263,11 @@ public:
     const float* probeValues(const GpuProbe& p) const;
     // Milliseconds between the recorded timestamps (after the submission completed).
     Result<double> renderMilliseconds(const GpuFrame& f) const;
+
+    // The functions the renderer calls (DeviceHandles::getInstanceProcAddr's).
+    const VulkanFunctions& functions() const { return vk_; }
+    // Volumes, frames and probes created and not yet destroyed.
+    int liveObjects() const { return int(live_.size()); }
 
 private:
     // A pipeline variant: the values of the specialisation constants (shaders/raycast.comp), one
@@ -170,29 +305,86 @@ private:
     };
     static Variant variantOf(const GpuVolume& vol, const Frame& frame);
 
+    // Where a buffer lives: host-visible coherent memory the host writes (per-frame data,
+    // readback), or device-local memory (volumes; host-visible too where the device has such).
+    enum class Memory
+    {
+        Host,
+        Device
+    };
+
     Renderer() = default;
+    Result<void> init(const DeviceHandles& handles, const RendererOptions& options);
     Result<void> createKernel(Kernel& k);
     void destroyKernel(Kernel& k);
     Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant);
-    // Binding 1 and n.. are the volume's bricks; the other bindings below n are buffers[i].
-    Result<void> allocateSet(const Kernel& k, const GpuBuffer* const* buffers, const GpuVolume& vol,
+    Result<VkPipeline> targetPipeline(VkFormat format);
+    // A pool of one set and the set (owned: destroying the pool frees the set).
+    Result<void> allocateSet(VkDescriptorSetLayout layout, std::span<const VkDescriptorPoolSize> sizes,
                              VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);
+    Result<void> allocateKernelSet(const Kernel& k, VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);
+    // Binding 1 and n.. are the volume's bricks; the other bindings below n are buffers[i].
+    void writeSet(const Kernel& k, VkDescriptorSet set, const GpuBuffer* const* buffers, const GpuVolume& vol) const;
+    Result<GpuVolume> uploadVolume(const Volume& vol, const VolumeUpload& upload);
+    Result<void> writeFrame(GpuFrame& f, const GpuVolume& vol, const Frame& frame);
+    Result<void> bindTarget(GpuFrame& f, const RenderTarget& target);
+    // b holds at least `size` bytes afterwards (a new buffer where it was smaller).
+    Result<void> ensureBuffer(GpuBuffer& b, VkDeviceSize size, const char* name,
+                              VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                              Memory memory = Memory::Host);
+    // Records with `fill` into a one-time command buffer, submits it on `queue` and waits.
+    Result<void> submitAndWait(VkQueue queue, const std::function<void(VkCommandBuffer)>& fill);
+    void recordTargetPass(VkCommandBuffer cmd, const GpuFrame& f) const;
     void savePipelineCache();
     Result<GpuBuffer> createBuffer(VkDeviceSize size, const char* name,
-                                   VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+                                   VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                   Memory memory = Memory::Host);
     void destroyBuffer(GpuBuffer& b);
     template <class T>
     void name(VkObjectType type, T handle, const char* n) const;
+    // Every buffer, memory, view, pool and query pool made for a volume, frame or probe, until it
+    // is destroyed: destroying twice is harmless, and the destructor releases what is left.
+    template <class T>
+    void own(VkObjectType type, T handle);
+    template <class T>
+    bool disown(VkObjectType type, T handle); // false: not (or no longer) the renderer's
+    void releaseOwned();
+    // Made by this renderer and not yet destroyed.
+    template <class T>
+    bool mine(const T& object) const
+    {
+        return object.owner == this && live_.count(object.id) == 1;
+    }
+    // Starts an object's life: destroying it releases whatever was made for it from here on.
+    template <class T>
+    void adopt(T& object)
+    {
+        object.id = ++nextId_;
+        object.owner = this;
+        live_.insert(object.id);
+    }
 
     DeviceHandles h_{};
+    VulkanFunctions vk_{};
+    const VkAllocationCallbacks* alloc_ = nullptr;
+    RendererOptions options_;
     VkPhysicalDeviceProperties props_{};
     VkPhysicalDeviceMemoryProperties mem_{};
-    std::uint32_t memoryType_ = 0;
+    std::uint32_t hostType_ = 0;   // Memory::Host's type (device-local too where possible)
+    std::uint32_t deviceType_ = 0; // Memory::Device's type
+    bool stageVolumes_ = false;    // volumes go through staging copies
     std::uint32_t timestampBits_ = 0; // timestampValidBits of the queue family
     Kernel raycast_, probe_;
+    // The target pass (shaders/target.comp): pixels buffer in, storage image out, one pipeline per
+    // image format.
+    VkDescriptorSetLayout targetSetLayout_ = VK_NULL_HANDLE;
+    VkPipelineLayout targetLayout_ = VK_NULL_HANDLE;
+    std::map<VkFormat, VkPipeline> targetPipelines_;
     VkPipelineCache cache_ = VK_NULL_HANDLE;
     std::string cachePath_;
-    int liveObjects_ = 0; // volumes, frames and probes not yet destroyed: must be 0 at destruction
+    std::map<std::pair<VkObjectType, std::uint64_t>, int> owned_;
+    std::set<std::uint64_t> live_; // ids of the volumes, frames and probes not yet destroyed
+    std::uint64_t nextId_ = 0;
 };
 
 } // namespace bccray

@@ -8,6 +8,7 @@
 
 #include "context.hpp"
 #include "result.hpp"
+#include "vk_functions.hpp"
 
 namespace bccray {
 
@@ -25,6 +26,7 @@ public:
 private:
     Submitter() = default;
     const Context* ctx_ = nullptr;
+    VulkanFunctions vk_{};
     VkCommandPool pool_ = VK_NULL_HANDLE;
     VkCommandBuffer cmd_ = VK_NULL_HANDLE;
     VkFence fence_ = VK_NULL_HANDLE;

@@ -36,3 +36,27 @@ std::string describe(const char* what, VkResult r)
 }
 
 } // namespace bccray::vk
+
+namespace bccray {
+
+Result<VulkanFunctions> VulkanFunctions::load(PFN_vkGetInstanceProcAddr gipa, VkInstance instance, VkDevice device)
+{
+    VulkanFunctions f;
+    if (!gipa)
+        gipa = vkGetInstanceProcAddr;
+#define BCCRAY_VK_LOAD_INSTANCE(name)                                                                       \
+    f.name = reinterpret_cast<PFN_vk##name>(gipa(instance, "vk" #name));                                  \
+    if (!f.name)                                                                                            \
+        return fail("the Vulkan function vk" #name " is not available");
+    BCCRAY_VK_INSTANCE_FUNCTIONS(BCCRAY_VK_LOAD_INSTANCE)
+#undef BCCRAY_VK_LOAD_INSTANCE
+#define BCCRAY_VK_LOAD_DEVICE(name)                                                                         \
+    f.name = reinterpret_cast<PFN_vk##name>(f.GetDeviceProcAddr(device, "vk" #name));                     \
+    if (!f.name)                                                                                            \
+        return fail("the Vulkan function vk" #name " is not available");
+    BCCRAY_VK_DEVICE_FUNCTIONS(BCCRAY_VK_LOAD_DEVICE)
+#undef BCCRAY_VK_LOAD_DEVICE
+    return f;
+}
+
+} // namespace bccray

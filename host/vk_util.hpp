@@ -5,6 +5,8 @@
 
 #include <vulkan/vulkan.h>
 
+#include "vk_functions.hpp"
+
 namespace bccray::vk {
 
 const char* resultName(VkResult r);

@@ -27,6 +27,7 @@ Result<VulkanSession> VulkanSession::open(const ContextOptions& opts, const Rend
     h.device = s.context->device();
     h.queueFamily = s.context->queueFamily();
     h.setObjectName = s.context->nameFunction();
+    h.getInstanceProcAddr = opts.getInstanceProcAddr;
     auto r = Renderer::create(h, rendererOptions);
     if (!r)
         return fail(r.error());
@@ -52,7 +53,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     VulkanRender out;
     Renderer& r = *s.renderer;
     auto t0 = std::chrono::steady_clock::now();
-    auto gv = r.createVolume(vol, s.maxBrickSamples);
+    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(), .maxBrickSamples = s.maxBrickSamples});
     if (!gv)
         return fail(gv.error());
     const double volumeMs = msSince(t0);
@@ -93,7 +94,10 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
         }
         out.renderMs.push_back(ms);
     }
-    out.output = r.readback(*gf);
+    auto image = r.readback(*gf);
+    if (!image)
+        return done(Error{image.error()});
+    out.output = std::move(*image);
     return done({});
 }
 
@@ -108,7 +112,7 @@ Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, cons
     if (worldPoints.empty())
         return values;
     Renderer& r = *s.renderer;
-    auto gv = r.createVolume(vol, s.maxBrickSamples);
+    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(), .maxBrickSamples = s.maxBrickSamples});
     if (!gv)
         return fail(gv.error());
     const std::size_t batch = std::min(worldPoints.size(), r.maxProbeBatch());

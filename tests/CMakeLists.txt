@@ -57,7 +57,7 @@ endfunction()
 
 # Engine-only tests: no Vulkan, no shaders (they build without the SPIR-V).
 add_library(bccray_engine_test_main STATIC test_main.cpp scratch.cpp)
-target_link_libraries(bccray_engine_test_main PUBLIC bccray_engine doctest::doctest)
+target_link_libraries(bccray_engine_test_main PUBLIC bccray_io doctest::doctest)
 target_compile_definitions(bccray_engine_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}")
 function(bccray_engine_test name label)
   add_executable(${name} ${ARGN})
@@ -71,6 +71,10 @@ bccray_test(test_kernels unit test_kernels.cpp)
 bccray_test(test_conformance vulkan test_conformance.cpp)
 bccray_test(test_features vulkan test_features.cpp)
 bccray_test(test_skipping vulkan test_skipping.cpp)
+# Failures injected under the renderer (out of memory, device lost): errors, never crashes or leaks.
+bccray_test(test_faults vulkan test_faults.cpp)
+# The embedding API: targets, staged uploads, frames updated in place, lifetimes, allocation callbacks.
+bccray_test(test_renderer_api vulkan test_renderer_api.cpp)
 bccray_test(test_cli cli test_cli.cpp)
 add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
@@ -80,4 +84,45 @@ bccray_engine_test(test_io unit test_io.cpp)
 # and settings; BCCRAY_STRESS_LONG=1 (or --long) runs 10^6+ cases.
 bccray_test(test_stress stress test_stress_probe.cpp test_stress_rays.cpp)
 target_link_libraries(test_io PRIVATE BZip2::BZip2) # writes bzip2 NRRD data
+# Embedding (issue 8): an application on its own Vulkan objects (embed/), built against the
+# installed package and with bccray as a subdirectory, renders the pixels `bccray render` does.
+# The fixtures order install -> build_installed, and both builds -> image_equals_render. Not in the
+# sanitizer and fuzzing builds: a sanitized libbccray.a makes its consumer link the sanitizer
+# runtimes, and LeakSanitizer's suppressions need keep_libraries_loaded.cpp in the example too;
+# the renderer's code runs under the sanitizers in the rest of the suite. Nor without the install
+# rules (-DBCCRAY_INSTALL=OFF; the option is defined after this directory, at the end of the top
+# CMakeLists.txt, so on a first configure it is not defined yet and defaults to ON there).
+if(NOT BCCRAY_SANITIZE AND NOT BCCRAY_FUZZ AND (BCCRAY_INSTALL OR NOT DEFINED BCCRAY_INSTALL))
+  set(BCCRAY_EMBED_DIR ${BCCRAY_TEST_OUTPUT_DIR}/embed)
+  set(BCCRAY_EMBED_STEPS ${CMAKE_CURRENT_SOURCE_DIR}/embed/steps.cmake)
+  set(BCCRAY_EMBED_OPTIONS "-G${CMAKE_GENERATOR}" -DCMAKE_MAKE_PROGRAM=${CMAKE_MAKE_PROGRAM} -DCMAKE_BUILD_TYPE=Release
+    -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER} -DCMAKE_COMPILE_WARNING_AS_ERROR=${BCCRAY_WERROR})
+  list(JOIN BCCRAY_EMBED_OPTIONS "|" BCCRAY_EMBED_OPTIONS)
+  string(JOIN "," BCCRAY_EMBED_SPIRV_ONLY ${BCCRAY_SPIRV_ONLY})
+  add_test(NAME embed/install COMMAND ${CMAKE_COMMAND} -DSTEP=install -DBUILD_DIR=${CMAKE_BINARY_DIR}
+    -DPREFIX=${BCCRAY_EMBED_DIR}/prefix -P ${BCCRAY_EMBED_STEPS})
+  add_test(NAME embed/build_installed COMMAND ${CMAKE_COMMAND} -DSTEP=build -DFRESH=ON
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/embed -DBINARY_DIR=${BCCRAY_EMBED_DIR}/installed-build
+    "-DOPTIONS=${BCCRAY_EMBED_OPTIONS}|-DCMAKE_PREFIX_PATH=${BCCRAY_EMBED_DIR}/prefix" -P ${BCCRAY_EMBED_STEPS})
+  # The parent build's SPIR-V headers are copied, not compiled again.
+  add_test(NAME embed/build_subdirectory COMMAND ${CMAKE_COMMAND} -DSTEP=build
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/embed -DBINARY_DIR=${BCCRAY_EMBED_DIR}/subdirectory-build
+    "-DOPTIONS=${BCCRAY_EMBED_OPTIONS}|-DBCCRAY_EMBED_SOURCE_DIR=${PROJECT_SOURCE_DIR}|-DBCCRAY_SPIRV_FROM=${BCCRAY_GEN_DIR}|-DBCCRAY_BUILD_TESTS=OFF|-DBCCRAY_WERROR=${BCCRAY_WERROR}"
+    -DSPIRV_ONLY=${BCCRAY_EMBED_SPIRV_ONLY} -P ${BCCRAY_EMBED_STEPS})
+  add_executable(test_embed test_embed.cpp)
+  target_link_libraries(test_embed PRIVATE bccray_test_support)
+  target_compile_definitions(test_embed PRIVATE
+    BCCRAY_EMBED_INSTALLED_EXE="${BCCRAY_EMBED_DIR}/installed-build/embed_example"
+    BCCRAY_EMBED_SUBDIRECTORY_EXE="${BCCRAY_EMBED_DIR}/subdirectory-build/embed_example")
+  add_dependencies(test_embed bccray)
+  add_test(NAME embed/image_equals_render COMMAND test_embed)
+  set_tests_properties(embed/install embed/build_installed embed/build_subdirectory embed/image_equals_render
+    PROPERTIES LABELS embed)
+  set_tests_properties(embed/install PROPERTIES FIXTURES_SETUP embed_prefix)
+  set_tests_properties(embed/build_installed PROPERTIES FIXTURES_REQUIRED embed_prefix
+    FIXTURES_SETUP embed_installed TIMEOUT 1200)
+  set_tests_properties(embed/build_subdirectory PROPERTIES FIXTURES_SETUP embed_subdirectory TIMEOUT 1800)
+  set_tests_properties(embed/image_equals_render PROPERTIES FIXTURES_REQUIRED "embed_installed;embed_subdirectory"
+    ENVIRONMENT "${BCCRAY_TEST_ENV}")
+endif()
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${BCCRAY_TEST_ENV_FILE})

@@ -241,7 +241,7 @@ TEST_CASE("a volume beyond one texel buffer is split into bricks, beyond the bri
     REQUIRE_MESSAGE(gv.ok(), gv.error());
     CHECK(gv->brickCount == 2);
     vk->renderer->destroyVolume(*gv);
-    auto refused = vk->renderer->createVolume(vol, vol.sampleCount() / (BCC_MAX_BRICKS + 1));
+    auto refused = vk->renderer->createVolume(vol, {.maxBrickSamples = vol.sampleCount() / (BCC_MAX_BRICKS + 1)});
     REQUIRE_FALSE(refused.ok());
     CHECK(refused.error().find("maxTexelBufferElements") != std::string::npos);
     MESSAGE(refused.error());

@@ -340,7 +340,7 @@ TEST_CASE("bricks: a volume split into several texel buffers renders and probes 
         REQUIRE(probeWhole.ok());
 
         vk->maxBrickSamples = brick;
-        auto gv = vk->renderer->createVolume(typed, brick);
+        auto gv = vk->renderer->createVolume(typed, {.maxBrickSamples = brick});
         REQUIRE_MESSAGE(gv.ok(), gv.error());
         CHECK(gv->brickCount >= 5);
         CHECK(gv->brickCount <= 8);
@@ -359,7 +359,7 @@ TEST_CASE("bricks: a volume split into several texel buffers renders and probes 
         CHECK(test::compareImages(cpu, split->output).maxFloat == 0.0f);
 
         // More bricks than the shader has bindings for: refused, with the reason.
-        auto tooMany = vk->renderer->createVolume(typed, brick / 4);
+        auto tooMany = vk->renderer->createVolume(typed, {.maxBrickSamples = brick / 4});
         REQUIRE_FALSE(tooMany.ok());
         CHECK(tooMany.error().find("texel buffers") != std::string::npos);
     }

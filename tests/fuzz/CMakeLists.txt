@@ -10,12 +10,12 @@ endfunction()
 
 foreach(reader raw nrrd nifti volume)
   bccray_fuzz(fuzz_${reader})
-  target_link_libraries(fuzz_${reader} PRIVATE bccray_engine)
+  target_link_libraries(fuzz_${reader} PRIVATE bccray_io)
 endforeach()
 bccray_fuzz(fuzz_tf)
-target_link_libraries(fuzz_tf PRIVATE bccray_engine)
+target_link_libraries(fuzz_tf PRIVATE bccray_io)
 bccray_fuzz(fuzz_points ${PROJECT_SOURCE_DIR}/tools/points.cpp)
-target_link_libraries(fuzz_points PRIVATE bccray_engine)
+target_link_libraries(fuzz_points PRIVATE bccray_io)
 # The scene code shares the command's option structs, which carry the Vulkan backend's.
 bccray_fuzz(fuzz_scene ${PROJECT_SOURCE_DIR}/tools/scene.cpp ${PROJECT_SOURCE_DIR}/tools/common_options.cpp
   ${PROJECT_SOURCE_DIR}/tools/args.cpp)
