@@ -144,6 +144,8 @@ add_library(bccray_engine STATIC
 target_include_directories(bccray_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/engine> $<BUILD_INTERFACE:${BCCRAY_SHADER_DIR}>)
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
+# The public headers are C++20 (std::span, designated initialisers in the examples): consumers too.
+target_compile_features(bccray_engine PUBLIC cxx_std_20)
 find_package(Threads REQUIRED)
 target_link_libraries(bccray_engine PUBLIC Threads::Threads)
 

@@ -89,16 +89,24 @@ void Renderer::name(VkObjectType type, T handle, const char* n) const
 }
 
 template <class T>
-void Renderer::own(VkObjectType type, T handle)
+void Renderer::own(std::uint64_t owner, VkObjectType type, T handle)
 {
     if (handle != VK_NULL_HANDLE)
-        owned_[{type, reinterpret_cast<std::uint64_t>(handle)}] = 1;
+        owned_[{type, reinterpret_cast<std::uint64_t>(handle)}] = owner;
 }
 
 template <class T>
-bool Renderer::disown(VkObjectType type, T handle)
+bool Renderer::disown(std::uint64_t owner, VkObjectType type, T handle)
 {
-    return handle != VK_NULL_HANDLE && owned_.erase({type, reinterpret_cast<std::uint64_t>(handle)}) == 1;
+    // A stale copy of a handle whose value the driver has since given to another object does not
+    // match that object's owner.
+    if (handle == VK_NULL_HANDLE)
+        return false;
+    auto it = owned_.find({type, reinterpret_cast<std::uint64_t>(handle)});
+    if (it == owned_.end() || it->second != owner)
+        return false;
+    owned_.erase(it);
+    return true;
 }
 
 Result<std::unique_ptr<Renderer>> Renderer::create(const DeviceHandles& handles, const RendererOptions& options)
@@ -140,28 +148,40 @@ Result<void> Renderer::init(const DeviceHandles& handles, const RendererOptions&
         timestampBits_ = fams[handles.queueFamily].timestampValidBits;
     }
 
-    // Per-frame data: host-visible coherent memory (every device has such a type), device-local
-    // too where the device has both (lavapipe, integrated GPUs and resizable BAR). Volumes:
-    // device-local memory, written directly where it is host-visible too, else through staging.
+    // Memory. Device: volumes and the frames' inputs, in the largest device-local heap (not a
+    // small BAR window), written directly where that memory is host-visible too (lavapipe,
+    // integrated GPUs, resizable BAR), else through staging copies. Upload: the staging
+    // buffers, host-visible coherent, preferably not device-local. Readback: what the host reads
+    // (pixels, counts, probes), host-visible coherent, preferably cached.
     const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     const VkMemoryPropertyFlags local = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
-    int bestHost = -1, bestDevice = -1;
+    int largestHeap = -1;
+    for (std::uint32_t i = 0; i < mem_.memoryHeapCount; ++i)
+        if ((mem_.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) &&
+            (largestHeap < 0 || mem_.memoryHeaps[i].size > mem_.memoryHeaps[largestHeap].size))
+            largestHeap = int(i);
+    int device = -1, upload = -1, readback = -1;
+    auto flagsOf = [&](int t) { return mem_.memoryTypes[t].propertyFlags; };
     for (std::uint32_t i = 0; i < mem_.memoryTypeCount; ++i) {
         const VkMemoryPropertyFlags f = mem_.memoryTypes[i].propertyFlags;
-        if ((f & host) == host &&
-            (bestHost < 0 || ((f & local) && !(mem_.memoryTypes[bestHost].propertyFlags & local))))
-            bestHost = int(i);
-        if ((f & local) && bestDevice < 0)
-            bestDevice = int(i);
+        const int t = int(i);
+        if ((f & local) && int(mem_.memoryTypes[i].heapIndex) == largestHeap &&
+            (device < 0 || ((f & host) == host && (flagsOf(device) & host) != host)))
+            device = t;
+        if ((f & host) != host)
+            continue;
+        if (upload < 0 || (!(f & local) && (flagsOf(upload) & local)))
+            upload = t;
+        if (readback < 0 || ((f & VK_MEMORY_PROPERTY_HOST_CACHED_BIT) &&
+                             !(flagsOf(readback) & VK_MEMORY_PROPERTY_HOST_CACHED_BIT)))
+            readback = t;
     }
-    if (bestHost < 0)
+    if (upload < 0)
         return fail("the device has no host-visible coherent memory type");
-    hostType_ = std::uint32_t(bestHost);
-    // A device-local type that is host-visible and coherent as well is written directly.
-    deviceType_ = bestDevice < 0 ? hostType_ : std::uint32_t(bestDevice);
-    if (!options.stageUploads && (mem_.memoryTypes[hostType_].propertyFlags & local))
-        deviceType_ = hostType_;
-    stageVolumes_ = options.stageUploads || (mem_.memoryTypes[deviceType_].propertyFlags & host) != host;
+    uploadType_ = std::uint32_t(upload);
+    readbackType_ = std::uint32_t(readback);
+    deviceType_ = device < 0 ? uploadType_ : std::uint32_t(device);
+    stageVolumes_ = options.stageUploads || (flagsOf(int(deviceType_)) & host) != host;
 
     raycast_.name = "raycast";
     raycast_.bindings = kRaycastBindings;
@@ -182,8 +202,10 @@ Result<void> Renderer::init(const DeviceHandles& handles, const RendererOptions&
         VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
         dsl.bindingCount = 2;
         dsl.pBindings = b;
-        if (VkResult e = vk_.CreateDescriptorSetLayout(h_.device, &dsl, alloc_, &targetSetLayout_); e != VK_SUCCESS)
+        if (VkResult e = vk_.CreateDescriptorSetLayout(h_.device, &dsl, alloc_, &targetSetLayout_); e != VK_SUCCESS) {
+            targetSetLayout_ = VK_NULL_HANDLE; // a failed create leaves the handle undefined
             return fail(vk::describe("vkCreateDescriptorSetLayout", e));
+        }
         name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, targetSetLayout_, "bccray.target.setLayout");
         const VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, 2 * sizeof(std::int32_t)};
         VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
@@ -191,8 +213,10 @@ Result<void> Renderer::init(const DeviceHandles& handles, const RendererOptions&
         pl.pSetLayouts = &targetSetLayout_;
         pl.pushConstantRangeCount = 1;
         pl.pPushConstantRanges = &range;
-        if (VkResult e = vk_.CreatePipelineLayout(h_.device, &pl, alloc_, &targetLayout_); e != VK_SUCCESS)
+        if (VkResult e = vk_.CreatePipelineLayout(h_.device, &pl, alloc_, &targetLayout_); e != VK_SUCCESS) {
+            targetLayout_ = VK_NULL_HANDLE;
             return fail(vk::describe("vkCreatePipelineLayout", e));
+        }
         name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, targetLayout_, "bccray.target.layout");
     }
 
@@ -221,8 +245,10 @@ Result<void> Renderer::init(const DeviceHandles& handles, const RendererOptions&
             pci.pInitialData = data.data();
         }
     }
-    if (VkResult e = vk_.CreatePipelineCache(h_.device, &pci, alloc_, &cache_); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreatePipelineCache(h_.device, &pci, alloc_, &cache_); e != VK_SUCCESS) {
+        cache_ = VK_NULL_HANDLE;
         return fail(vk::describe("vkCreatePipelineCache", e));
+    }
     name(VK_OBJECT_TYPE_PIPELINE_CACHE, cache_, "bccray.pipelineCache");
     return {};
 }
@@ -262,14 +288,18 @@ Result<void> Renderer::createKernel(Kernel& k)
     VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     dsl.bindingCount = k.totalBindings();
     dsl.pBindings = b;
-    if (VkResult e = vk_.CreateDescriptorSetLayout(h_.device, &dsl, alloc_, &k.setLayout); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreateDescriptorSetLayout(h_.device, &dsl, alloc_, &k.setLayout); e != VK_SUCCESS) {
+        k.setLayout = VK_NULL_HANDLE;
         return fail(vk::describe("vkCreateDescriptorSetLayout", e));
+    }
     name(VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, k.setLayout, (std::string("bccray.") + k.name + ".setLayout").c_str());
     VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     pl.setLayoutCount = 1;
     pl.pSetLayouts = &k.setLayout;
-    if (VkResult e = vk_.CreatePipelineLayout(h_.device, &pl, alloc_, &k.layout); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreatePipelineLayout(h_.device, &pl, alloc_, &k.layout); e != VK_SUCCESS) {
+        k.layout = VK_NULL_HANDLE;
         return fail(vk::describe("vkCreatePipelineLayout", e));
+    }
     name(VK_OBJECT_TYPE_PIPELINE_LAYOUT, k.layout, (std::string("bccray.") + k.name + ".layout").c_str());
     return {};
 }
@@ -418,33 +448,41 @@ Result<VkPipeline> Renderer::targetPipeline(VkFormat format)
     return pipe;
 }
 
-Result<void> Renderer::allocateSet(VkDescriptorSetLayout layout, std::span<const VkDescriptorPoolSize> sizes,
-                                   VkDescriptorPool* pool, VkDescriptorSet* set, const char* n)
+Result<void> Renderer::allocateSet(std::uint64_t owner, VkDescriptorSetLayout layout,
+                                   std::span<const VkDescriptorPoolSize> sizes, VkDescriptorPool* pool,
+                                   VkDescriptorSet* set, const char* n)
 {
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
     dpi.poolSizeCount = std::uint32_t(sizes.size());
     dpi.pPoolSizes = sizes.data();
-    if (VkResult e = vk_.CreateDescriptorPool(h_.device, &dpi, alloc_, pool); e != VK_SUCCESS)
+    if (VkResult e = vk_.CreateDescriptorPool(h_.device, &dpi, alloc_, pool); e != VK_SUCCESS) {
+        *pool = VK_NULL_HANDLE;
         return fail(vk::describe("vkCreateDescriptorPool", e));
-    own(VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool);
+    }
+    own(owner, VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool);
     name(VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool, n);
     VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
     dai.descriptorPool = *pool;
     dai.descriptorSetCount = 1;
     dai.pSetLayouts = &layout;
-    if (VkResult e = vk_.AllocateDescriptorSets(h_.device, &dai, set); e != VK_SUCCESS)
+    if (VkResult e = vk_.AllocateDescriptorSets(h_.device, &dai, set); e != VK_SUCCESS) {
+        disown(owner, VK_OBJECT_TYPE_DESCRIPTOR_POOL, *pool);
+        vk_.DestroyDescriptorPool(h_.device, *pool, alloc_);
+        *pool = VK_NULL_HANDLE;
+        *set = VK_NULL_HANDLE;
         return fail(vk::describe("vkAllocateDescriptorSets", e));
+    }
     name(VK_OBJECT_TYPE_DESCRIPTOR_SET, *set, n);
     return {};
 }
 
-Result<void> Renderer::allocateKernelSet(const Kernel& k, VkDescriptorPool* pool, VkDescriptorSet* set,
-                                         const char* n)
+Result<void> Renderer::allocateKernelSet(std::uint64_t owner, const Kernel& k, VkDescriptorPool* pool,
+                                         VkDescriptorSet* set, const char* n)
 {
     const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1},
                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS}};
-    return allocateSet(k.setLayout, ps, pool, set, n);
+    return allocateSet(owner, k.setLayout, ps, pool, set, n);
 }
 
 void Renderer::writeSet(const Kernel& k, VkDescriptorSet set, const GpuBuffer* const* buffers,
@@ -527,7 +565,8 @@ Renderer::~Renderer()
         vk_.DestroyPipelineCache(h_.device, cache_, alloc_);
 }
 
-Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBufferUsageFlags usage, Memory memory)
+Result<GpuBuffer> Renderer::createBuffer(std::uint64_t owner, VkDeviceSize size, const char* n,
+                                         VkBufferUsageFlags usage, Memory memory)
 {
     GpuBuffer b;
     b.size = size < 16 ? 16 : size;
@@ -537,23 +576,22 @@ Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBuf
     bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     if (VkResult e = vk_.CreateBuffer(h_.device, &bci, alloc_, &b.buffer); e != VK_SUCCESS)
         return fail(vk::describe("vkCreateBuffer", e));
-    own(VK_OBJECT_TYPE_BUFFER, b.buffer);
+    own(owner, VK_OBJECT_TYPE_BUFFER, b.buffer);
     VkMemoryRequirements req;
     vk_.GetBufferMemoryRequirements(h_.device, b.buffer, &req);
     // The chosen type, else any type the buffer allows with the same essential properties.
-    std::uint32_t type = memory == Memory::Host ? hostType_ : deviceType_;
+    std::uint32_t type = memory == Memory::Upload ? uploadType_ : memory == Memory::Readback ? readbackType_ : deviceType_;
+    // What the buffer's use needs: the host writes device memory directly unless it is staged.
+    const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     const VkMemoryPropertyFlags need =
-        memory == Memory::Host ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
-                               : mem_.memoryTypes[deviceType_].propertyFlags &
-                                     (VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                      VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+        memory != Memory::Device ? host : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | (stageVolumes_ ? 0 : host);
     if (!(req.memoryTypeBits & (1u << type))) {
         type = ~0u;
         for (std::uint32_t i = 0; i < mem_.memoryTypeCount && type == ~0u; ++i)
             if ((req.memoryTypeBits & (1u << i)) && (mem_.memoryTypes[i].propertyFlags & need) == need)
                 type = i;
         if (type == ~0u) {
-            destroyBuffer(b);
+            destroyBuffer(owner, b);
             return fail(std::string("no memory type on this device can hold ") + n);
         }
     }
@@ -562,16 +600,15 @@ Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBuf
     mai.memoryTypeIndex = type;
     if (VkResult e = vk_.AllocateMemory(h_.device, &mai, alloc_, &b.memory); e != VK_SUCCESS) {
         b.memory = VK_NULL_HANDLE;
-        destroyBuffer(b);
+        destroyBuffer(owner, b);
         return fail(vk::describe((std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n).c_str(), e));
     }
-    own(VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory);
+    own(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory);
     VkResult e = vk_.BindBufferMemory(h_.device, b.buffer, b.memory, 0);
-    const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     if (e == VK_SUCCESS && (mem_.memoryTypes[type].propertyFlags & host) == host)
         e = vk_.MapMemory(h_.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
     if (e != VK_SUCCESS) {
-        destroyBuffer(b);
+        destroyBuffer(owner, b);
         return fail(vk::describe("binding or mapping buffer memory", e));
     }
     name(VK_OBJECT_TYPE_BUFFER, b.buffer, n);
@@ -579,11 +616,11 @@ Result<GpuBuffer> Renderer::createBuffer(VkDeviceSize size, const char* n, VkBuf
     return b;
 }
 
-void Renderer::destroyBuffer(GpuBuffer& b)
+void Renderer::destroyBuffer(std::uint64_t owner, GpuBuffer& b)
 {
-    if (disown(VK_OBJECT_TYPE_BUFFER, b.buffer))
+    if (disown(owner, VK_OBJECT_TYPE_BUFFER, b.buffer))
         vk_.DestroyBuffer(h_.device, b.buffer, alloc_);
-    if (disown(VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory))
+    if (disown(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory))
         vk_.FreeMemory(h_.device, b.memory, alloc_); // unmaps
     b = GpuBuffer{};
 }
@@ -688,7 +725,7 @@ Result<GpuVolume> Renderer::uploadVolume(const Volume& vol, const VolumeUpload& 
         const std::uint64_t first = b * per;
         const std::uint64_t n = std::min(per, count - first);
         const std::string label = "bccray.volume.brick" + std::to_string(b);
-        auto buf = createBuffer(n * width, label.c_str(),
+        auto buf = createBuffer(v.id, n * width, label.c_str(),
                                 VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                     (stageVolumes_ ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
                                 Memory::Device);
@@ -697,7 +734,8 @@ Result<GpuVolume> Renderer::uploadVolume(const Volume& vol, const VolumeUpload& 
         v.bricks[b] = *buf;
         void* dst = buf->mapped;
         if (stageVolumes_) {
-            auto st = createBuffer(n * width, (label + ".staging").c_str(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+            auto st = createBuffer(v.id, n * width, (label + ".staging").c_str(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                   Memory::Upload);
             if (!st)
                 return fails(st.error());
             v.staging[b] = *st;
@@ -713,7 +751,7 @@ Result<GpuVolume> Renderer::uploadVolume(const Volume& vol, const VolumeUpload& 
             v.views[b] = VK_NULL_HANDLE;
             return fails(vk::describe("vkCreateBufferView", e));
         }
-        own(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]);
+        own(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]);
         name(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b], (label + ".view").c_str());
     }
     if (!stageVolumes_)
@@ -742,8 +780,10 @@ Result<GpuVolume> Renderer::uploadVolume(const Volume& vol, const VolumeUpload& 
 
 void Renderer::finishUpload(GpuVolume& v)
 {
+    if (!mine(v))
+        return;
     for (auto& b : v.staging)
-        destroyBuffer(b);
+        destroyBuffer(v.id, b);
 }
 
 void Renderer::destroyVolume(GpuVolume& v)
@@ -752,23 +792,23 @@ void Renderer::destroyVolume(GpuVolume& v)
         return; // never made, already destroyed, or another renderer's
     live_.erase(v.id);
     for (int b = 0; b < v.brickCount; ++b) {
-        if (disown(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]))
+        if (disown(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]))
             vk_.DestroyBufferView(h_.device, v.views[b], alloc_);
-        destroyBuffer(v.bricks[b]);
-        destroyBuffer(v.staging[b]);
+        destroyBuffer(v.id, v.bricks[b]);
+        destroyBuffer(v.id, v.staging[b]);
     }
     v = GpuVolume{};
 }
 
-Result<void> Renderer::ensureBuffer(GpuBuffer& b, VkDeviceSize size, const char* n, VkBufferUsageFlags usage,
-                                    Memory memory)
+Result<void> Renderer::ensureBuffer(std::uint64_t owner, GpuBuffer& b, VkDeviceSize size, const char* n,
+                                    VkBufferUsageFlags usage, Memory memory)
 {
     if (b.buffer && b.size >= size)
         return {};
-    auto made = createBuffer(size, n, usage, memory);
+    auto made = createBuffer(owner, size, n, usage, memory);
     if (!made)
         return fail(made.error());
-    destroyBuffer(b);
+    destroyBuffer(owner, b);
     b = *made;
     return {};
 }
@@ -777,6 +817,10 @@ Result<void> Renderer::writeFrame(GpuFrame& f, const GpuVolume& vol, const Frame
 {
     if (!mine(vol))
         return fail("the volume is not this renderer's, or was destroyed");
+    if (schemeGrid(f.scheme) != vol.lattice.grid)
+        return fail("scheme " + std::string(interpName(f.scheme)) + " is for the " +
+                    std::string(gridName(schemeGrid(f.scheme))) + " grid, the volume is " +
+                    std::string(gridName(vol.lattice.grid)));
     if (voxelCode(vol.type) != frame.params.features.w)
         return fail("the frame was prepared for " + std::to_string(frame.params.features.w) +
                     "-coded voxels, the volume holds " + std::string(voxelTypeName(vol.type)));
@@ -795,42 +839,73 @@ Result<void> Renderer::writeFrame(GpuFrame& f, const GpuVolume& vol, const Frame
         return fail(p.error());
     // The shaders' inputs: written by the host into host-coherent memory, or, where volumes are
     // staged (device-local memory the host cannot write), into staging buffers that recordRender
-    // copies from.
-    struct
+    // copies from. Buffers that must grow are all made first, so that a failure leaves the frame
+    // as it was.
+    struct Input
     {
         GpuBuffer* buffer;
         VkDeviceSize size;
         const void* data;
         const char* name;
-    } inputs[3] = {{&f.params, sizeof(sh::RenderParams), &frame.params, "bccray.frame.params"},
-                   {&f.tf, frame.tf.entries.size() * sizeof(glm::vec4), frame.tf.entries.data(), "bccray.frame.transfer"},
-                   {&f.cells, frame.cells.size() * sizeof(float), frame.cells.data(), "bccray.frame.macrocells"}};
+    };
+    const Input inputs[3] = {
+        {&f.params, sizeof(sh::RenderParams), &frame.params, "bccray.frame.params"},
+        {&f.tf, frame.tf.entries.size() * sizeof(glm::vec4), frame.tf.entries.data(), "bccray.frame.transfer"},
+        {&f.cells, frame.cells.size() * sizeof(float), frame.cells.data(), "bccray.frame.macrocells"}};
+    GpuBuffer* targets[6] = {};
+    GpuBuffer fresh[6];
+    auto discard = [&](const std::string& why) -> Result<void> {
+        for (auto& b : fresh)
+            destroyBuffer(f.id, b);
+        return fail(why);
+    };
     for (int i = 0; i < 3; ++i) {
-        const auto& in = inputs[i];
-        void* dst = nullptr;
-        if (stageVolumes_) {
-            if (auto e = ensureBuffer(*in.buffer, in.size, in.name,
-                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, Memory::Device);
-                !e)
-                return e;
-            if (auto e = ensureBuffer(f.staging[i], in.size, (std::string(in.name) + ".staging").c_str(),
-                                      VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-                !e)
-                return e;
-            dst = f.staging[i].mapped;
-        } else {
-            if (auto e = ensureBuffer(*in.buffer, in.size, in.name); !e)
-                return e;
-            dst = in.buffer->mapped;
+        const Input& in = inputs[i];
+        const VkDeviceSize need = in.size < 16 ? 16 : in.size;
+        if (!in.buffer->buffer || in.buffer->size < need) {
+            auto made = stageVolumes_
+                            ? createBuffer(f.id, need, in.name,
+                                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                           Memory::Device)
+                            : createBuffer(f.id, need, in.name, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, Memory::Device);
+            if (!made)
+                return discard(made.error());
+            targets[i] = in.buffer;
+            fresh[i] = *made;
         }
+        if (stageVolumes_ && (!f.staging[i].buffer || f.staging[i].size < need)) {
+            auto made = createBuffer(f.id, need, (std::string(in.name) + ".staging").c_str(),
+                                     VK_BUFFER_USAGE_TRANSFER_SRC_BIT, Memory::Upload);
+            if (!made)
+                return discard(made.error());
+            targets[3 + i] = &f.staging[i];
+            fresh[3 + i] = *made;
+        }
+    }
+    bool rebind = f.volume != vol.id;
+    for (int i = 0; i < 6; ++i) {
+        if (!targets[i])
+            continue;
+        destroyBuffer(f.id, *targets[i]);
+        *targets[i] = fresh[i];
+        rebind = rebind || i < 3;
+    }
+    for (int i = 0; i < 3; ++i) {
+        const Input& in = inputs[i];
+        void* dst = stageVolumes_ ? f.staging[i].mapped : in.buffer->mapped;
         if (in.size > 0)
             std::memcpy(dst, in.data, in.size);
         f.inputBytes[i] = in.size;
     }
     f.pipeline = *p;
     f.variant = variantOf(vol, frame).key();
-    const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts, &f.cells};
-    writeSet(raycast_, f.set, bufs, vol);
+    // The set is written only when what it names changed: rewriting a set invalidates command
+    // buffers that have recorded it.
+    if (rebind) {
+        const GpuBuffer* bufs[kRaycastBindings] = {&f.params, nullptr, &f.tf, &f.pixels, &f.counts, &f.cells};
+        writeSet(raycast_, f.set, bufs, vol);
+        f.volume = vol.id;
+    }
     return {};
 }
 
@@ -859,16 +934,18 @@ Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame,
             destroyFrame(f);
             return fail(why);
         };
-        if (auto e = ensureBuffer(f.pixels, pixels * sizeof(glm::vec4), "bccray.frame.pixels",
-                                  VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT); !e)
+        if (auto e = ensureBuffer(f.id, f.pixels, pixels * sizeof(glm::vec4), "bccray.frame.pixels",
+                                  VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                  Memory::Readback); !e)
             return fails(e.error());
-        if (auto e = ensureBuffer(f.counts, 2 * pixels * sizeof(std::uint32_t), "bccray.frame.counts"); !e)
+        if (auto e = ensureBuffer(f.id, f.counts, 2 * pixels * sizeof(std::uint32_t), "bccray.frame.counts",
+                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, Memory::Readback); !e)
             return fails(e.error());
-        if (auto e = allocateKernelSet(raycast_, &f.pool, &f.set, "bccray.frame.set"); !e)
+        if (auto e = allocateKernelSet(f.id, raycast_, &f.pool, &f.set, "bccray.frame.set"); !e)
             return fails(e.error());
         if (auto e = writeFrame(f, vol, frame); !e)
             return fails(e.error());
-        if (timestamps) {
+        if (timestamps && timestampBits_ > 0) { // a queue family without timestamps: none
             VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
             qpi.queryType = VK_QUERY_TYPE_TIMESTAMP;
             qpi.queryCount = 2;
@@ -876,7 +953,7 @@ Result<GpuFrame> Renderer::createFrame(const GpuVolume& vol, const Frame& frame,
                 f.timestamps = VK_NULL_HANDLE;
                 return fails(vk::describe("vkCreateQueryPool", e));
             }
-            own(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps);
+            own(f.id, VK_OBJECT_TYPE_QUERY_POOL, f.timestamps);
             name(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps, "bccray.frame.timestamps");
         }
         return f;
@@ -941,7 +1018,7 @@ Result<void> Renderer::bindTarget(GpuFrame& f, const RenderTarget& t)
         return fail(pipe.error());
     if (!f.targetPool) {
         const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}, {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1}};
-        if (auto e = allocateSet(targetSetLayout_, ps, &f.targetPool, &f.targetSet, "bccray.frame.target"); !e)
+        if (auto e = allocateSet(f.id, targetSetLayout_, ps, &f.targetPool, &f.targetSet, "bccray.frame.target"); !e)
             return e;
     }
     const VkDescriptorBufferInfo pixels{f.pixels.buffer, 0, VK_WHOLE_SIZE};
@@ -968,28 +1045,37 @@ void Renderer::destroyFrame(GpuFrame& f)
     if (!mine(f))
         return;
     live_.erase(f.id);
-    if (disown(VK_OBJECT_TYPE_QUERY_POOL, f.timestamps))
+    if (disown(f.id, VK_OBJECT_TYPE_QUERY_POOL, f.timestamps))
         vk_.DestroyQueryPool(h_.device, f.timestamps, alloc_);
-    if (disown(VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.pool))
+    if (disown(f.id, VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.pool))
         vk_.DestroyDescriptorPool(h_.device, f.pool, alloc_);
-    if (disown(VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.targetPool))
+    if (disown(f.id, VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.targetPool))
         vk_.DestroyDescriptorPool(h_.device, f.targetPool, alloc_);
-    destroyBuffer(f.params);
-    destroyBuffer(f.tf);
-    destroyBuffer(f.pixels);
-    destroyBuffer(f.counts);
-    destroyBuffer(f.cells);
+    destroyBuffer(f.id, f.params);
+    destroyBuffer(f.id, f.tf);
+    destroyBuffer(f.id, f.pixels);
+    destroyBuffer(f.id, f.counts);
+    destroyBuffer(f.id, f.cells);
     for (auto& b : f.staging)
-        destroyBuffer(b);
+        destroyBuffer(f.id, b);
     f = GpuFrame{};
 }
 
 void Renderer::recordRender(VkCommandBuffer cmd, const GpuFrame& f, bool warmup) const
 {
+    if (!mine(f))
+        return; // a destroyed or foreign frame records nothing
+    {
+        // Earlier work on the frame's own buffers (renders, target passes, input copies, earlier
+        // in this command buffer or on the queue) -> this render's copies, dispatches and reads.
+        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+        mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
+                           VK_ACCESS_TRANSFER_WRITE_BIT;
+        const VkPipelineStageFlags stages = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
+        vk_.CmdPipelineBarrier(cmd, stages, stages, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    }
     if (f.staging[0].buffer) {
-        // Earlier renders' reads of the inputs -> the copies' writes; the copies -> this render.
-        vk_.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
-                               nullptr, 0, nullptr, 0, nullptr);
         const GpuBuffer* dst[3] = {&f.params, &f.tf, &f.cells};
         for (int i = 0; i < 3; ++i) {
             if (f.inputBytes[i] == 0)
@@ -1091,13 +1177,13 @@ Result<GpuProbe> Renderer::createProbe(const GpuVolume& vol, const sh::RenderPar
                     {&p.points, capacity * sizeof(glm::vec4), "bccray.probe.points"},
                     {&p.values, capacity * sizeof(float), "bccray.probe.values"}};
         for (auto& b : bufs) {
-            auto made = createBuffer(b.size, b.n);
+            auto made = createBuffer(p.id, b.size, b.n, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, Memory::Readback);
             if (!made)
                 return fails(made.error());
             *b.dst = *made;
         }
         std::memcpy(p.params.mapped, &params, sizeof(sh::RenderParams));
-        if (auto e = allocateKernelSet(probe_, &p.pool, &p.set, "bccray.probe.set"); !e)
+        if (auto e = allocateKernelSet(p.id, probe_, &p.pool, &p.set, "bccray.probe.set"); !e)
             return fails(e.error());
         const GpuBuffer* set[kProbeBindings] = {&p.params, nullptr, &p.points, &p.values};
         writeSet(probe_, p.set, set, vol);
@@ -1110,16 +1196,18 @@ void Renderer::destroyProbe(GpuProbe& p)
     if (!mine(p))
         return;
     live_.erase(p.id);
-    if (disown(VK_OBJECT_TYPE_DESCRIPTOR_POOL, p.pool))
+    if (disown(p.id, VK_OBJECT_TYPE_DESCRIPTOR_POOL, p.pool))
         vk_.DestroyDescriptorPool(h_.device, p.pool, alloc_);
-    destroyBuffer(p.params);
-    destroyBuffer(p.points);
-    destroyBuffer(p.values);
+    destroyBuffer(p.id, p.params);
+    destroyBuffer(p.id, p.points);
+    destroyBuffer(p.id, p.values);
     p = GpuProbe{};
 }
 
 void Renderer::setProbePoints(GpuProbe& p, const glm::vec3* points, std::size_t count) const
 {
+    if (!mine(p))
+        return;
     p.count = std::min(count, p.capacity);
     auto* dst = static_cast<glm::vec4*>(p.points.mapped);
     for (std::size_t i = 0; i < p.count; ++i)
@@ -1130,6 +1218,8 @@ void Renderer::setProbePoints(GpuProbe& p, const glm::vec3* points, std::size_t 
 
 void Renderer::recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const
 {
+    if (!mine(p))
+        return;
     const std::uint32_t groups = std::uint32_t((p.count + kProbeGroupSize - 1) / kProbeGroupSize);
     const std::uint32_t gx = std::min(groups, props_.limits.maxComputeWorkGroupCount[0]);
     const std::uint32_t gy = gx == 0 ? 0 : (groups + gx - 1) / gx;
@@ -1143,6 +1233,8 @@ void Renderer::recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const
 
 const float* Renderer::probeValues(const GpuProbe& p) const
 {
+    if (!mine(p))
+        return nullptr;
     return static_cast<const float*>(p.values.mapped);
 }
 
@@ -1168,16 +1260,24 @@ Result<RenderOutput> Renderer::readback(const GpuFrame& f) const
 
 Result<double> Renderer::renderMilliseconds(const GpuFrame& f) const
 {
-    if (!f.timestamps)
-        return fail("frame has no timestamp queries");
-    std::uint64_t ts[2] = {0, 0};
-    VkResult e = vk_.GetQueryPoolResults(h_.device, f.timestamps, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
-                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT);
-    if (e != VK_SUCCESS)
-        return fail(vk::describe("vkGetQueryPoolResults", e));
-    // Only timestampValidBits of a timestamp are meaningful; the difference wraps within them.
-    const std::uint64_t mask = timestampBits_ >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << timestampBits_) - 1;
-    return double((ts[1] - ts[0]) & mask) * double(props_.limits.timestampPeriod) * 1e-6;
+    return guarded("reading the timestamps", [&]() -> Result<double> {
+        if (!mine(f))
+            return fail("the frame is not this renderer's, or was destroyed");
+        if (!f.timestamps)
+            return fail("the frame has no timestamp queries");
+        std::uint64_t ts[2] = {0, 0};
+        // No wait: the results are there once a timed render has completed, and a frame that was never
+        // rendered timed must not hang its caller.
+        VkResult e = vk_.GetQueryPoolResults(h_.device, f.timestamps, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+                                             VK_QUERY_RESULT_64_BIT);
+        if (e == VK_NOT_READY)
+            return fail("no timed render of the frame has completed");
+        if (e != VK_SUCCESS)
+            return fail(vk::describe("vkGetQueryPoolResults", e));
+        // Only timestampValidBits of a timestamp are meaningful; the difference wraps within them.
+        const std::uint64_t mask = timestampBits_ >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << timestampBits_) - 1;
+        return double((ts[1] - ts[0]) & mask) * double(props_.limits.timestampPeriod) * 1e-6;
+    });
 }
 
 } // namespace bccray

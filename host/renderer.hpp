@@ -14,8 +14,9 @@
 // Errors. Every call that can fail returns Result (a value or a one-line message); no exception
 // leaves the API (an allocation failure inside becomes an error) and nothing aborts.
 //
-// Synchronisation (all on the queue family given at creation; bccray never submits, except in
-// the upload helper that is handed a VkQueue):
+// Synchronisation (bccray never submits, except in the upload helper that is handed a VkQueue).
+// The barriers it records order work within one queue: submit uploads and renders to the same
+// queue of the family given at creation, or order them with the application's semaphores.
 //   createVolume   with a command buffer: records copies from staging buffers, then a barrier
 //                  from transfer writes to compute-shader reads. Submit it before, or in, the
 //                  command buffer that renders; call finishUpload() once it has completed.
@@ -23,14 +24,18 @@
 //   updateFrame    host-coherent memory: the submit that follows makes them visible. Where volumes
 //                  are staged, that memory is a staging copy, and recordRender records its copy
 //                  into device-local buffers (below). Not while a submitted command buffer that
-//                  renders the frame is pending.
-//   recordRender   on entry: a target image is in VK_IMAGE_LAYOUT_GENERAL, and earlier accesses to
+//                  renders the frame is pending. updateFrame rewrites the frame's descriptor set
+//                  only when a buffer had to grow or the volume changed (which invalidates command
+//                  buffers already recorded with the frame); setTarget always rewrites the target's.
+//   recordRender   records nothing for a destroyed or foreign frame.
+//                  On entry: a target image is in VK_IMAGE_LAYOUT_GENERAL, and earlier accesses to
 //                  the target (image or buffer) are ordered before VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT
 //                  (image) or VK_PIPELINE_STAGE_TRANSFER_BIT (buffer) by the application's barrier.
-//                  Recorded: where volumes are staged, a barrier from earlier compute-shader reads
-//                  to transfer, the copies of the frame's inputs and a barrier from their transfer
-//                  writes to compute-shader reads; timestamp resets and writes (frames with
-//                  timestamps); the ray dispatch;
+//                  Recorded: a barrier from earlier compute-shader and transfer writes to this
+//                  render's compute-shader and transfer accesses (the frame's own buffers: renders
+//                  of one frame may follow each other); where volumes are staged, the copies of
+//                  the frame's inputs and a barrier from their transfer writes to compute-shader
+//                  reads; timestamp resets and writes (frames with timestamps); the ray dispatch;
 //                  a barrier from its shader writes to the target pass's reads, the target pass
 //                  (a compute dispatch writing the image, or a copy into the buffer), and a barrier
 //                  from all of these writes to host reads (readback()).
@@ -181,6 +186,7 @@ struct GpuFrame
     // copies into them, and the bytes each holds.
     std::array<GpuBuffer, 3> staging{};
     std::array<VkDeviceSize, 3> inputBytes{};
+    std::uint64_t volume = 0;  // the volume (its id) that the descriptor set reads
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VkQueryPool timestamps = VK_NULL_HANDLE;
@@ -232,7 +238,8 @@ public:
     void destroyVolume(GpuVolume& v);
 
     // Allocates the frame's buffers and writes params and transfer function; timestamps adds a
-    // query pool for render timing. The scheme's pipeline is created on its first frame.
+    // query pool for render timing where the queue family has timestamps (renderMilliseconds
+    // says when it has none). The scheme's pipeline is created on its first frame.
     Result<GpuFrame> createFrame(const GpuVolume& vol, const Frame& frame, Scheme scheme, bool timestamps);
     // A new frame (camera, settings, transfer function) of the same volume, scheme and image size
     // into an existing GpuFrame, growing its buffers where needed; keeps the target.
@@ -260,14 +267,17 @@ public:
     std::size_t maxProbeBatch() const;
     void setProbePoints(GpuProbe& p, const glm::vec3* points, std::size_t count) const;
     void recordProbe(VkCommandBuffer cmd, const GpuProbe& p) const;
-    const float* probeValues(const GpuProbe& p) const;
-    // Milliseconds between the recorded timestamps (after the submission completed).
+    const float* probeValues(const GpuProbe& p) const; // null for a destroyed or foreign probe
+    // Milliseconds between the recorded timestamps, once a timed (not warm-up) render of the
+    // frame has completed; an error before.
     Result<double> renderMilliseconds(const GpuFrame& f) const;
 
     // The functions the renderer calls (DeviceHandles::getInstanceProcAddr's).
     const VulkanFunctions& functions() const { return vk_; }
-    // Volumes, frames and probes created and not yet destroyed.
+    // Volumes, frames and probes created and not yet destroyed, and the Vulkan objects made for
+    // them (buffers, memory, views, pools): tests check that failures leave none behind.
     int liveObjects() const { return int(live_.size()); }
+    std::size_t ownedHandles() const { return owned_.size(); }
 
 private:
     // A pipeline variant: the values of the specialisation constants (shaders/raycast.comp), one
@@ -305,12 +315,13 @@ private:
     };
     static Variant variantOf(const GpuVolume& vol, const Frame& frame);
 
-    // Where a buffer lives: host-visible coherent memory the host writes (per-frame data,
-    // readback), or device-local memory (volumes; host-visible too where the device has such).
+    // Where a buffer lives (init() chooses the types): Device, volumes and the frames' inputs
+    // (host-writable unless staged); Upload, staging buffers; Readback, what the host reads.
     enum class Memory
     {
-        Host,
-        Device
+        Device,
+        Upload,
+        Readback
     };
 
     Renderer() = default;
@@ -320,34 +331,35 @@ private:
     Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant);
     Result<VkPipeline> targetPipeline(VkFormat format);
     // A pool of one set and the set (owned: destroying the pool frees the set).
-    Result<void> allocateSet(VkDescriptorSetLayout layout, std::span<const VkDescriptorPoolSize> sizes,
-                             VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);
-    Result<void> allocateKernelSet(const Kernel& k, VkDescriptorPool* pool, VkDescriptorSet* set, const char* name);
+    Result<void> allocateSet(std::uint64_t owner, VkDescriptorSetLayout layout,
+                             std::span<const VkDescriptorPoolSize> sizes, VkDescriptorPool* pool, VkDescriptorSet* set,
+                             const char* name);
+    Result<void> allocateKernelSet(std::uint64_t owner, const Kernel& k, VkDescriptorPool* pool, VkDescriptorSet* set,
+                                   const char* name);
     // Binding 1 and n.. are the volume's bricks; the other bindings below n are buffers[i].
     void writeSet(const Kernel& k, VkDescriptorSet set, const GpuBuffer* const* buffers, const GpuVolume& vol) const;
     Result<GpuVolume> uploadVolume(const Volume& vol, const VolumeUpload& upload);
     Result<void> writeFrame(GpuFrame& f, const GpuVolume& vol, const Frame& frame);
     Result<void> bindTarget(GpuFrame& f, const RenderTarget& target);
     // b holds at least `size` bytes afterwards (a new buffer where it was smaller).
-    Result<void> ensureBuffer(GpuBuffer& b, VkDeviceSize size, const char* name,
-                              VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                              Memory memory = Memory::Host);
+    Result<void> ensureBuffer(std::uint64_t owner, GpuBuffer& b, VkDeviceSize size, const char* name,
+                              VkBufferUsageFlags usage, Memory memory);
     // Records with `fill` into a one-time command buffer, submits it on `queue` and waits.
     Result<void> submitAndWait(VkQueue queue, const std::function<void(VkCommandBuffer)>& fill);
     void recordTargetPass(VkCommandBuffer cmd, const GpuFrame& f) const;
     void savePipelineCache();
-    Result<GpuBuffer> createBuffer(VkDeviceSize size, const char* name,
-                                   VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                   Memory memory = Memory::Host);
-    void destroyBuffer(GpuBuffer& b);
+    // Buffers, memory, views, pools and query pools belong to the object (its id) made with them.
+    Result<GpuBuffer> createBuffer(std::uint64_t owner, VkDeviceSize size, const char* name,
+                                   VkBufferUsageFlags usage, Memory memory);
+    void destroyBuffer(std::uint64_t owner, GpuBuffer& b);
     template <class T>
     void name(VkObjectType type, T handle, const char* n) const;
     // Every buffer, memory, view, pool and query pool made for a volume, frame or probe, until it
     // is destroyed: destroying twice is harmless, and the destructor releases what is left.
     template <class T>
-    void own(VkObjectType type, T handle);
+    void own(std::uint64_t owner, VkObjectType type, T handle);
     template <class T>
-    bool disown(VkObjectType type, T handle); // false: not (or no longer) the renderer's
+    bool disown(std::uint64_t owner, VkObjectType type, T handle); // false: not (or no longer) the owner's
     void releaseOwned();
     // Made by this renderer and not yet destroyed.
     template <class T>
@@ -370,8 +382,7 @@ private:
     RendererOptions options_;
     VkPhysicalDeviceProperties props_{};
     VkPhysicalDeviceMemoryProperties mem_{};
-    std::uint32_t hostType_ = 0;   // Memory::Host's type (device-local too where possible)
-    std::uint32_t deviceType_ = 0; // Memory::Device's type
+    std::uint32_t deviceType_ = 0, uploadType_ = 0, readbackType_ = 0; // Memory's types
     bool stageVolumes_ = false;    // volumes go through staging copies
     std::uint32_t timestampBits_ = 0; // timestampValidBits of the queue family
     Kernel raycast_, probe_;
@@ -382,7 +393,7 @@ private:
     std::map<VkFormat, VkPipeline> targetPipelines_;
     VkPipelineCache cache_ = VK_NULL_HANDLE;
     std::string cachePath_;
-    std::map<std::pair<VkObjectType, std::uint64_t>, int> owned_;
+    std::map<std::pair<VkObjectType, std::uint64_t>, std::uint64_t> owned_; // (type, handle) -> owner id
     std::set<std::uint64_t> live_; // ids of the volumes, frames and probes not yet destroyed
     std::uint64_t nextId_ = 0;
 };

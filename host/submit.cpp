@@ -17,8 +17,10 @@ Result<std::unique_ptr<Submitter>> Submitter::create(const Context& ctx)
     VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
     cpi.queueFamilyIndex = ctx.queueFamily();
-    if (VkResult e = s->vk_.CreateCommandPool(ctx.device(), &cpi, nullptr, &s->pool_); e != VK_SUCCESS)
+    if (VkResult e = s->vk_.CreateCommandPool(ctx.device(), &cpi, nullptr, &s->pool_); e != VK_SUCCESS) {
+        s->pool_ = VK_NULL_HANDLE; // a failed create leaves the handle undefined
         return fail(vk::describe("vkCreateCommandPool", e));
+    }
     ctx.setName(VK_OBJECT_TYPE_COMMAND_POOL, reinterpret_cast<std::uint64_t>(s->pool_), "bccray.submit.pool");
     VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     cai.commandPool = s->pool_;
@@ -28,8 +30,10 @@ Result<std::unique_ptr<Submitter>> Submitter::create(const Context& ctx)
         return fail(vk::describe("vkAllocateCommandBuffers", e));
     ctx.setName(VK_OBJECT_TYPE_COMMAND_BUFFER, reinterpret_cast<std::uint64_t>(s->cmd_), "bccray.submit.cmd");
     VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-    if (VkResult e = s->vk_.CreateFence(ctx.device(), &fci, nullptr, &s->fence_); e != VK_SUCCESS)
+    if (VkResult e = s->vk_.CreateFence(ctx.device(), &fci, nullptr, &s->fence_); e != VK_SUCCESS) {
+        s->fence_ = VK_NULL_HANDLE;
         return fail(vk::describe("vkCreateFence", e));
+    }
     ctx.setName(VK_OBJECT_TYPE_FENCE, reinterpret_cast<std::uint64_t>(s->fence_), "bccray.submit.fence");
     return s;
 }

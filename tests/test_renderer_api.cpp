@@ -4,13 +4,16 @@
 // callbacks. Every render is compared with the frame's own buffer (readback) and the CPU.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "image.hpp"
@@ -539,5 +542,100 @@ TEST_CASE("a renderer is refused what it cannot work with")
     auto foreign = vk->renderer->createFrame(*gv, testFrame(vol, 8, 8), Scheme::CCTrilinear, false);
     CHECK_FALSE(foreign.ok()); // another renderer's volume
     (*second)->destroyVolume(*gv);
+    test::checkValidationClean();
+}
+
+TEST_CASE("two renderers on one device render at once from two threads")
+{
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    const Context& ctx = *vk->context;
+    std::mutex queueMutex; // vkQueueSubmit on one queue is externally synchronised
+    struct Job
+    {
+        Grid grid;
+        Volume vol;
+        Frame frame;
+        RenderOutput want;
+        std::string error;
+        int matched = 0;
+    };
+    std::vector<Job> jobs;
+    for (Grid g : {Grid::CC, Grid::BCC}) {
+        Job j{g, testVolume(g), {}, {}, {}, 0};
+        j.frame = testFrame(j.vol, 24, 18, g == Grid::CC ? 30.0 : 120.0);
+        j.want = renderCpu(j.vol, j.frame, defaultScheme(g));
+        jobs.push_back(std::move(j));
+    }
+    constexpr int kRenders = 4;
+    auto work = [&](Job& j) {
+        // Everything here is the thread's own: renderer, volume, frame, command pool and fence.
+        DeviceHandles h{ctx.instance(), ctx.physicalDevice(), ctx.device(), ctx.queueFamily()};
+        auto r = Renderer::create(h);
+        if (!r) {
+            j.error = r.error();
+            return;
+        }
+        VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+        cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+        cpi.queueFamilyIndex = ctx.queueFamily();
+        VkCommandPool pool = VK_NULL_HANDLE;
+        VkFence fence = VK_NULL_HANDLE;
+        VkCommandBuffer cmd = VK_NULL_HANDLE;
+        VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+        VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        if (vkCreateCommandPool(ctx.device(), &cpi, nullptr, &pool) != VK_SUCCESS ||
+            vkCreateFence(ctx.device(), &fci, nullptr, &fence) != VK_SUCCESS) {
+            j.error = "pool or fence";
+            return;
+        }
+        cai.commandPool = pool;
+        cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        cai.commandBufferCount = 1;
+        auto gv = (*r)->createVolume(j.vol);
+        auto gf = gv ? (*r)->createFrame(*gv, j.frame, defaultScheme(j.grid), false) : Result<GpuFrame>(fail(gv.error()));
+        if (!gf || vkAllocateCommandBuffers(ctx.device(), &cai, &cmd) != VK_SUCCESS) {
+            j.error = gf ? "command buffer" : gf.error();
+        } else {
+            for (int i = 0; i < kRenders && j.error.empty(); ++i) {
+                VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+                vkResetCommandBuffer(cmd, 0);
+                vkBeginCommandBuffer(cmd, &bi);
+                (*r)->recordRender(cmd, *gf);
+                vkEndCommandBuffer(cmd);
+                VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+                si.commandBufferCount = 1;
+                si.pCommandBuffers = &cmd;
+                vkResetFences(ctx.device(), 1, &fence);
+                {
+                    std::lock_guard lock(queueMutex);
+                    if (vkQueueSubmit(ctx.queue(), 1, &si, fence) != VK_SUCCESS)
+                        j.error = "submit";
+                }
+                if (j.error.empty() && vkWaitForFences(ctx.device(), 1, &fence, VK_TRUE, UINT64_MAX) != VK_SUCCESS)
+                    j.error = "wait";
+                auto out = (*r)->readback(*gf);
+                if (j.error.empty() && out && out->pixels == j.want.pixels && out->samples == j.want.samples)
+                    ++j.matched;
+            }
+        }
+        if (gf)
+            (*r)->destroyFrame(*gf);
+        if (gv)
+            (*r)->destroyVolume(*gv);
+        r->reset();
+        vkDestroyFence(ctx.device(), fence, nullptr);
+        vkDestroyCommandPool(ctx.device(), pool, nullptr);
+    };
+    std::thread a(work, std::ref(jobs[0]));
+    std::thread b(work, std::ref(jobs[1]));
+    a.join();
+    b.join();
+    for (const Job& j : jobs) {
+        CAPTURE(gridName(j.grid));
+        CHECK_MESSAGE(j.error.empty(), j.error);
+        CHECK(j.matched == kRenders);
+    }
     test::checkValidationClean();
 }
