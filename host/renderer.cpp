@@ -366,12 +366,6 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
     const auto code = k.spirv(s, variant.featureSet());
     if (code.empty())
         return fail("no SPIR-V embedded for scheme " + std::to_string(s) + " with these features");
-    VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-    smi.codeSize = code.size_bytes();
-    smi.pCode = code.data();
-    VkShaderModule module = VK_NULL_HANDLE;
-    if (VkResult e = vk_.CreateShaderModule(h_.device, &smi, alloc_, &module); e != VK_SUCCESS)
-        return fail(vk::describe("vkCreateShaderModule", e));
     // constant_id i is constants[i] (ids a kernel does not declare are ignored).
     // Ids 4..6 are compile-time feature sets now; their entries are ignored.
     constexpr std::uint32_t kConstants = 11;
@@ -388,18 +382,10 @@ Result<VkPipeline> Renderer::kernelPipeline(Kernel& k, Scheme scheme, const Vari
     spec.pMapEntries = entries;
     spec.dataSize = sizeof(constants);
     spec.pData = constants;
-    VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    cpi.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-    cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-    cpi.stage.module = module;
-    cpi.stage.pName = "main";
-    cpi.stage.pSpecializationInfo = &spec;
-    cpi.layout = k.layout;
-    VkPipeline pipe = VK_NULL_HANDLE;
-    VkResult e = vk_.CreateComputePipelines(h_.device, cache_, 1, &cpi, alloc_, &pipe);
-    vk_.DestroyShaderModule(h_.device, module, alloc_);
-    if (e != VK_SUCCESS)
-        return fail(vk::describe("vkCreateComputePipelines", e));
+    auto made = createComputePipeline(code, k.layout, &spec);
+    if (!made)
+        return made;
+    const VkPipeline pipe = *made;
     k.pipelines.emplace(slotKey, pipe);
     static constexpr const char* kVoxelNames[] = {"uint8", "uint16", "int16", "float32"};
     static constexpr const char* kModeNames[] = {"dvr", "mip", "iso"};
@@ -419,13 +405,9 @@ Result<VkPipeline> Renderer::pipeline(const GpuVolume& vol, Scheme scheme, const
     return guarded("creating a pipeline", [&] { return kernelPipeline(raycast_, scheme, variantOf(vol, frame)); });
 }
 
-Result<VkPipeline> Renderer::targetPipeline(VkFormat format)
+Result<VkPipeline> Renderer::createComputePipeline(std::span<const std::uint32_t> code, VkPipelineLayout layout,
+                                                   const VkSpecializationInfo* spec)
 {
-    if (auto it = targetPipelines_.find(format); it != targetPipelines_.end())
-        return it->second;
-    const auto code = targetSpirv(targetFormatIndex(format));
-    if (code.empty())
-        return fail("no target pass for image format " + std::to_string(int(format)));
     VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     smi.codeSize = code.size_bytes();
     smi.pCode = code.data();
@@ -437,14 +419,28 @@ Result<VkPipeline> Renderer::targetPipeline(VkFormat format)
     cpi.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     cpi.stage.module = module;
     cpi.stage.pName = "main";
-    cpi.layout = targetLayout_;
+    cpi.stage.pSpecializationInfo = spec;
+    cpi.layout = layout;
     VkPipeline pipe = VK_NULL_HANDLE;
     VkResult e = vk_.CreateComputePipelines(h_.device, cache_, 1, &cpi, alloc_, &pipe);
     vk_.DestroyShaderModule(h_.device, module, alloc_);
     if (e != VK_SUCCESS)
         return fail(vk::describe("vkCreateComputePipelines", e));
-    targetPipelines_.emplace(format, pipe);
-    name(VK_OBJECT_TYPE_PIPELINE, pipe, "bccray.target");
+    return pipe;
+}
+
+Result<VkPipeline> Renderer::targetPipeline(VkFormat format)
+{
+    if (auto it = targetPipelines_.find(format); it != targetPipelines_.end())
+        return it->second;
+    const auto code = targetSpirv(targetFormatIndex(format));
+    if (code.empty())
+        return fail("no target pass for image format " + std::to_string(int(format)));
+    auto pipe = createComputePipeline(code, targetLayout_, nullptr);
+    if (!pipe)
+        return pipe;
+    targetPipelines_.emplace(format, *pipe);
+    name(VK_OBJECT_TYPE_PIPELINE, *pipe, "bccray.target");
     return pipe;
 }
 

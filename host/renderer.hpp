@@ -329,6 +329,8 @@ private:
     Result<void> createKernel(Kernel& k);
     void destroyKernel(Kernel& k);
     Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant);
+    Result<VkPipeline> createComputePipeline(std::span<const std::uint32_t> code, VkPipelineLayout layout,
+                                             const VkSpecializationInfo* spec);
     Result<VkPipeline> targetPipeline(VkFormat format);
     // A pool of one set and the set (owned: destroying the pool frees the set).
     Result<void> allocateSet(std::uint64_t owner, VkDescriptorSetLayout layout,
