@@ -94,7 +94,7 @@ int macrocellSize(Grid g)
 
 glm::ivec2 macrocellMargins(Grid g)
 {
-    return g == Grid::CC ? glm::ivec2(1, 2) : glm::ivec2(4, 4);
+    return g == Grid::CC ? glm::ivec2(2, 3) : glm::ivec2(4, 4);
 }
 
 glm::ivec3 macrocellCount(const Lattice& l)
@@ -127,18 +127,40 @@ MacrocellGrid buildMacrocells(const Volume& vol)
     return g;
 }
 
-std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame)
+glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme scheme)
+{
+    const float lo = grid.lo[cell], hi = grid.hi[cell];
+    const double L = schemeWeightBound(scheme);
+    if (L <= 1.0 || !std::isfinite(lo) || !std::isfinite(hi))
+        return {lo, hi};
+    // v = sum w_i v_i with sum w_i = 1: v - c = sum w_i (v_i - c), |v - c| <= (sum |w_i|) h.
+    const double c = 0.5 * (double(lo) + double(hi)), h = 0.5 * (double(hi) - double(lo));
+    const double slack = 1e-5 * std::max(std::abs(double(lo)), std::abs(double(hi))) + 1e-30;
+    const double wlo = c - L * h - slack, whi = c + L * h + slack;
+    // Rounded outwards to float.
+    float flo = float(wlo), fhi = float(whi);
+    if (double(flo) > wlo)
+        flo = std::nextafter(flo, -std::numeric_limits<float>::infinity());
+    if (double(fhi) < whi)
+        fhi = std::nextafter(fhi, std::numeric_limits<float>::infinity());
+    return {flo, fhi};
+}
+
+std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame, Scheme scheme)
 {
     const sh::RenderParams& P = frame.params;
     std::vector<float> info(grid.count());
     if (P.features.x == BCC_MODE_MIP) {
-        info = grid.hi;
+        for (std::size_t i = 0; i < info.size(); ++i)
+            info[i] = macrocellRange(grid, i, scheme).y;
         return info;
     }
     if (P.features.x == BCC_MODE_ISO) {
         const float iso = P.surface.x;
-        for (std::size_t i = 0; i < info.size(); ++i)
-            info[i] = grid.lo[i] <= iso && iso <= grid.hi[i] ? 1.0f : 0.0f;
+        for (std::size_t i = 0; i < info.size(); ++i) {
+            const glm::vec2 r = macrocellRange(grid, i, scheme);
+            info[i] = r.x <= iso && iso <= r.y ? 1.0f : 0.0f;
+        }
         return info;
     }
     // dvr: classify() reads entries floor(x) and floor(x) + 1 of a level, x = (v - start)*perUnit
@@ -162,9 +184,13 @@ std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& fr
         const double x = (double(v) - double(P.tfDomain.x)) * double(P.tfDomain.y);
         return int(std::clamp(std::floor(x), 0.0, last)); // +-inf clamp to the ends
     };
+    // Pre-classified, a scheme interpolates the classified samples: zero opacity at every sample
+    // it reads gives zero whatever the signs of its weights, so the samples' own range decides.
+    const bool pre = P.features.z != 0;
     for (std::size_t i = 0; i < info.size(); ++i) {
-        const int e0 = std::max(entry(grid.lo[i]) - 1, 0);
-        const int e1 = std::min(entry(grid.hi[i]) + 2, perLevel - 1);
+        const glm::vec2 r = pre ? glm::vec2(grid.lo[i], grid.hi[i]) : macrocellRange(grid, i, scheme);
+        const int e0 = std::max(entry(r.x) - 1, 0);
+        const int e1 = std::min(entry(r.y) + 2, perLevel - 1);
         info[i] = positive[std::size_t(e1) + 1] - positive[std::size_t(e0)] > 0 ? 1.0f : 0.0f;
     }
     return info;

@@ -8,10 +8,14 @@
 // A block's range is the minimum and maximum of every stored sample whose lattice position lies
 // within the margins of the block: the largest support among the grid's schemes plus one unit,
 // so that a sample position computed with float rounding, or a ray leaving a block a little late,
-// is still covered. CC schemes read samples from floor(q) (nearest: round(q)) to floor(q) + 1, so
-// 1 below and 2 above; BCC schemes up to 3 half cube sides either way (the sheared and barycentric
-// footprints), so 4 and 4.
+// is still covered. CC schemes read samples from floor(q) - 1 (catmull-rom, bspline) to
+// floor(q) + 2 (the same; trilinear: floor(q) + 1, nearest: round(q)), so 2 below and 3 above; BCC
+// schemes up to 3 half cube sides either way (the sheared and barycentric footprints; the radial
+// B-spline reads |p - q| < 2), so 4 and 4. The margins are the grid's widest scheme's, so one
+// grid serves every scheme of the volume.
 // The range is widened by a relative 1e-5 so that interpolation rounding stays inside it too.
+// A scheme with negative weights (catmull-rom) can leave its samples' range: macrocellRange()
+// widens a block's range about its centre by the scheme's weight bound (schemeWeightBound).
 #pragma once
 
 #include <vector>
@@ -23,6 +27,7 @@
 namespace bccray {
 
 struct Frame;
+enum class Scheme;
 
 struct MacrocellGrid
 {
@@ -52,6 +57,11 @@ MacrocellGrid buildMacrocells(const Volume& vol);
 //   mip: the block's maximum (a ray skips blocks that cannot raise its maximum).
 // A block is skipped where its entry is below the ray's threshold (0.5 for dvr and iso, the running
 // maximum for mip).
-std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame);
+std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame, Scheme scheme);
+
+// The range of the values that `scheme` can reconstruct anywhere in block `cell`: the block's
+// sample range [c - h, c + h], widened to [c - L h, c + L h] for L = schemeWeightBound(scheme) > 1
+// (and by a further relative 1e-5 for the rounding of such a sum). x: low, y: high.
+glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme scheme);
 
 } // namespace bccray

@@ -24,12 +24,15 @@ constexpr struct
     {Scheme::CCTrilinear, Grid::CC, "trilinear", 0.0},
     {Scheme::CCBilinear, Grid::CC, "bilinear", 1.0},
     {Scheme::CCBilinearMid, Grid::CC, "bilinear-mid", 0.5},
+    {Scheme::CCCatmullRom, Grid::CC, "catmull-rom", 0.0},
+    {Scheme::CCBSpline, Grid::CC, "bspline", 0.0},
     {Scheme::BCCNearest, Grid::BCC, "nearest", 0.0},
     {Scheme::BCCBilinear, Grid::BCC, "bilinear", 1.0},
     {Scheme::BCCBilinearMid, Grid::BCC, "bilinear-mid", 0.5},
     {Scheme::BCCTrilinear, Grid::BCC, "trilinear", 0.0},
     {Scheme::BCCBarycentric, Grid::BCC, "barycentric", 0.0},
     {Scheme::BCCSheared, Grid::BCC, "sheared", 0.0},
+    {Scheme::BCCRadialBSpline, Grid::BCC, "radial-bspline", 0.0},
 };
 static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
 
@@ -136,6 +139,17 @@ const std::vector<Scheme>& allSchemes()
         return v;
     }();
     return all;
+}
+
+bool schemeNeedsPrefilter(Scheme s)
+{
+    return s == Scheme::CCBSpline;
+}
+
+double schemeWeightBound(Scheme s)
+{
+    // Per axis: 1 - 2 (w0 + w3) = 1 + t - t^2 <= 5/4 at t = 1/2 (shaders/shared/recon_cc.h).
+    return s == Scheme::CCCatmullRom ? 125.0 / 64.0 : 1.0;
 }
 
 std::string schemeNames(Grid grid)
@@ -373,7 +387,7 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         if (cells->cells != macrocellCount(vol.lattice) || cells->cellSize != macrocellSize(vol.lattice.grid) ||
             cells->count() != std::size_t(cells->cells.x) * std::size_t(cells->cells.y) * std::size_t(cells->cells.z))
             return fail("the macrocell grid was built for another volume");
-        std::vector<float> info = macrocellOccupancy(*cells, fr);
+        std::vector<float> info = macrocellOccupancy(*cells, fr, scheme);
         // mip skips cells below the ray's running maximum: a cell below the largest may be skipped.
         const float thr = s.mode == RenderMode::MIP ? *std::max_element(info.begin(), info.end()) : 0.5f;
         if (std::any_of(info.begin(), info.end(), [&](float v) { return v < thr; })) {

@@ -26,6 +26,9 @@ enum class Scheme
     BCCBilinearMid = BCC_SCHEME_BCC_BILINEAR_MID,
     BCCTrilinear = BCC_SCHEME_BCC_TRILINEAR,
     BCCBarycentric = BCC_SCHEME_BCC_BARYCENTRIC,
+    CCCatmullRom = BCC_SCHEME_CC_CATMULL_ROM,
+    CCBSpline = BCC_SCHEME_CC_BSPLINE,
+    BCCRadialBSpline = BCC_SCHEME_BCC_RADIAL_BSPLINE,
 };
 
 inline constexpr int kSchemeCount = BCC_SCHEME_COUNT;
@@ -37,6 +40,13 @@ std::string_view interpName(Scheme s);
 bool planeLocked(Scheme s);
 // Every scheme: CC first, then BCC, each from the simplest to the most elaborate.
 const std::vector<Scheme>& allSchemes();
+// Schemes that interpolate a coefficient volume instead of the samples (CC bspline): render
+// prefilterFor(vol, scheme) (engine/prefilter.hpp), on either backend.
+bool schemeNeedsPrefilter(Scheme s);
+// The largest sum of |weight| of a scheme's reconstruction, whose weights sum to 1: 1 for convex
+// combinations, 125/64 for the tensor-product Catmull-Rom (negative lobes). A reconstruction from
+// samples in [c - h, c + h] lies in [c - L h, c + L h] (engine/macrocells.cpp widens ranges so).
+double schemeWeightBound(Scheme s);
 // "trilinear, sheared, ..." for a grid's help and error texts.
 std::string schemeNames(Grid grid);
 // The scheme named `interp` on `grid`, or why there is none.

@@ -138,13 +138,14 @@ void prefilterLines(double* d, int n, std::size_t stride, std::size_t count, std
             at(m)[l] = z * (at(m + 1)[l] - at(m)[l]);
 }
 
-// The coefficients of the separable interpolating cubic B-spline, in float, pass by pass: x (from
-// the samples), y, z, each in double along its lines.
-template <class T>
-std::vector<float> bsplineCoefficients(const std::vector<T>& src, glm::ivec3 dims, int threads)
+// The coefficients of the separable interpolating cubic B-spline, pass by pass: x (from the
+// samples), y, z, each in double along its lines, stored between the passes as Out (float for
+// resampling, to halve its memory; double for prefilterFor, rounded once at the end).
+template <class Out = float, class T>
+std::vector<Out> bsplineCoefficients(const std::vector<T>& src, glm::ivec3 dims, int threads)
 {
     const std::size_t nx = std::size_t(dims.x), ny = std::size_t(dims.y);
-    std::vector<float> c(src.size());
+    std::vector<Out> c(src.size());
     parallelFor(dims.z, threads, [&](int k) {
         std::vector<double> line(nx), sum;
         for (std::size_t j = 0; j < ny; ++j) {
@@ -153,7 +154,7 @@ std::vector<float> bsplineCoefficients(const std::vector<T>& src, glm::ivec3 dim
                 line[i] = double(src[base + i]);
             prefilterLines(line.data(), dims.x, 1, 1, sum);
             for (std::size_t i = 0; i < nx; ++i)
-                c[base + i] = float(line[i]);
+                c[base + i] = Out(line[i]);
         }
     });
     // y: one plane at a time, its nx columns together.
@@ -162,7 +163,7 @@ std::vector<float> bsplineCoefficients(const std::vector<T>& src, glm::ivec3 dim
         std::vector<double> plane(c.begin() + std::ptrdiff_t(base), c.begin() + std::ptrdiff_t(base + ny * nx)), sum;
         prefilterLines(plane.data(), dims.y, nx, nx, sum);
         for (std::size_t i = 0; i < ny * nx; ++i)
-            c[base + i] = float(plane[i]);
+            c[base + i] = Out(plane[i]);
     });
     // z: one row j at a time, its nx lines along z together.
     const std::size_t nz = std::size_t(dims.z);
@@ -174,7 +175,7 @@ std::vector<float> bsplineCoefficients(const std::vector<T>& src, glm::ivec3 dim
         prefilterLines(rows.data(), dims.z, nx, nx, sum);
         for (std::size_t k = 0; k < nz; ++k)
             for (std::size_t i = 0; i < nx; ++i)
-                c[(k * ny + std::size_t(j)) * nx + i] = float(rows[k * nx + i]);
+                c[(k * ny + std::size_t(j)) * nx + i] = Out(rows[k * nx + i]);
     });
     return c;
 }
@@ -413,6 +414,32 @@ Result<ResampleError> resampleErrorOnMarschnerLobb(int N, ResampleFilter filter)
     if (!bcc)
         return fail(bcc.error());
     return resampleErrorOnMarschnerLobb(*cc, *bcc, filter);
+}
+
+Result<Volume> bsplineCoefficientVolume(const Volume& cc, int threads)
+{
+    if (cc.lattice.grid != Grid::CC)
+        return fail("B-spline prefiltering needs a CC volume, not " + std::string(gridName(cc.lattice.grid)));
+    if (cc.sampleCount() != cc.lattice.sampleCount())
+        return fail("the volume has " + std::to_string(cc.sampleCount()) + " samples for a lattice of " +
+                    dimsText(cc.lattice.dims));
+    const std::size_t coefBytes = cc.sampleCount() * sizeof(double);
+    if (coefBytes > kMaxResampleCoefficientBytes)
+        return fail("B-spline prefiltering of " + dimsText(cc.lattice.dims) + " samples needs " +
+                    std::to_string(coefBytes >> 20) + " MiB of coefficients, over the limit of " +
+                    std::to_string(kMaxResampleCoefficientBytes >> 20) + " MiB");
+    const int nt = threadCount(threads);
+    const std::vector<double> coef =
+        std::visit([&](const auto& v) { return bsplineCoefficients<double>(v, cc.lattice.dims, nt); }, cc.samples);
+    Volume out;
+    out.lattice = cc.lattice;
+    out.boxMin = cc.boxMin;
+    out.boxMax = cc.boxMax;
+    auto& dst = out.samples.emplace<std::vector<float>>(coef.size());
+    for (std::size_t i = 0; i < coef.size(); ++i)
+        dst[i] = float(coef[i]);
+    out.updateRange();
+    return out;
 }
 
 } // namespace bccray

@@ -67,6 +67,13 @@ Result<Lattice> bccLatticeFor(const Lattice& cc);
 Result<Volume> resample(const Volume& cc, const Lattice& target, ResampleFilter filter = ResampleFilter::CubicBSpline,
                         std::optional<VoxelType> outType = std::nullopt, int threads = 0);
 
+// The cubic B-spline interpolation coefficients of a CC volume as a float32 volume on the same
+// lattice and box: the prefilter above (pole sqrt(3) - 2, gain 6, mirror boundary) along x, y and z,
+// in double throughout, rounded to float once. Evaluated with the cubic B-spline and the same mirror
+// extension (the CC bspline scheme) it interpolates the samples. Errors: not a CC volume, more than
+// kMaxResampleCoefficientBytes of double coefficients (2^28 samples).
+Result<Volume> bsplineCoefficientVolume(const Volume& cc, int threads = 0);
+
 // resample(cc, bccLatticeFor(cc.lattice), ...).
 Result<Volume> resampleToBcc(const Volume& cc, ResampleFilter filter = ResampleFilter::CubicBSpline,
                              std::optional<VoxelType> outType = std::nullopt, int threads = 0);

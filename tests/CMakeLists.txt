@@ -78,6 +78,8 @@ bccray_test(test_renderer_api vulkan test_renderer_api.cpp)
 bccray_test(test_cli cli test_cli.cpp)
 add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
+# The schemes beyond the paper (catmull-rom, bspline, radial-bspline): CPU only.
+bccray_engine_test(test_schemes_hq unit test_schemes_hq.cpp)
 bccray_engine_test(test_resample unit test_resample.cpp)
 bccray_engine_test(test_io unit test_io.cpp)
 # Adversarial numerics (issue 7): points on and one ulp beside every cell boundary, extreme rays

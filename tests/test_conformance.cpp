@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "image.hpp"
+#include "prefilter.hpp"
 #include "support.hpp"
 
 using namespace bccray;
@@ -42,6 +43,8 @@ void conform(Scheme scheme, int res, int w, int h, const RenderSettings& base = 
     if (!vk)
         return;
     auto vol = synthMarschnerLobb(schemeGrid(scheme), res);
+    REQUIRE(vol.ok());
+    vol = prefilterFor(*vol, scheme); // CC bspline: the coefficient volume it renders
     REQUIRE(vol.ok());
     const TransferFunction tf = TransferFunction::defaultPreset();
     for (const View& v : kViews) {
@@ -188,6 +191,8 @@ TEST_CASE("conformance: probe, vulkan == cpu bit for bit")
             continue;
         CAPTURE(interpName(scheme));
         auto vol = synthMarschnerLobb(schemeGrid(scheme), 20);
+        REQUIRE(vol.ok());
+        vol = prefilterFor(*vol, scheme);
         REQUIRE(vol.ok());
         // Random points, every stored sample's own position, and points one float ulp beside them.
         std::vector<glm::vec3> pts;

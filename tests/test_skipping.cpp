@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "macrocells.hpp"
+#include "prefilter.hpp"
 #include "support.hpp"
 
 using namespace bccray;
@@ -97,14 +98,20 @@ const Mode kModes[] = {
 // plane-locked schemes.
 void imagesUnchanged(Grid grid)
 {
-    const Volume vol = ballVolume(grid, 24);
-    const MacrocellGrid cells = buildMacrocells(vol);
+    const Volume samples = ballVolume(grid, 24);
+    const MacrocellGrid sampleCells = buildMacrocells(samples);
+    // The CC bspline renders the samples' B-spline coefficients, with their own macrocells.
+    const Volume coef = *prefilterFor(samples, grid == Grid::CC ? Scheme::CCBSpline : defaultScheme(grid));
+    const MacrocellGrid coefCells = buildMacrocells(coef);
     const TransferFunction tf = airTransparent();
     VulkanSession* vk = test::vulkan();
     int renders = 0;
     for (Scheme scheme : allSchemes()) {
         if (schemeGrid(scheme) != grid)
             continue;
+        const bool pre = schemeNeedsPrefilter(scheme);
+        const Volume& vol = pre ? coef : samples;
+        const MacrocellGrid& cells = pre ? coefCells : sampleCells;
         for (const Mode& m : kModes) {
             if (m.jitter && planeLocked(scheme))
                 continue; // jitter is for free-step schemes (refused otherwise)
@@ -195,7 +202,7 @@ TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's ran
                                                : glm::vec3(2 * vol.lattice.dims.x - 1, 2 * vol.lattice.dims.y - 1,
                                                            vol.lattice.dims.z - 1);
         std::uniform_real_distribution<float> across(-4.0f, 1.0f);
-        int checked = 0;
+        int checked = 0, outside = 0;
         for (Scheme scheme : allSchemes()) {
             if (schemeGrid(scheme) != grid)
                 continue;
@@ -215,12 +222,20 @@ TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's ran
                     CAPTURE(q.x);
                     CAPTURE(q.y);
                     CAPTURE(q.z);
-                    REQUIRE(g.lo[c] <= v);
-                    REQUIRE(v <= g.hi[c]);
+                    // The scheme's range: the samples' range, widened by the weight bound for
+                    // catmull-rom (negative weights), which this random volume does leave.
+                    const glm::vec2 range = macrocellRange(g, c, scheme);
+                    REQUIRE(range.x <= v);
+                    REQUIRE(v <= range.y);
+                    if (v < g.lo[c] || v > g.hi[c])
+                        ++outside;
                     ++checked;
                 }
         }
-        MESSAGE(gridName(grid) << ": " << checked << " reconstructions inside their cell's range");
+        MESSAGE(gridName(grid) << ": " << checked << " reconstructions inside their cell's range, " << outside
+                               << " of them outside the samples' own range (catmull-rom)");
+        if (grid == Grid::CC)
+            CHECK(outside > 0); // the widening is needed, so this test would catch its absence
     }
 }
 

@@ -251,7 +251,28 @@ std::vector<ShearFrame> framesOf(Scheme s)
 //    corners: |df| <= L (|du| + |dv| + |dw|) <= L (|dq_b|/2 + |dq_c|/2 + 2 |dq_a|). K = 2.
 double lipschitzK(Scheme s)
 {
+    // Catmull-Rom: per axis sum |w'| <= 3 (t = 1/2), of zero sum, so |df/dq_a| <= 3 L/2 times the
+    // other two axes' sum |w| <= (5/4)^2: 2.35 L. B-spline: sum |w'| <= 3/2, so <= 3/4 L. The radial
+    // B-spline's normalised weights: sum |grad w| (v - f) / sum w, measured below 1.5 L; 4 allowed.
+    if (s == Scheme::CCCatmullRom)
+        return 2.5;
+    if (s == Scheme::BCCRadialBSpline)
+        return 4.0;
     return s == Scheme::BCCSheared ? 2.0 : 1.0;
+}
+
+// Schemes whose value at a lattice point is its sample: not the B-spline on raw samples (it
+// interpolates only its prefiltered coefficients, test_schemes_hq.cpp) nor the radial B-spline.
+bool interpolatesSamples(Scheme s)
+{
+    return s != Scheme::CCBSpline && s != Scheme::BCCRadialBSpline;
+}
+
+// The 64-term cubic sums (weights of a few roundings each, sum |w| <= 125/64) and the radial
+// weighted mean with its division round more than the lerps above: 4 R covers them.
+double roundingScale(Scheme s)
+{
+    return s == Scheme::CCCatmullRom || s == Scheme::CCBSpline || s == Scheme::BCCRadialBSpline ? 4.0 : 1.0;
 }
 
 // Rounding of one evaluation, for samples of magnitude <= M, range L, lattice coordinates <= Q.
@@ -399,7 +420,7 @@ ProbeTally probeScheme(const Volume& vol, Scheme scheme, ShearFrame frame, const
     double Q = 0.0;
     for (int a = 0; a < 3; ++a)
         Q = std::max({Q, std::abs(region.lo[a]) + 1.0, std::abs(region.hi[a]) + 1.0});
-    const double R = roundingBound(M, L, Q), K = lipschitzK(scheme);
+    const double R = roundingScale(scheme) * roundingBound(M, L, Q), K = lipschitzK(scheme);
     int reported = 0;
     auto report = [&](bool ok, auto&& msg) {
         if (!ok && reported++ < 8)
@@ -422,7 +443,7 @@ ProbeTally probeScheme(const Volume& vol, Scheme scheme, ShearFrame frame, const
             return "world path " + std::to_string(c) + " != lattice path " + std::to_string(viaLattice) + " at q = " +
                    str(q);
         });
-        if (isLatticePoint(l.grid, q)) {
+        if (isLatticePoint(l.grid, q) && interpolatesSamples(scheme)) {
             ++tally.latticeExact;
             const float want = sampleAt(vol, glm::ivec3(q));
             ok &= report(c == want, [&] {
@@ -574,8 +595,11 @@ TEST_CASE("stress probe: 1x1x1 and 2x2x2 lattices and constant samples and extre
             // Except barycentric: its four weights, each rounded, need not sum to 1 exactly in
             // float, so it reproduces a constant c only within its rounding bound (15 e |c|,
             // roundingBound's derivation); the deviation is reported in ulps of c.
+            // So the many-tap schemes (catmull-rom, bspline: 64 float weights whose sum is not 1
+            // exactly; radial-bspline: sum(w c) / sum(w), both sums rounded): within 64 e |c|.
             const double c0 = double(v.minValue);
             const bool bary = scheme == Scheme::BCCBarycentric;
+            const bool manyTaps = roundingScale(scheme) > 1.0;
             double most = 0.0;
             for (const float c : probeCpu(v, probeParams(v, ShearFrame{}), scheme, pts))
                 most = std::max(most, std::abs(double(c) - c0));
@@ -584,6 +608,8 @@ TEST_CASE("stress probe: 1x1x1 and 2x2x2 lattices and constant samples and extre
             CAPTURE(c0);
             if (bary)
                 CHECK(most <= 15.0 * 0x1p-24 * std::abs(c0));
+            else if (manyTaps)
+                CHECK(most <= 64.0 * 0x1p-24 * std::abs(c0));
             else
                 CHECK(most == 0.0);
             if (most > 0.0)

@@ -1,6 +1,7 @@
 #include "accuracy_command.hpp"
 
 #include <cstdio>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "args.hpp"
 #include "common_options.hpp"
 #include "cpu_raycaster.hpp"
+#include "prefilter.hpp"
 
 namespace bccray::cli {
 
@@ -62,7 +64,14 @@ int runAccuracy(const AccuracyOptions& o)
             for (Scheme s : allSchemes()) {
                 if (schemeGrid(s) != v.grid || planeLocked(s))
                     continue;
-                auto values = probeValues(session.get(), *vol, params, s, pts, o.backend.threads);
+                std::optional<Volume> coef; // the B-spline coefficients, for the scheme that needs them
+                if (schemeNeedsPrefilter(s)) {
+                    auto c = prefilterFor(*vol, s);
+                    if (!c)
+                        return error(kExitUsage, c.error());
+                    coef = std::move(*c);
+                }
+                auto values = probeValues(session.get(), coef ? *coef : *vol, params, s, pts, o.backend.threads);
                 if (!values)
                     return error(kExitFailure, values.error());
                 const ReconstructionError e = reconstructionError(pts, *values);

@@ -20,6 +20,7 @@
 #include "cpu_raycaster.hpp"
 #include "image.hpp"
 #include "resample.hpp"
+#include "prefilter.hpp"
 
 namespace bccray::cli {
 
@@ -223,11 +224,22 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     };
     std::vector<Job> jobs;
     const std::vector<double> steps = o.quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 0.3};
+    // The CC volume's B-spline coefficients, for the scheme that interpolates them.
+    std::optional<Volume> ccCoef;
     for (const Volume* v : {&*cc, &*bcc})
         for (Scheme s : allSchemes()) {
             if (schemeGrid(s) != v->lattice.grid)
                 continue;
             const char* lattice = v == &*cc ? "cc-volume" : "bcc-resampled";
+            if (schemeNeedsPrefilter(s)) {
+                if (!ccCoef) {
+                    auto c = prefilterFor(*v, s);
+                    if (!c)
+                        return error(kExitUsage, c.error());
+                    ccCoef = std::move(*c);
+                }
+                v = &*ccCoef;
+            }
             if (planeLocked(s))
                 jobs.push_back({v, lattice, s, 0.0});
             else
@@ -384,6 +396,12 @@ int runBench(const BenchOptions& o)
         auto vol = synthMarschnerLobb(job.lattice.grid, job.res, job.lattice.bccScale);
         if (!vol)
             return error(kExitUsage, "--res: " + vol.error());
+        if (schemeNeedsPrefilter(job.scheme)) { // the coefficient volume, on both backends
+            auto coef = prefilterFor(*vol, job.scheme);
+            if (!coef)
+                return error(kExitUsage, coef.error());
+            *vol = std::move(*coef);
+        }
         RenderSettings rs;
         rs.width = size->x;
         rs.height = size->y;

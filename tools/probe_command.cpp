@@ -13,6 +13,7 @@
 #include "common_options.hpp"
 #include "cpu_raycaster.hpp"
 #include "points.hpp"
+#include "prefilter.hpp"
 
 namespace bccray::cli {
 
@@ -53,6 +54,12 @@ int runProbe(const ProbeOptions& o)
     auto scheme = o.volume.scheme(vol->lattice.grid);
     if (!scheme)
         return error(kExitUsage, scheme.error());
+    if (schemeNeedsPrefilter(*scheme)) {
+        auto coef = prefilterFor(*vol, *scheme);
+        if (!coef)
+            return error(kExitUsage, coef.error());
+        vol = std::move(*coef);
+    }
     if (planeLocked(*scheme))
         return error(kExitUsage, "interp '" + std::string(interpName(*scheme)) +
                                      "' is plane-locked (it samples only on planes along a ray) and cannot be probed");

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "args.hpp"
+#include "prefilter.hpp"
 
 namespace bccray::cli {
 
@@ -433,6 +434,12 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
     if (!scheme)
         return fail(scheme.error());
     job.scheme = *scheme;
+    if (schemeNeedsPrefilter(job.scheme)) { // the coefficient volume, for both backends alike
+        auto coef = prefilterFor(job.volume, job.scheme);
+        if (!coef)
+            return fail(coef.error());
+        job.volume = std::move(*coef);
+    }
     job.tf = std::move(*tf);
 
     RenderSettings& rs = job.settings;

@@ -10,6 +10,7 @@
 #include "image.hpp"
 #include "lattice.hpp"
 #include "macrocells.hpp"
+#include "prefilter.hpp"
 #include "render_setup.hpp"
 #include "renderer.hpp"
 #include "result.hpp"

@@ -23,7 +23,10 @@
 #define BCC_SCHEME_BCC_BILINEAR_MID 7
 #define BCC_SCHEME_BCC_TRILINEAR 8
 #define BCC_SCHEME_BCC_BARYCENTRIC 9
-#define BCC_SCHEME_COUNT 10
+#define BCC_SCHEME_CC_CATMULL_ROM 10
+#define BCC_SCHEME_CC_BSPLINE 11
+#define BCC_SCHEME_BCC_RADIAL_BSPLINE 12
+#define BCC_SCHEME_COUNT 13
 
 // Voxel types (the volume's texel buffer is read as unsigned words and decoded, see voxel.h).
 #define BCC_VOXEL_UINT8 0

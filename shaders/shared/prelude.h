@@ -77,6 +77,20 @@ BCC_INLINE float iweighted4(float wa, float fa, float wb, float fb, float wc, fl
     return r;
 }
 
+// A weight of a many-tap scheme (catmull-rom, bspline, radial-bspline); the fetch-bound variant
+// replaces it by `even`, so that the scheme sums its fetches without computing weights.
+BCC_INLINE float iweight(float w, float even)
+{
+#ifdef BCC_FETCH_ONLY_SWITCH
+    if (BCC_FETCH_ONLY_SWITCH)
+        return even;
+#endif
+#ifdef __cplusplus
+    (void)even; // the CPU has no fetch-bound variant
+#endif
+    return w;
+}
+
 // Bilinear interpolation of a square's corners v(u, v) at t: along u first, then v.
 BCC_INLINE float ibilerp(float v00, float v10, float v01, float v11, float tu, float tv)
 {

@@ -177,3 +177,52 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     precise float e11 = ilerp(v110, v111, tw);
     return ibilerp(e00, e10, e01, e11, tu, tv);
 }
+
+// Radial cubic B-spline (beyond the paper; its section 6 proposes radially symmetric filters):
+// the value at q is sum_p w_p f(p) / sum_p w_p over the lattice points p with |p - q| < 2, where
+// w_p = beta(|p - q| / s), beta the 1D cubic B-spline (support [-2, 2]) and s = 1 half cube side
+// (a/2): the support reaches the nearest shell (|p - q| = sqrt3 at a lattice point, weight 0.0032)
+// and ends at the second (2). Dividing by the sum reproduces constants exactly (up to float
+// rounding); the weights are positive, so a value never leaves its samples' range. Every point of
+// space lies within sqrt5/2 < 2 of a lattice point, so the sum is at least beta(sqrt5/2) = 0.11.
+// The points are enumerated deterministically: the lattice points among the integer offsets
+// -1..2 from floor(q) (which hold every p with |p_i - q_i| < 2), z, then y, then x, ascending: per
+// plane z the two x and two y of z's parity, 16 points; those outside the radius get weight 0 by a
+// select, so no lane branches (GPU and CPU sum the same terms in the same order). Not
+// interpolating, not linear-exact (a smoothing filter).
+BCC_INLINE float radialBSplineWeight(float r2)
+{
+    precise float r = sqrt(r2);
+    precise float a = (0.5f * r - 1.0f) * r2;
+    precise float inner = a + 0.6666667f;
+    precise float u = 2.0f - r;
+    precise float outer = (u * u * u) / 6.0f;
+    return r < 1.0f ? inner : outer;
+}
+
+BCC_INLINE float reconBCCRadialBSpline(vec3 q)
+{
+    vec3 f = floor(q);
+    ivec3 c = ivec3(f);
+    precise float sw = 0.0f;
+    precise float sv = 0.0f;
+    for (int dz = -1; dz <= 2; ++dz) {
+        int z = c.z + dz;
+        // The first of c - 1 .. c + 2 with z's parity along x and y; the second is 2 further.
+        int x0 = c.x - 1 + ((c.x - 1 - z) & 1);
+        int y0 = c.y - 1 + ((c.y - 1 - z) & 1);
+        for (int dy = 0; dy <= 2; dy += 2)
+            for (int dx = 0; dx <= 2; dx += 2) {
+                ivec3 p = ivec3(x0 + dx, y0 + dy, z);
+                precise vec3 d = vec3(float(p.x), float(p.y), float(p.z)) - q;
+                precise float r2 = dot3(d, d);
+                bool inside = r2 < 4.0f;
+                precise float w = iweight(radialBSplineWeight(inside ? r2 : 0.0f), 1.0f);
+                precise float wv = w * fetchBCC(p);
+                sw = sw + (inside ? w : 0.0f);
+                sv = sv + (inside ? wv : 0.0f);
+            }
+    }
+    precise float r = sv / sw;
+    return r;
+}

@@ -59,3 +59,91 @@ BCC_INLINE float reconCCSlices(vec3 q, int axis)
     precise float r = ilerp(s0, s1, tw);
     return r;
 }
+
+// --- cubic schemes (beyond the paper): 4 x 4 x 4 = 64 samples, floor(q) - 1 .. floor(q) + 2 ---
+// Both are tensor products of a 1D cubic with weights w0..w3 for the samples at floor(q) - 1 ..
+// floor(q) + 2 along each axis, summed x first, then y, then z, in a fixed order.
+
+// Catmull-Rom (Keys' cubic, a = -1/2) weights at t in [0, 1): interpolating (t = 0 gives
+// (0, 1, 0, 0) exactly), reproduces polynomials of degree 2 (third order). w0 and w3 are <= 0;
+// the sum of |w| is 1 + t - t^2 <= 5/4 per axis, so at most 125/64 in 3D (engine/macrocells.cpp).
+BCC_INLINE vec4 catmullRomWeights(float t)
+{
+    precise float t2 = t * t;
+    precise float t3 = t2 * t;
+    precise float w0 = ((2.0f * t2 - t3) - t) * 0.5f;
+    precise float w1 = ((3.0f * t3 - 5.0f * t2) + 2.0f) * 0.5f;
+    precise float w2 = ((4.0f * t2 - 3.0f * t3) + t) * 0.5f;
+    precise float w3 = (t3 - t2) * 0.5f;
+    return vec4(w0, w1, w2, w3);
+}
+
+// Uniform cubic B-spline weights at t in [0, 1) (all >= 0, summing to 1; fourth order on
+// prefiltered coefficients).
+BCC_INLINE vec4 bsplineWeights(float t)
+{
+    precise float t2 = t * t;
+    precise float t3 = t2 * t;
+    precise float u = 1.0f - t;
+    precise float w0 = (u * u * u) / 6.0f;
+    precise float w1 = ((3.0f * t3 - 6.0f * t2) + 4.0f) / 6.0f;
+    precise float w2 = (((3.0f * t2 - 3.0f * t3) + 3.0f * t) + 1.0f) / 6.0f;
+    precise float w3 = t3 / 6.0f;
+    return vec4(w0, w1, w2, w3);
+}
+
+// Whole-sample mirror of an index into 0..n-1 (i < 0: -i; i > n-1: 2(n-1) - i), then clamped for
+// points far outside: the boundary condition the B-spline prefilter assumes
+// (engine/prefilter.hpp), so that the spline interpolates the samples up to the border.
+BCC_INLINE int mirrorIndex1(int i, int n)
+{
+    int m = i < 0 ? -i : i;
+    m = m > n - 1 ? 2 * (n - 1) - m : m;
+    return clamp(m, 0, n - 1);
+}
+
+BCC_INLINE float fetchCCMirror(ivec3 c)
+{
+    return fetchCC(ivec3(mirrorIndex1(c.x, P.lattice.x), mirrorIndex1(c.y, P.lattice.y), mirrorIndex1(c.z, P.lattice.z)));
+}
+
+// The tensor-product sum of the 64 samples around floor(q) with per-axis weights wx, wy, wz:
+// sum_k wz[k] * (sum_j wy[j] * (sum_i wx[i] * f)), each inner sum from i = 0 up. `mirror` selects
+// fetchCCMirror (B-spline coefficients) instead of fetchCC's clamp (Catmull-Rom).
+BCC_INLINE float ccTensorCubic(ivec3 c, vec4 wx, vec4 wy, vec4 wz, bool mirror)
+{
+    precise float acc = 0.0f;
+    for (int k = 0; k < 4; ++k) {
+        precise float plane = 0.0f;
+        for (int j = 0; j < 4; ++j) {
+            precise float row = 0.0f;
+            for (int i = 0; i < 4; ++i) {
+                ivec3 p = c + ivec3(i - 1, j - 1, k - 1);
+                float v = mirror ? fetchCCMirror(p) : fetchCC(p);
+                row = row + iweight(wx[i], 0.25f) * v;
+            }
+            plane = plane + iweight(wy[j], 0.25f) * row;
+        }
+        acc = acc + iweight(wz[k], 0.25f) * plane;
+    }
+    return acc;
+}
+
+// Tensor-product Catmull-Rom: interpolating, C1, third order (errors O(T^3)); constant extension
+// at the border (fetchCC). Negative weights: a value may leave the range of its 64 samples.
+BCC_INLINE float reconCCCatmullRom(vec3 q)
+{
+    vec3 f = floor(q);
+    precise vec3 t = q - f;
+    return ccTensorCubic(ivec3(f), catmullRomWeights(t.x), catmullRomWeights(t.y), catmullRomWeights(t.z), false);
+}
+
+// Tensor-product cubic B-spline on the coefficient volume (the samples prefiltered once on the
+// CPU, engine/prefilter.hpp: cubic B-spline interpolation, mirror boundary): C2, fourth order,
+// interpolates the original samples. On raw samples it is the (smoothing) B-spline approximation.
+BCC_INLINE float reconCCBSpline(vec3 q)
+{
+    vec3 f = floor(q);
+    precise vec3 t = q - f;
+    return ccTensorCubic(ivec3(f), bsplineWeights(t.x), bsplineWeights(t.y), bsplineWeights(t.z), true);
+}

@@ -28,5 +28,11 @@ BCC_INLINE float reconstructScheme(int s, vec3 q)
         return reconBCCTrilinear(q);
     if (s == BCC_SCHEME_BCC_BARYCENTRIC)
         return reconBCCBarycentric(q);
+    if (s == BCC_SCHEME_CC_CATMULL_ROM)
+        return reconCCCatmullRom(q);
+    if (s == BCC_SCHEME_CC_BSPLINE)
+        return reconCCBSpline(q);
+    if (s == BCC_SCHEME_BCC_RADIAL_BSPLINE)
+        return reconBCCRadialBSpline(q);
     return reconBCCSheared(q, stackAxis(), P.shear.y, P.shear.z);
 }
