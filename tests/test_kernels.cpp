@@ -26,6 +26,7 @@
 
 #include "cpu_raycaster.hpp"
 #include "render_setup.hpp"
+#include "scheme_oracles.hpp"
 #include "volume.hpp"
 
 using namespace bccray;
@@ -61,25 +62,8 @@ std::string str(ShearFrame f)
     return "axis " + std::to_string(f.axis) + " sB " + std::to_string(f.signB) + " sC " + std::to_string(f.signC);
 }
 
-// A lattice of unit spacing at the origin with random samples in [-1, 1] (fixed seed).
-Volume randomVolume(Grid g, glm::ivec3 dims, std::uint64_t seed)
-{
-    Volume vol;
-    vol.lattice.grid = g;
-    vol.lattice.dims = dims;
-    vol.allocate(VoxelType::Float32);
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (float& v : vol.floats())
-        v = float(u(rng));
-    vol.updateRange();
-    return vol;
-}
-
-double maxAbs(const Volume& vol)
-{
-    return std::max(std::abs(double(vol.minValue)), std::abs(double(vol.maxValue)));
-}
+using scheme_oracles::maxAbs;
+using scheme_oracles::randomVolume;
 
 // Storage index of CC voxel c, or kNone outside the stored range.
 std::size_t indexCC(const Lattice& lat, glm::ivec3 c)

@@ -18,6 +18,7 @@
 #include "cpu_raycaster.hpp"
 #include "prefilter.hpp"
 #include "render_setup.hpp"
+#include "scheme_oracles.hpp"
 #include "volume.hpp"
 
 using namespace bccray;
@@ -26,24 +27,8 @@ namespace {
 
 constexpr double kEps = 1.0 / 16777216.0; // 2^-24, one float rounding
 
-Volume randomVolume(Grid g, glm::ivec3 dims, std::uint64_t seed)
-{
-    Volume vol;
-    vol.lattice.grid = g;
-    vol.lattice.dims = dims;
-    vol.allocate(VoxelType::Float32);
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (float& v : vol.floats())
-        v = float(u(rng));
-    vol.updateRange();
-    return vol;
-}
-
-double maxAbs(const Volume& vol)
-{
-    return std::max(std::abs(double(vol.minValue)), std::abs(double(vol.maxValue)));
-}
+using scheme_oracles::maxAbs;
+using scheme_oracles::randomVolume;
 
 // Every stored sample with its lattice position (CC voxels or BCC half cube sides).
 struct Point
