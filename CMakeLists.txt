@@ -64,7 +64,8 @@ set(BCCRAY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR})
 # Index = BCC_SCHEME_* in shaders/shared/params.h.
 set(BCCRAY_SCHEMES cc_trilinear bcc_sheared cc_nearest cc_bilinear cc_bilinear_mid bcc_nearest bcc_bilinear
-  bcc_bilinear_mid bcc_trilinear bcc_barycentric cc_catmull_rom cc_bspline bcc_radial_bspline)
+  bcc_bilinear_mid bcc_trilinear bcc_barycentric cc_catmull_rom cc_bspline bcc_radial_bspline bcc_box_spline
+  bcc_box_spline_qi)
 # Feature sets of the render shader: mode (0 dvr, 1 mip, 2 iso), shading, pre-classification.
 # Index = the feature set (host/renderer.cpp: featureSetOf; BCC_FEATURE_SET_COUNT in params.h).
 set(BCCRAY_FEATURE_SETS "0 0 0" "0 1 0" "0 0 1" "0 1 1" "1 0 0" "2 0 0" "2 1 0")
@@ -141,6 +142,7 @@ add_library(bccray_engine STATIC
   engine/accuracy.cpp
   engine/resample.cpp
   engine/prefilter.cpp
+  engine/box_spline.cpp
   engine/macrocells.cpp)
 target_include_directories(bccray_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/engine> $<BUILD_INTERFACE:${BCCRAY_SHADER_DIR}>)
@@ -209,6 +211,10 @@ if(BCCRAY_SANITIZE)
   target_link_options(bccray_keep_libraries_loaded INTERFACE -Wl,--export-dynamic-symbol=dlclose)
   target_link_libraries(bccray PRIVATE bccray_keep_libraries_loaded)
 endif()
+# Writes shaders/shared/box_spline_tables.h (run by hand; tools/box_spline_tables.cpp says how; the
+# test box_spline_tables_current checks that the committed file is its output).
+add_executable(box_spline_tables tools/box_spline_tables.cpp)
+target_link_libraries(box_spline_tables PRIVATE bccray_engine)
 endif() # BCCRAY_BUILD_TOOLS
 
 if(BCCRAY_BUILD_TESTS)

@@ -75,9 +75,12 @@ public:
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
 #include "shared/recon_bcc.h"
+#include "shared/recon_box.h"
 #include "shared/schemes.h"
 
     float reconstruct(vec3 q) { return reconstructScheme(scheme, q); }
+    // The ground truth (analytic) shades with central differences of the function itself.
+    bool schemeGradientEnabled() { return !analytic && schemeHasGradient(scheme); }
     float sampleVolume(vec3 p) { return reconstruct(worldToLattice(p)); }
     float sampleWorld(vec3 p) { return analytic ? float(analytic(glm::dvec3(p))) : sampleVolume(p); }
     // Gradients of the ground truth use the same central differences, of the function itself.

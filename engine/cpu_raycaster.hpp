@@ -50,8 +50,8 @@ std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme
 // tests can probe exact lattice points without a world-to-lattice rounding.
 float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear = {});
 
-// The gradient the shading uses (central differences of the scheme one lattice unit apart, in
-// world units) at a world position, with the lattice and shear frame of probeParams(vol, shear).
+// The gradient the shading uses (the box spline's analytic one; for the other schemes central
+// differences one lattice unit apart; in world units) at a world position, with the lattice and shear frame of probeParams(vol, shear).
 glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear = {});
 
 } // namespace bccray

@@ -94,7 +94,7 @@ int macrocellSize(Grid g)
 
 glm::ivec2 macrocellMargins(Grid g)
 {
-    return g == Grid::CC ? glm::ivec2(2, 3) : glm::ivec2(4, 4);
+    return g == Grid::CC ? glm::ivec2(2, 3) : glm::ivec2(5, 5);
 }
 
 glm::ivec3 macrocellCount(const Lattice& l)

@@ -10,8 +10,8 @@
 // so that a sample position computed with float rounding, or a ray leaving a block a little late,
 // is still covered. CC schemes read samples from floor(q) - 1 (catmull-rom, bspline) to
 // floor(q) + 2 (the same; trilinear: floor(q) + 1, nearest: round(q)), so 2 below and 3 above; BCC
-// schemes up to 3 half cube sides either way (the sheared and barycentric footprints; the radial
-// B-spline reads |p - q| < 2), so 4 and 4. The margins are the grid's widest scheme's, so one
+// schemes up to 4 half cube sides either way (the box spline reads |p_i - q_i| + |p_j - q_j| < 4;
+// the sheared and barycentric footprints reach 3, the radial B-spline |p - q| < 2), so 5 and 5. The margins are the grid's widest scheme's, so one
 // grid serves every scheme of the volume.
 // The range is widened by a relative 1e-5 so that interpolation rounding stays inside it too.
 // A scheme with negative weights (catmull-rom) can leave its samples' range: macrocellRange()

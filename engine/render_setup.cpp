@@ -33,6 +33,8 @@ constexpr struct
     {Scheme::BCCBarycentric, Grid::BCC, "barycentric", 0.0},
     {Scheme::BCCSheared, Grid::BCC, "sheared", 0.0},
     {Scheme::BCCRadialBSpline, Grid::BCC, "radial-bspline", 0.0},
+    {Scheme::BCCBoxSpline, Grid::BCC, "box-spline", 0.0},
+    {Scheme::BCCBoxSplineQI, Grid::BCC, "box-spline-qi", 0.0},
 };
 static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
 
@@ -143,7 +145,7 @@ const std::vector<Scheme>& allSchemes()
 
 bool schemeNeedsPrefilter(Scheme s)
 {
-    return s == Scheme::CCBSpline;
+    return s == Scheme::CCBSpline || s == Scheme::BCCBoxSpline || s == Scheme::BCCBoxSplineQI;
 }
 
 double schemeWeightBound(Scheme s)

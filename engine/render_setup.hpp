@@ -29,6 +29,8 @@ enum class Scheme
     CCCatmullRom = BCC_SCHEME_CC_CATMULL_ROM,
     CCBSpline = BCC_SCHEME_CC_BSPLINE,
     BCCRadialBSpline = BCC_SCHEME_BCC_RADIAL_BSPLINE,
+    BCCBoxSpline = BCC_SCHEME_BCC_BOX_SPLINE,
+    BCCBoxSplineQI = BCC_SCHEME_BCC_BOX_SPLINE_QI,
 };
 
 inline constexpr int kSchemeCount = BCC_SCHEME_COUNT;
@@ -40,7 +42,8 @@ std::string_view interpName(Scheme s);
 bool planeLocked(Scheme s);
 // Every scheme: CC first, then BCC, each from the simplest to the most elaborate.
 const std::vector<Scheme>& allSchemes();
-// Schemes that interpolate a coefficient volume instead of the samples (CC bspline): render
+// Schemes that interpolate a coefficient volume instead of the samples (CC bspline, BCC box-spline
+// and box-spline-qi): render
 // prefilterFor(vol, scheme) (engine/prefilter.hpp), on either backend.
 bool schemeNeedsPrefilter(Scheme s);
 // The largest sum of |weight| of a scheme's reconstruction, whose weights sum to 1: 1 for convex
@@ -67,7 +70,8 @@ std::string_view modeName(RenderMode m); // "dvr", "mip", "iso"
 std::optional<RenderMode> modeFromName(std::string_view name);
 
 // Blinn-Phong under a headlight (the light at the eye); the normal is the gradient of the scheme's
-// reconstruction by central differences (one lattice unit apart on each axis).
+// reconstruction: analytic for the box splines, else by central differences (one lattice unit
+// apart on each axis).
 struct Shading
 {
     bool enabled = true;

@@ -5,9 +5,10 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <thread>
 #include <type_traits>
 #include <vector>
+
+#include "parallel.hpp"
 
 namespace bccray {
 
@@ -34,33 +35,6 @@ namespace {
 std::string dimsText(glm::ivec3 d)
 {
     return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
-}
-
-int threadCount(int requested)
-{
-    if (requested > 0)
-        return requested;
-    return int(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
-}
-
-// fn(i) for i in [0, count), interleaved over up to `threads` threads.
-template <class F>
-void parallelFor(int count, int threads, const F& fn)
-{
-    const int nt = std::max(1, std::min(threads, count));
-    if (nt == 1) {
-        for (int i = 0; i < count; ++i)
-            fn(i);
-        return;
-    }
-    std::vector<std::thread> pool;
-    for (int t = 0; t < nt; ++t)
-        pool.emplace_back([&fn, t, nt, count] {
-            for (int i = t; i < count; i += nt)
-                fn(i);
-        });
-    for (auto& th : pool)
-        th.join();
 }
 
 bool finite(glm::dvec3 v)

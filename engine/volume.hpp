@@ -78,8 +78,9 @@ Result<std::size_t> treatNonFinite(Volume& vol, NonFinite policy);
 double marschnerLobb(glm::dvec3 p);
 
 // Padding of synthetic lattices beyond [-1,1]^3, in equivalent CC voxels: wider than the support of
-// every reconstruction kernel bccray has or plans (the widest, BCC's quintic box spline, reaches
-// 2a = 2.83 T), so reconstruction inside the domain never touches the lattice border.
+// every reconstruction kernel bccray has (the widest, BCC's quintic box spline, reaches 2a = 2.83 T,
+// and its prefilter's neighbours a/2 further: 3.54 T), so reconstruction inside the domain never
+// touches the lattice border.
 inline constexpr double kSyntheticPadCC = 4.0;
 
 // Most samples a volume may have: shared code indexes them with 32-bit ints, and 2^30 float samples

@@ -30,6 +30,7 @@ int stackAxis() { return P.shear.x; }
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
 #include "shared/recon_bcc.h"
+#include "shared/recon_box.h"
 #include "shared/schemes.h"
 
 void main()

@@ -79,7 +79,10 @@ bool skippingEnabled() { return kSkip; }
 #include "shared/lattice.h"
 #include "shared/recon_cc.h"
 #include "shared/recon_bcc.h"
+#include "shared/recon_box.h"
 #include "shared/schemes.h"
+
+bool schemeGradientEnabled() { return schemeHasGradient(BCC_SCHEME); }
 
 float reconstructAt(vec3 q) { return reconstructScheme(BCC_SCHEME, q); }
 float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }

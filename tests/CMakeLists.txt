@@ -80,6 +80,15 @@ add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
 # The schemes beyond the paper (catmull-rom, bspline, radial-bspline): CPU only.
 bccray_engine_test(test_schemes_hq unit test_schemes_hq.cpp)
+# The BCC quintic box spline against its definition (engine/box_spline.hpp): CPU only.
+bccray_engine_test(test_box_spline unit test_box_spline.cpp)
+# (The generated file's freshness is checked in the plain build; sanitizers add nothing to it.)
+if(NOT BCCRAY_SANITIZE)
+add_test(NAME box_spline_tables_current COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TARGET_FILE:box_spline_tables>
+  -DCOMMITTED=${PROJECT_SOURCE_DIR}/shaders/shared/box_spline_tables.h
+  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/box_spline_tables.h -P ${CMAKE_CURRENT_SOURCE_DIR}/box_spline_tables_current.cmake)
+set_tests_properties(box_spline_tables_current PROPERTIES LABELS unit)
+endif()
 bccray_engine_test(test_resample unit test_resample.cpp)
 bccray_engine_test(test_io unit test_io.cpp)
 # Adversarial numerics (issue 7): points on and one ulp beside every cell boundary, extreme rays

@@ -373,8 +373,8 @@ TEST_CASE("cli: bench writes every output with the required columns, and --repor
         text.append(buf, n);
     std::fclose(f);
     const auto j = nlohmann::json::parse(text);
-    // 3 lattices: CC 6 schemes, BCC 7 schemes twice; one step each in --quick; per backend.
-    CHECK(j["rows"].size() == std::size_t((6 + 7 + 7) * (vk ? 2 : 1)));
+    // 3 lattices: CC 6 schemes, BCC 9 schemes twice; one step each in --quick; per backend.
+    CHECK(j["rows"].size() == std::size_t((6 + 9 + 9) * (vk ? 2 : 1)));
     for (const auto& row : j["rows"]) {
         for (const char* key : {"grid", "interp", "res", "lattice_samples", "step", "backend", "device", "render_ms",
                                 "render_ms_min", "render_ms_max", "samples", "msamples_per_s", "rms", "max_err",
@@ -590,8 +590,8 @@ TEST_CASE("cli: bench --volume times every scheme on a file and its BCC resampli
         CHECK_MESSAGE(fs::exists(dir + "/b/" + f), f);
     const auto j = nlohmann::json::parse(readFile(dir + "/b/results.json"));
     CHECK(j["meta"]["volume"] == "ball.nrrd");
-    // CC: 6 schemes, BCC: 7, one step each in --quick; per backend.
-    REQUIRE(j["rows"].size() == std::size_t((6 + 7) * (vk ? 2 : 1)));
+    // CC: 6 schemes, BCC: 9, one step each in --quick; per backend.
+    REQUIRE(j["rows"].size() == std::size_t((6 + 9) * (vk ? 2 : 1)));
     std::size_t ccSamples = 0, bccSamples = 0;
     for (const auto& row : j["rows"]) {
         CAPTURE(row.dump());

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "image.hpp"
+#include "prefilter.hpp"
 #include "support.hpp"
 
 using namespace bccray;
@@ -278,7 +279,9 @@ struct AngleStats
 
 AngleStats normalAngles(Scheme scheme, int N, const std::vector<glm::dvec3>& pts)
 {
-    auto vol = synthMarschnerLobb(schemeGrid(scheme), N);
+    auto samples = synthMarschnerLobb(schemeGrid(scheme), N);
+    REQUIRE(samples.ok());
+    auto vol = prefilterFor(*samples, scheme); // the box splines' coefficients
     REQUIRE(vol.ok());
     std::vector<double> deg;
     deg.reserve(pts.size());
@@ -337,7 +340,8 @@ TEST_CASE("features: shading normals follow ML's analytic gradient, better with 
         double mean64, p95at64; // asserted bounds at N = 64 (measured values: see below)
     };
     // Measured at N = 64 (mean / 95th percentile, degrees): cc trilinear 6.88 / 11.87, bcc sheared
-    // 11.39 / 25.08, bcc barycentric 4.19 / 9.50, bcc trilinear 4.49 / 9.33 (at N = 32, where ML is
+    // 11.39 / 25.08, bcc barycentric 4.19 / 9.50, bcc trilinear 4.49 / 9.33, bcc box-spline 0.58 / 1.51
+    // and box-spline-qi 1.12 / 2.39 (analytic gradients of C^2 splines) (at N = 32, where ML is
     // badly undersampled, 45..70 / 99..131). Sheared trilinear trails because its cells are
     // 2 x 2 x 1 half units (in-plane spacing a = 1.41 T, coarser than CC's T): its value RMS error
     // at these points is twice the others' (0.024 against 0.012..0.014) and still falls 3.3x from
@@ -350,6 +354,8 @@ TEST_CASE("features: shading normals follow ML's analytic gradient, better with 
         {Scheme::BCCSheared, 14.0, 31.0},
         {Scheme::BCCBarycentric, 5.5, 12.0},
         {Scheme::BCCTrilinear, 5.5, 12.0},
+        {Scheme::BCCBoxSpline, 0.75, 1.9},
+        {Scheme::BCCBoxSplineQI, 1.4, 3.0},
     };
     for (const Bound& b : bounds) {
         CAPTURE(interpName(b.scheme));

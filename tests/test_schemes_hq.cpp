@@ -140,14 +140,18 @@ TEST_CASE("schemes hq: the scheme table names the new schemes and which needs a 
     CHECK(*findScheme(Grid::CC, "catmull-rom") == Scheme::CCCatmullRom);
     CHECK(*findScheme(Grid::CC, "bspline") == Scheme::CCBSpline);
     CHECK(*findScheme(Grid::BCC, "radial-bspline") == Scheme::BCCRadialBSpline);
+    CHECK(*findScheme(Grid::BCC, "box-spline") == Scheme::BCCBoxSpline);
+    CHECK(*findScheme(Grid::BCC, "box-spline-qi") == Scheme::BCCBoxSplineQI);
     CHECK(!findScheme(Grid::BCC, "bspline"));
     CHECK(int(allSchemes().size()) == kSchemeCount);
     for (Scheme s : allSchemes())
-        CHECK(schemeNeedsPrefilter(s) == (s == Scheme::CCBSpline));
+        CHECK(schemeNeedsPrefilter(s) ==
+              (s == Scheme::CCBSpline || s == Scheme::BCCBoxSpline || s == Scheme::BCCBoxSplineQI));
     // prefilterFor: a copy for the others, an error on the wrong grid.
     const Volume same = *prefilterFor(ccVolume(), Scheme::CCCatmullRom);
     CHECK(same.floats() == ccVolume().floats());
     CHECK(!prefilterFor(bccVolume(), Scheme::CCBSpline));
+    CHECK(!prefilterFor(ccVolume(), Scheme::BCCBoxSpline));
 }
 
 TEST_CASE("schemes hq: catmull-rom is exact at every lattice point, bspline on its coefficients to float rounding")

@@ -254,6 +254,8 @@ double lipschitzK(Scheme s)
     // Catmull-Rom: per axis sum |w'| <= 3 (t = 1/2), of zero sum, so |df/dq_a| <= 3 L/2 times the
     // other two axes' sum |w| <= (5/4)^2: 2.35 L. B-spline: sum |w'| <= 3/2, so <= 3/4 L. The radial
     // B-spline's normalised weights: sum |grad w| (v - f) / sum w, measured below 1.5 L; 4 allowed.
+    // The box spline: sum |d phi / d q_a| <= 1.054 (measured from its definition, engine/box_spline.hpp),
+    // of zero sum, so <= 0.53 L: K = 1.
     if (s == Scheme::CCCatmullRom)
         return 2.5;
     if (s == Scheme::BCCRadialBSpline)
@@ -265,14 +267,18 @@ double lipschitzK(Scheme s)
 // interpolates only its prefiltered coefficients, test_schemes_hq.cpp) nor the radial B-spline.
 bool interpolatesSamples(Scheme s)
 {
-    return s != Scheme::CCBSpline && s != Scheme::BCCRadialBSpline;
+    return s != Scheme::CCBSpline && s != Scheme::BCCRadialBSpline && s != Scheme::BCCBoxSpline &&
+           s != Scheme::BCCBoxSplineQI;
 }
 
 // The 64-term cubic sums (weights of a few roundings each, sum |w| <= 125/64) and the radial
 // weighted mean with its division round more than the lerps above: 4 R covers them.
 double roundingScale(Scheme s)
 {
-    return s == Scheme::CCCatmullRom || s == Scheme::CCBSpline || s == Scheme::BCCRadialBSpline ? 4.0 : 1.0;
+    return s == Scheme::CCCatmullRom || s == Scheme::CCBSpline || s == Scheme::BCCRadialBSpline ||
+                   s == Scheme::BCCBoxSpline || s == Scheme::BCCBoxSplineQI
+               ? 4.0
+               : 1.0;
 }
 
 // Rounding of one evaluation, for samples of magnitude <= M, range L, lattice coordinates <= Q.

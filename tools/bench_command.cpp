@@ -224,27 +224,26 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     };
     std::vector<Job> jobs;
     const std::vector<double> steps = o.quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 0.3};
-    // The CC volume's B-spline coefficients, for the scheme that interpolates them.
-    std::optional<Volume> ccCoef;
+    // The coefficient volumes of the schemes that interpolate coefficients (CC bspline, the BCC box
+    // splines), each computed once from its grid's samples.
+    std::map<Scheme, Volume> coefficients;
     for (const Volume* v : {&*cc, &*bcc})
         for (Scheme s : allSchemes()) {
             if (schemeGrid(s) != v->lattice.grid)
                 continue;
             const char* lattice = v == &*cc ? "cc-volume" : "bcc-resampled";
+            const Volume* used = v;
             if (schemeNeedsPrefilter(s)) {
-                if (!ccCoef) {
-                    auto c = prefilterFor(*v, s);
-                    if (!c)
-                        return error(kExitUsage, c.error());
-                    ccCoef = std::move(*c);
-                }
-                v = &*ccCoef;
+                auto c = prefilterFor(*v, s);
+                if (!c)
+                    return error(kExitUsage, c.error());
+                used = &coefficients.emplace(s, std::move(*c)).first->second;
             }
             if (planeLocked(s))
-                jobs.push_back({v, lattice, s, 0.0});
+                jobs.push_back({used, lattice, s, 0.0});
             else
                 for (double st : steps)
-                    jobs.push_back({v, lattice, s, st});
+                    jobs.push_back({used, lattice, s, st});
         }
     const int refRepeats = o.quick ? std::min(o.repeat, 3) : o.repeat;
     std::vector<BenchRow> rows;

@@ -26,7 +26,9 @@
 #define BCC_SCHEME_CC_CATMULL_ROM 10
 #define BCC_SCHEME_CC_BSPLINE 11
 #define BCC_SCHEME_BCC_RADIAL_BSPLINE 12
-#define BCC_SCHEME_COUNT 13
+#define BCC_SCHEME_BCC_BOX_SPLINE 13
+#define BCC_SCHEME_BCC_BOX_SPLINE_QI 14
+#define BCC_SCHEME_COUNT 15
 
 // Voxel types (the volume's texel buffer is read as unsigned words and decoded, see voxel.h).
 #define BCC_VOXEL_UINT8 0

@@ -38,10 +38,14 @@ using glm::max;
 using glm::min;
 using glm::ceil;
 using std::sqrt;
+// A float constant by its IEEE bit pattern (generated code: no decimal conversion that could round
+// differently on the two sides).
+#define BCC_K(bits) std::bit_cast<float>(std::uint32_t(bits))
 #else
 #define BCC_INLINE
 #define BCC_NAMESPACE_BEGIN
 #define BCC_NAMESPACE_END
+#define BCC_K(bits) uintBitsToFloat(bits)
 #endif
 
 // a + t*(b - a), in this order on both backends (GLSL mix() may be lowered either way).

@@ -60,11 +60,19 @@ BCC_INLINE vec3 latticeAt(vec3 eye, vec3 dir, float t)
     return worldToLattice(p);
 }
 
-// Gradient of the reconstruction at lattice coordinates q, in world units: central differences one
-// lattice unit apart (CC: one voxel; BCC: half a cube side, the spacing of its planes). One loop
-// over the six neighbours, so that a shader inlines the scheme once here.
+// Gradient of the reconstruction at lattice coordinates q, in world units: the scheme's own where
+// it has one (schemeGradientEnabled(), supplied by the including side: the box spline), else
+// central differences one lattice unit apart (CC: one voxel; BCC: half a cube side, the spacing of
+// its planes). One loop over the six neighbours, so that a shader inlines the scheme once here.
 BCC_INLINE vec3 gradientAt(vec3 q)
 {
+    if (schemeGradientEnabled()) {
+        vec3 g = gradientScheme(activeScheme(), q);
+        precise float sx = g.x * P.latticeScale.x;
+        precise float sy = g.y * P.latticeScale.y;
+        precise float sz = g.z * P.latticeScale.z;
+        return vec3(sx, sy, sz);
+    }
     float f[6];
     for (int i = 0; i < 6; ++i) {
         vec3 qi = q;

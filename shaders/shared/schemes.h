@@ -34,5 +34,22 @@ BCC_INLINE float reconstructScheme(int s, vec3 q)
         return reconCCBSpline(q);
     if (s == BCC_SCHEME_BCC_RADIAL_BSPLINE)
         return reconBCCRadialBSpline(q);
+    if (s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI)
+        return reconBCCBoxSpline(q);
     return reconBCCSheared(q, stackAxis(), P.shear.y, P.shear.z);
+}
+
+// Schemes with an analytic gradient (the box spline's derivative pieces); the others shade with
+// central differences (raymarch.h: gradientAt).
+BCC_INLINE bool schemeHasGradient(int s)
+{
+    return s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI;
+}
+
+// That gradient at lattice coordinates q, per lattice unit.
+BCC_INLINE vec3 gradientScheme(int s, vec3 q)
+{
+    if (s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI)
+        return gradBCCBoxSpline(q);
+    return vec3(0.0f, 0.0f, 0.0f);
 }
