@@ -13,8 +13,8 @@
 //    sum_k c_k phi(j - k) = f_j at every lattice point j (phi: 2/5 at 0, 1/20 at the 8 nearest
 //    neighbours, 1/30 at the 6 second ones), by Richardson iteration from the quasi-interpolant
 //    (step 5/3; the system's symbol lies in [1/5, 1], so each pass removes a third of the error),
-//    until every residual is below 1e-9 of the largest sample: about 35 passes of a 15-point
-//    stencil. Also fourth order (it reproduces cubics too), with a far smaller error constant.
+//    until every residual is below 1e-9 of the largest sample: about 40 passes of a 15-point
+//    stencil (38 for Marschner-Lobb N = 64). Also fourth order (it reproduces cubics too), with a far smaller error constant.
 //  For both, neighbours beyond the border are the clamped ones the renderer reads. Both
 // backends render the same coefficient volume, so Vulkan and CPU images stay bit-identical; the
 // bccray command (render, probe, accuracy, bench) prepares it wherever it pairs a volume with a
