@@ -10,11 +10,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <mutex>
 #include <new>
+#include <optional>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <sys/stat.h>
@@ -580,13 +583,7 @@ using NrrdWrapPtr = std::unique_ptr<Nrrd, NrrdNixer>;
 
 struct NioNixer
 {
-    void operator()(NrrdIoState* nio) const
-    {
-        // keepNrrdDataFileOpen hands us the data file; nrrdIoStateNix does not close it.
-        if (nio->dataFile)
-            std::fclose(nio->dataFile);
-        nrrdIoStateNix(nio);
-    }
+    void operator()(NrrdIoState* nio) const { nrrdIoStateNix(nio); }
 };
 using NioPtr = std::unique_ptr<NrrdIoState, NioNixer>;
 
@@ -753,57 +750,366 @@ Result<Volume> nrrdLattice(const Nrrd* n, glm::ivec3 dims)
     return vol;
 }
 
-// What Teem must not see, found by fuzz_nrrd. Teem reads more formats than NRRD under any name
-// (plain text, PNM, VTK, ...), which bccray refuses anyway, and its text reader leaks on malformed
-// input, as does its NRRD reader on a first line that only begins with the magic: a file whose
-// first line is not the NRRD magic never reaches Teem. Its parsers of per-axis fields and of
-// `data file` leak when they come before `dimension` (an error anyway: the number of axes is
-// not known yet), so that order is refused here.
-Result<void> checkNrrdHeader(const std::string& path)
+// ---------------------------------------------------------------------------------------------
+// NRRD: Teem parses the header; bccray opens, skips and reads the data files
+//
+// Teem 1.12's reader, handed a whole file, leaks (memory or an open data file) on many malformed
+// inputs, reads standard input for "data file: -", hands a data file template to sprintf as a
+// format, and once closed an attached file twice (all found by fuzz_nrrd or by reading its
+// source). So bccray reads the header's lines itself, refuses what Teem cannot be trusted with,
+// and gives Teem the header only - from memory, without the lines that name and position the
+// data ("data file", "line skip", "byte skip"), so that Teem opens nothing. The data files are
+// then bccray's: raw, gzip and bzip2 decoded here, ascii and hex by Teem's own decoders
+// (NrrdEncoding::read) on files bccray opened.
+
+// Teem's test for a data file template (_nrrdContainsPercentThisAndMore(info, 'd')): the first
+// '%' that is not "%%" starts a conversion of digits and then 'd'.
+bool nrrdIsDataFileTemplate(std::string_view v)
+{
+    std::size_t i = 0;
+    for (;;) {
+        i = v.find('%', i);
+        if (i == std::string_view::npos || i + 1 >= v.size())
+            return false;
+        if (v[i + 1] != '%')
+            break;
+        i += 2;
+    }
+    ++i;
+    while (i < v.size() && std::isdigit(static_cast<unsigned char>(v[i])))
+        ++i;
+    return i < v.size() && v[i] == 'd';
+}
+
+// A data file template's one "%[0][width]d" conversion and the text around it ("%%" is a
+// percent sign), named as printf would.
+struct NrrdDataFileTemplate
+{
+    std::string before, after;
+    bool zeroPad = false;
+    int width = 0;
+    std::string name(std::int64_t index) const
+    {
+        std::string digits = std::to_string(index < 0 ? -index : index);
+        const std::size_t sign = index < 0 ? 1 : 0;
+        if (zeroPad && digits.size() + sign < std::size_t(width))
+            digits.insert(0, std::size_t(width) - digits.size() - sign, '0');
+        std::string num = (sign ? "-" : "") + digits;
+        if (num.size() < std::size_t(width))
+            num.insert(0, std::size_t(width) - num.size(), ' ');
+        return before + num + after;
+    }
+};
+
+Result<NrrdDataFileTemplate> parseDataFileTemplate(std::string_view format)
+{
+    NrrdDataFileTemplate t;
+    bool seen = false;
+    for (std::size_t i = 0; i < format.size(); ++i) {
+        std::string& out = seen ? t.after : t.before;
+        if (format[i] != '%') {
+            out += format[i];
+            continue;
+        }
+        if (i + 1 < format.size() && format[i + 1] == '%') {
+            out += '%';
+            ++i;
+            continue;
+        }
+        std::size_t j = i + 1;
+        while (j < format.size() && std::isdigit(static_cast<unsigned char>(format[j])))
+            ++j;
+        const std::string_view digits = format.substr(i + 1, j - i - 1);
+        if (seen || j >= format.size() || format[j] != 'd' || digits.size() > 2)
+            return fail("the data file template '" + std::string(format) +
+                        "' must hold one conversion %d (with at most a 2-digit width) and %% for a percent sign");
+        seen = true;
+        t.zeroPad = !digits.empty() && digits[0] == '0';
+        for (char c : digits)
+            t.width = t.width * 10 + (c - '0');
+        i = j;
+    }
+    return t;
+}
+
+// One line as Teem's airOneLine reads it: it ends at '\n', '\r' or "\r\n"; nullopt at the end
+// of the file, also after characters without a line end (Teem drops such a last line), and
+// (with *tooLong set) once the line would pass `limit` characters.
+std::optional<std::string> nrrdLine(std::FILE* f, std::size_t limit = std::size_t(-1), bool* tooLong = nullptr)
+{
+    std::string line;
+    for (;;) {
+        const int c = std::getc(f);
+        if (c == EOF)
+            return std::nullopt;
+        if (line.size() >= limit) {
+            if (tooLong)
+                *tooLong = true;
+            return std::nullopt;
+        }
+        if (c == '\n')
+            return line;
+        if (c == '\r') {
+            const int next = std::getc(f);
+            if (next != '\n' && next != EOF)
+                std::ungetc(next, f);
+            return line;
+        }
+        line += char(c);
+    }
+}
+
+// Where a NRRD's data is, from its header.
+struct NrrdDataSpec
+{
+    enum class Kind
+    {
+        Attached,
+        Single,
+        List,
+        Template
+    } kind = Kind::Attached;
+    std::vector<std::string> names; // single or listed names, as written
+    NrrdDataFileTemplate templ;
+    std::int64_t fnMin = 0, fnMax = 0, fnStep = 0;
+    std::optional<unsigned> pieceDim; // "LIST <d>", or the template's 4th number
+    unsigned lineSkip = 0;
+    long byteSkip = 0;
+    std::uint64_t attachedAt = 0; // where the data of an attached NRRD starts (after the blank line)
+    std::string magic;            // the first line
+    std::string teemHeader;       // the lines after it for Teem: without the three data lines, then a blank line
+};
+
+// Reads the header's lines (to the blank line that ends it, or for a LIST to the end of the
+// file), refusing what Teem 1.12's parser leaks or crashes on, each found by fuzz_nrrd or by
+// reading its parsers:
+//  - a first line that is not exactly a NRRD magic: Teem reads more formats than NRRD under any
+//    name (plain text, PNM, VTK, ...), which bccray refuses anyway, and its text reader leaks on
+//    malformed input, as does its NRRD reader on a line that only begins with the magic;
+//  - a NUL byte in a line (Teem's line reader assembles a long line from C strings, dropping
+//    what follows a NUL in each piece: the line Teem parsed would not be the one checked here);
+//  - a per-axis field before "dimension" (the parsers of centers and kinds leak there; the rest
+//    are refused by Teem anyway);
+//  - a quoted string (labels, units, space units) that is never closed.
+// Fields are identified by Teem's own table (airEnumVal: case and spelling variants included);
+// the data lines are parsed as Teem parses them.
+Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
 {
     auto file = openInput(path);
     if (!file)
         return fail(file.error());
-    static const std::string_view kNeedDimension[] = {"sizes", "spacings", "thicknesses", "axis mins", "axismins",
-                                                      "axis maxs", "axismaxs", "centers", "centerings", "labels",
-                                                      "units", "kinds", "space directions", "data file", "datafile"};
-    struct LineBuffer // getline's
-    {
-        char* data = nullptr;
-        std::size_t cap = 0;
-        ~LineBuffer() { std::free(data); }
-    } buf;
-    // The header's lines up to the blank line that ends it (the first 1 MiB of them: a header
-    // beyond that is left to Teem).
-    std::uint64_t seen = 0;
-    for (int lineNo = 0; seen < (1u << 20); ++lineNo) {
-        const ssize_t len = ::getline(&buf.data, &buf.cap, file->get());
-        if (len < 0)
+    auto isSep = [](char c) { return c == ' ' || c == '\t'; }; // Teem's _nrrdFieldSep
+    // Teem's _nrrdGetQuotedString: quoted strings one after another; \" is a quote inside one.
+    auto unterminatedQuote = [&](std::string_view v) {
+        std::size_t i = 0;
+        for (;;) {
+            while (i < v.size() && isSep(v[i]))
+                ++i;
+            if (i >= v.size() || v[i] != '"')
+                return false;
+            for (++i; i < v.size() && v[i] != '"'; ++i)
+                if (v[i] == '\\' && i + 1 < v.size() && v[i + 1] == '"')
+                    ++i;
+            if (i >= v.size())
+                return true;
+            ++i;
+        }
+    };
+    constexpr std::uint64_t kMaxHeader = 16u << 20;
+    NrrdDataSpec spec;
+    bool haveDimension = false, haveDataFile = false, haveLineSkip = false, haveByteSkip = false;
+    bool blankLine = false;
+    std::uint64_t size = 0;
+    for (int lineNo = 1;; ++lineNo) {
+        bool tooLong = false;
+        std::optional<std::string> line = nrrdLine(file->get(), std::size_t(size < kMaxHeader ? kMaxHeader - size : 0), &tooLong);
+        if (tooLong)
+            return fileError(path, lineNo == 1 ? "not a NRRD file (its first line is longer than 16 MiB)"
+                                               : "the header is longer than 16 MiB");
+        if (!line)
             break;
-        seen += std::uint64_t(len);
-        std::string_view text(buf.data, std::size_t(len));
-        text = text.substr(0, text.find_first_of("\r\n"));
-        if (lineNo == 0) {
-            if (text.size() == 8 && text.substr(0, 7) == "NRRD000" && text[7] >= '1' && text[7] <= '5')
+        size += line->size() + 1;
+        const std::string& text = *line;
+        if (lineNo == 1) {
+            if (text.size() == 8 && text.starts_with("NRRD000") && text[7] >= '1' && text[7] <= '5') {
+                spec.magic = text;
                 continue;
+            }
             std::string shown;
-            for (char c : text.substr(0, 60))
+            for (char c : std::string_view(text).substr(0, 60))
                 shown += c >= 32 && c < 127 ? c : '?';
             return fileError(path, "not a NRRD file (it starts '" + shown + "', not with a line NRRD0001..NRRD0005)");
         }
-        if (text.empty())
-            break;
-        const std::size_t colon = text.find(':');
-        if (text[0] == '#' || colon == std::string_view::npos || text.substr(colon).starts_with(":="))
+        if (text.find('\0') != std::string::npos)
+            return fileError(path, "line " + std::to_string(lineNo) + " of the header holds a NUL byte");
+        if (spec.kind == NrrdDataSpec::Kind::List) {
+            // Teem: every line to the end of the file is a data file name.
+            if (!text.empty())
+                spec.names.push_back(text);
             continue;
-        const std::string_view field = text.substr(0, colon);
-        if (field == "dimension")
+        }
+        if (text.empty()) {
+            blankLine = true;
             break;
-        for (std::string_view n : kNeedDimension)
-            if (field == n)
-                return fileError(path, "the field '" + std::string(field) + "' comes before 'dimension'");
+        }
+        const std::size_t colon = text.find(": "); // as Teem's _nrrdReadNrrdParseField
+        if (text[0] == '#' || colon == std::string::npos) {
+            spec.teemHeader += text + "\n";
+            continue;
+        }
+        const std::string field = text.substr(0, colon);
+        const int fld = airEnumVal(nrrdField, field.c_str());
+        std::string value = text.substr(colon + 2);
+        value.erase(0, std::min(value.find_first_not_of(" \t"), value.size()));
+        auto before = [&] { return fileError(path, "the field '" + field + "' comes before 'dimension'"); };
+        auto twice = [&] { return fileError(path, "the field '" + field + "' appears twice"); };
+        switch (fld) {
+        case nrrdField_dimension: haveDimension = true; break;
+        case nrrdField_sizes:
+        case nrrdField_spacings:
+        case nrrdField_thicknesses:
+        case nrrdField_axis_mins:
+        case nrrdField_axis_maxs:
+        case nrrdField_space_directions:
+        case nrrdField_centers:
+        case nrrdField_kinds:
+            if (!haveDimension)
+                return before();
+            break;
+        case nrrdField_labels:
+        case nrrdField_units:
+        case nrrdField_space_units:
+            if (fld != nrrdField_space_units && !haveDimension)
+                return before();
+            if (unterminatedQuote(value))
+                return fileError(path, "a quoted string in '" + field + "' is not closed");
+            break;
+        case nrrdField_line_skip:
+            if (std::exchange(haveLineSkip, true))
+                return twice();
+            if (std::sscanf(value.c_str(), "%u", &spec.lineSkip) != 1)
+                return fileError(path, "cannot parse '" + field + ": " + value + "' (an unsigned integer)");
+            continue; // not for Teem
+        case nrrdField_byte_skip:
+            if (std::exchange(haveByteSkip, true))
+                return twice();
+            if (std::sscanf(value.c_str(), "%ld", &spec.byteSkip) != 1)
+                return fileError(path, "cannot parse '" + field + ": " + value + "' (an integer)");
+            continue;
+        case nrrdField_data_file: {
+            if (std::exchange(haveDataFile, true))
+                return twice();
+            if (nrrdIsDataFileTemplate(value)) {
+                if (!haveDimension)
+                    return before();
+                const std::size_t end = std::min(value.find_first_of(" \t"), value.size());
+                auto t = parseDataFileTemplate(std::string_view(value).substr(0, end));
+                if (!t)
+                    return fileError(path, t.error());
+                spec.kind = NrrdDataSpec::Kind::Template;
+                spec.templ = *t;
+                int lo = 0, hi = 0, step = 0;
+                unsigned dim = 0;
+                const char* nums = value.c_str() + end;
+                if (std::sscanf(nums, "%d %d %d", &lo, &hi, &step) != 3)
+                    return fileError(path, "the data file template '" + value.substr(0, end) +
+                                               "' needs three integers after it (min, max, step)");
+                if (std::sscanf(nums, "%d %d %d %u", &lo, &hi, &step, &dim) == 4)
+                    spec.pieceDim = dim;
+                if (step == 0 || (std::int64_t(hi) - lo) * step < 0)
+                    return fileError(path, "the data file numbers " + std::to_string(lo) + " to " + std::to_string(hi) +
+                                               " cannot be counted in steps of " + std::to_string(step));
+                spec.fnMin = lo;
+                spec.fnMax = hi;
+                spec.fnStep = step;
+            } else if (value.starts_with("LIST")) {
+                if (!haveDimension)
+                    return before();
+                spec.kind = NrrdDataSpec::Kind::List;
+                const std::string rest = value.substr(4);
+                unsigned dim = 0;
+                if (!rest.empty()) {
+                    if (std::sscanf(rest.c_str(), "%u", &dim) != 1)
+                        return fileError(path, "cannot parse '" + rest + "' after 'data file: LIST' (a dimension)");
+                    spec.pieceDim = dim;
+                }
+            } else {
+                spec.kind = NrrdDataSpec::Kind::Single;
+                spec.names.push_back(value);
+            }
+            continue;
+        }
+        default: break;
+        }
+        spec.teemHeader += text + "\n";
     }
-    return {};
+    if (spec.kind == NrrdDataSpec::Kind::Attached) {
+        if (!blankLine)
+            return fileError(path, "the header ends without the blank line before the data, and names no data file");
+        const off_t at = ftello(file->get());
+        spec.attachedAt = at > 0 ? std::uint64_t(at) : 0;
+    }
+    for (const std::string& name : spec.names)
+        if (name == "-")
+            return fileError(path, "data from standard input ('data file: -') is not supported");
+    spec.teemHeader += "\n";
+    return spec;
+}
+
+// A data file's name as Teem resolves it (nrrdIoStateDataFileIterNext): relative to the header's
+// directory, unless it starts with '/' (or looks like a Windows path, "C:...").
+std::string nrrdDataPath(const std::string& headerPath, const std::string& name)
+{
+    if (name.starts_with('/') || (name.size() > 1 && name[1] == ':'))
+        return name;
+    const std::size_t slash = headerPath.rfind('/');
+    const std::string dir = slash == std::string::npos || slash + 1 == headerPath.size() ? "." : headerPath.substr(0, slash);
+    return dir + "/" + name;
+}
+
+// One data file, ready to be read: open, its lines and (for an encoding without compression) its
+// bytes skipped. `at` is where a piece's bytes start, for a file reopened to read them.
+struct NrrdPiece
+{
+    std::string name; // as the header gives it (for messages)
+    std::string path;
+    std::uint64_t at = 0;
+    std::uint64_t avail = 0; // bytes from `at` to the end of the file
+};
+
+Result<FilePtr> openNrrdPiece(NrrdPiece& piece, const NrrdDataSpec& spec, const NrrdEncoding* enc,
+                              std::uint64_t pieceBytes, std::uint64_t startAt)
+{
+    std::FILE* raw = std::fopen(piece.path.c_str(), "rb");
+    if (!raw)
+        return fail("cannot open the data file '" + piece.name + "': " + std::strerror(errno));
+    FilePtr f(raw);
+    if (startAt && fseeko(f.get(), off_t(startAt), SEEK_SET) != 0)
+        return fail("cannot seek to the data");
+    for (unsigned i = 1; i <= spec.lineSkip; ++i)
+        if (!nrrdLine(f.get()))
+            return fail("the data file '" + piece.name + "' ends at line " + std::to_string(i) + " of the " +
+                        std::to_string(spec.lineSkip) + " it should skip");
+    const std::uint64_t size = fileSizeOf(f.get());
+    if (spec.byteSkip < 0) {
+        // "byte skip: -1": the data is the file's last bytes (-N-1: with N bytes after it).
+        if (enc != nrrdEncodingRaw)
+            return fail(std::string("a negative byte skip (data at the end of the file) needs raw encoding, not ") +
+                        enc->name);
+        const std::uint64_t back = pieceBytes + std::uint64_t(-(spec.byteSkip + 1));
+        if (back > size)
+            return fail("truncated data (byte skip " + std::to_string(spec.byteSkip) + " needs " + std::to_string(back) +
+                        " bytes at the end of '" + piece.name + "', which holds " + std::to_string(size) + ")");
+        if (fseeko(f.get(), off_t(size - back), SEEK_SET) != 0)
+            return fail("cannot seek to the data");
+    } else if (!enc->isCompression && spec.byteSkip > 0) {
+        if (fseeko(f.get(), off_t(spec.byteSkip), SEEK_CUR) != 0)
+            return fail("cannot seek to the data");
+    }
+    const off_t pos = ftello(f.get());
+    piece.at = pos > 0 ? std::uint64_t(pos) : 0;
+    piece.avail = size > piece.at ? size - piece.at : 0;
+    return f;
 }
 
 Result<Volume> readNrrdLocked(const std::string& path)
@@ -811,22 +1117,41 @@ Result<Volume> readNrrdLocked(const std::string& path)
     auto fileSize = inputFileSize(path);
     if (!fileSize)
         return fail(fileSize.error());
-    if (auto header = checkNrrdHeader(path); !header)
-        return fail(header.error());
+    auto specOr = readNrrdHeaderText(path);
+    if (!specOr)
+        return fail(specOr.error());
+    const NrrdDataSpec& spec = *specOr;
     TeemQuiet quiet;
 
-    // Pass 1: the header only. keepNrrdDataFileOpen leaves the (single) data file open where the
-    // data starts, after any line and (uncompressed) byte skips.
+    // Teem parses the header, from memory (it opens nothing), with the NRRD format's own reader:
+    // nrrdRead would first read the magic line, which is known here, and then check the result
+    // with nrrdCheck, leaking its cleanup list when that fails (found by fuzz_nrrd: a "block
+    // size" on a scalar type), so the check is made here.
     NrrdPtr hdr(nrrdNew());
     NioPtr nio(nrrdIoStateNew());
     if (!hdr || !nio)
         return fileError(path, "out of memory");
     nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
-    nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
-    if (nrrdLoad(hdr.get(), path.c_str(), nio.get()))
+    nio->format = nrrdFormatNRRD;
+    nio->line = airStrdup(spec.magic.c_str()); // what nrrdRead leaves there: the reader checks it
+    if (!nio->line)
+        return fileError(path, "out of memory");
+    nio->lineLen = unsigned(spec.magic.size() + 1);
+    {
+        FilePtr text(fmemopen(const_cast<char*>(spec.teemHeader.data()), spec.teemHeader.size(), "rb"));
+        if (!text)
+            return fileError(path, "out of memory");
+        if (nrrdFormatNRRD->read(text.get(), hdr.get(), nio.get()))
+            return fileError(path, biffMessage());
+    }
+    nio->dataFile = nullptr; // the memory stream, closed above
+    // nrrdCheck wants the data too: a stand-in pointer, never read through, while it looks.
+    unsigned char stand = 0;
+    hdr->data = &stand;
+    const bool malformed = nrrdCheck(hdr.get()) != 0;
+    hdr->data = nullptr;
+    if (malformed)
         return fileError(path, biffMessage());
-    if (nio->format != nrrdFormatNRRD)
-        return fileError(path, std::string("not a NRRD file (Teem reads it as ") + nio->format->name + ")");
     if (hdr->dim != 3)
         return fileError(path, std::to_string(hdr->dim) + "-D data (a volume is 3-D; vector or multi-channel data " +
                                    "is not supported)");
@@ -840,83 +1165,109 @@ Result<Volume> readNrrdLocked(const std::string& path)
     if (!dims)
         return fileError(path, dims.error());
     const std::uint64_t count = std::uint64_t(dims->x) * std::uint64_t(dims->y) * std::uint64_t(dims->z);
-    const std::uint64_t bytes = count * fileTypeBytes(*type);
-
-    // Does the data file hold that much? (Teem allocates all of it before reading.)
-    std::FILE* dataFile = nio->dataFile;
-    std::uint64_t dataStart = 0;
+    const std::size_t width = fileTypeBytes(*type);
     const NrrdEncoding* enc = nio->encoding;
     const bool gzip = enc == nrrdEncodingGzip;
     const bool bzip2 = enc == nrrdEncodingBzip2;
-    if (dataFile) {
-        const off_t pos = ftello(dataFile);
-        dataStart = pos > 0 ? std::uint64_t(pos) : 0;
-        const std::uint64_t size = fileSizeOf(dataFile);
-        const std::uint64_t avail = size > dataStart ? size - dataStart : 0;
-        const std::uint64_t skip = gzip && nio->byteSkip > 0 ? std::uint64_t(nio->byteSkip) : 0;
-        if (enc == nrrdEncodingRaw && avail < bytes)
-            return fileError(path, truncatedText(bytes, avail));
-        if (gzip && avail * kDeflateMaxRatio < bytes + skip)
-            return fileError(path, "truncated data (expected " + std::to_string(bytes) + " bytes; a gzip stream of " +
+    if (!gzip && !bzip2 && enc != nrrdEncodingRaw && enc != nrrdEncodingAscii && enc != nrrdEncodingHex)
+        return fileError(path, std::string("unsupported encoding ") + enc->name);
+    if (enc->isCompression && spec.byteSkip < 0)
+        return fileError(path, std::string("a negative byte skip (data at the end of the file) needs raw encoding, not ") +
+                                   enc->name);
+
+    // The pieces: one file, or one per slab of pieceDim axes (Teem's _nrrdDataFNCheck).
+    std::vector<NrrdPiece> pieces;
+    if (spec.kind == NrrdDataSpec::Kind::Attached) {
+        pieces.push_back({std::filesystem::path(path).filename().string(), path});
+    } else if (spec.kind == NrrdDataSpec::Kind::Single) {
+        pieces.push_back({spec.names[0], nrrdDataPath(path, spec.names[0])});
+    } else {
+        std::uint64_t files = spec.names.size();
+        if (spec.kind == NrrdDataSpec::Kind::Template)
+            files = std::uint64_t((spec.fnMax - spec.fnMin) / spec.fnStep + 1);
+        const unsigned pieceDim = spec.pieceDim.value_or(2);
+        if (pieceDim < 1 || pieceDim > 3)
+            return fileError(path, "data file pieces of dimension " + std::to_string(pieceDim) + " (valid: 1 to 3)");
+        const std::int64_t sizes[3] = {dims->x, dims->y, dims->z};
+        std::uint64_t expected = 1;
+        for (unsigned a = pieceDim; a < 3; ++a)
+            expected *= std::uint64_t(sizes[a]);
+        const bool fits = files != 0 && (pieceDim < 3 ? files == expected
+                                                      : files <= std::uint64_t(dims->z) && std::uint64_t(dims->z) % files == 0);
+        if (!fits)
+            return fileError(path, "the header names " + std::to_string(files) + " data files for " +
+                                       (pieceDim < 3 ? std::to_string(expected) + " pieces of dimension " + std::to_string(pieceDim)
+                                                     : "a last axis of " + std::to_string(dims->z) + " slices"));
+        for (std::uint64_t i = 0; i < files; ++i) {
+            const std::string name = spec.kind == NrrdDataSpec::Kind::List
+                                         ? spec.names[i]
+                                         : spec.templ.name(spec.fnMin + std::int64_t(i) * spec.fnStep);
+            pieces.push_back({name, nrrdDataPath(path, name)});
+        }
+    }
+    const std::uint64_t pieceCount = count / pieces.size();
+    const std::uint64_t pieceBytes = pieceCount * width;
+
+    // Every piece opened and skipped, and its length checked, before anything is allocated.
+    const std::uint64_t skip = enc->isCompression ? std::uint64_t(spec.byteSkip) : 0; // in the inflated stream
+    for (NrrdPiece& piece : pieces) {
+        auto f = openNrrdPiece(piece, spec, enc, pieceBytes, spec.kind == NrrdDataSpec::Kind::Attached ? spec.attachedAt : 0);
+        if (!f)
+            return fileError(path, f.error());
+        const std::uint64_t avail = piece.avail;
+        if (enc == nrrdEncodingRaw && avail < pieceBytes)
+            return fileError(path, truncatedText(pieceBytes, avail));
+        if (gzip && avail * kDeflateMaxRatio < pieceBytes + skip)
+            return fileError(path, "truncated data (expected " + std::to_string(pieceBytes) + " bytes; a gzip stream of " +
                                        std::to_string(avail) + " bytes cannot hold them)");
-        if (enc == nrrdEncodingHex && avail < 2 * bytes)
-            return fileError(path, "truncated data (expected " + std::to_string(bytes) + " bytes as " +
-                                       std::to_string(2 * bytes) + " hex digits, found " + std::to_string(avail) +
+        if (enc == nrrdEncodingHex && avail < 2 * pieceBytes)
+            return fileError(path, "truncated data (expected " + std::to_string(pieceBytes) + " bytes as " +
+                                       std::to_string(2 * pieceBytes) + " hex digits, found " + std::to_string(avail) +
                                        " characters)");
-        if (enc == nrrdEncodingAscii && avail + 1 < 2 * count)
-            return fileError(path, "truncated data (expected " + std::to_string(count) + " numbers, found " +
+        if (enc == nrrdEncodingAscii && avail + 1 < 2 * pieceCount)
+            return fileError(path, "truncated data (expected " + std::to_string(pieceCount) + " numbers, found " +
                                        std::to_string(avail) + " characters)");
+        // bzip2's expansion has no useful bound (a few bytes can claim gigabytes): the stream is
+        // decoded once counting only, so that the samples are allocated only for data that is there.
+        if (bzip2)
+            if (auto p = bzip2Problem(inflateBzip2(f->get(), skip, nullptr, pieceBytes), skip, pieceBytes))
+                return fileError(path, *p);
     }
     auto geometry = nrrdLattice(hdr.get(), *dims);
     if (!geometry)
         return fileError(path, geometry.error());
-
     Volume vol = std::move(*geometry);
-    if (dataFile && (enc == nrrdEncodingRaw || ((gzip || bzip2) && nio->byteSkip >= 0))) {
-        // One data file, raw, gzip or bzip2: the flat array where Teem found it starts, read here
-        // straight into the samples (Teem would read into its own buffer, to be copied). gzip is
-        // inflated to the end of the stream: Teem's gzip reader stops once it has the bytes it
-        // needs, before the trailer - a corrupt stream can decode to wrong samples without an
-        // error - and it and Teem's bzip2 reader leak their stream state when decoding fails.
-        const std::uint64_t skip = gzip || bzip2 ? std::uint64_t(nio->byteSkip) : 0; // in the inflated stream
-        // bzip2's expansion has no useful bound (a few bytes can claim gigabytes): the stream is
-        // decoded once counting only, so that the samples are allocated only for data that is there.
-        if (bzip2) {
-            if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
-                return fileError(path, "cannot seek to the data");
-            if (auto p = bzip2Problem(inflateBzip2(dataFile, skip, nullptr, bytes), skip, bytes))
-                return fileError(path, *p);
-        }
-        const bool swap = fileTypeBytes(*type) > 1 && nio->endian != airMyEndian();
-        auto samples = readSamples(std::size_t(count), *type, swap, std::nullopt, [&](void* dst) {
-            if (fseeko(dataFile, off_t(dataStart), SEEK_SET) != 0)
-                return std::optional<std::string>("cannot seek to the data");
+
+    // The samples, piece by piece, straight into the volume where the type is kept. gzip is
+    // inflated to the end of each stream (its CRC and length checked: Teem's reader stops once
+    // it has the bytes it needs, so a corrupt stream could decode to wrong samples).
+    const bool swap = width > 1 && enc->endianMatters && nio->endian != airMyEndian();
+    auto samples = readSamples(std::size_t(count), *type, swap, std::nullopt, [&](void* dst) -> std::optional<std::string> {
+        auto* out = static_cast<unsigned char*>(dst);
+        for (const NrrdPiece& piece : pieces) {
+            FilePtr f(std::fopen(piece.path.c_str(), "rb"));
+            if (!f || fseeko(f.get(), off_t(piece.at), SEEK_SET) != 0)
+                return "cannot reopen the data file '" + piece.name + "'";
+            std::optional<std::string> problem;
             if (gzip)
-                return gzipProblem(inflateGzip(dataFile, skip, dst, bytes), skip, bytes);
-            if (bzip2)
-                return bzip2Problem(inflateBzip2(dataFile, skip, dst, bytes), skip, bytes);
-            if (std::fread(dst, 1, std::size_t(bytes), dataFile) != bytes)
-                return std::optional<std::string>(std::string("read error: ") + std::strerror(errno));
-            return std::optional<std::string>();
-        });
-        if (!samples)
-            return fileError(path, samples.error());
-        vol.samples = std::move(*samples);
-    } else {
-        // Pass 2: the other encodings (ascii, hex), and data split over several files,
-        // decoded (and byte swapped) by Teem.
-        NrrdPtr full(nrrdNew());
-        if (!full)
-            return fileError(path, "out of memory");
-        if (nrrdLoad(full.get(), path.c_str(), nullptr))
-            return fileError(path, biffMessage());
-        if (full->dim != 3 || full->type != hdr->type || nrrdElementNumber(full.get()) != count || !full->data)
-            return fileError(path, "changed while being read");
-        auto samples = toSamples(full->data, std::size_t(count), *type, std::nullopt);
-        if (!samples)
-            return fileError(path, samples.error());
-        vol.samples = std::move(*samples);
-    }
+                problem = gzipProblem(inflateGzip(f.get(), skip, out, pieceBytes), skip, pieceBytes);
+            else if (bzip2)
+                problem = bzip2Problem(inflateBzip2(f.get(), skip, out, pieceBytes), skip, pieceBytes);
+            else if (enc == nrrdEncodingRaw) {
+                if (std::fread(out, 1, std::size_t(pieceBytes), f.get()) != pieceBytes)
+                    problem = std::string("read error: ") + std::strerror(errno);
+            } else if (enc->read(f.get(), out, std::size_t(pieceCount), hdr.get(), nio.get())) {
+                problem = biffMessage(); // Teem's ascii or hex decoder
+            }
+            if (problem)
+                return problem;
+            out += pieceBytes;
+        }
+        return std::nullopt;
+    });
+    if (!samples)
+        return fileError(path, samples.error());
+    vol.samples = std::move(*samples);
     vol.updateRange();
     return vol;
 }
@@ -1018,6 +1369,34 @@ Result<void> checkNiftiHeader(const std::string& path)
         dt = __builtin_bswap16(dt);
     if (!fileTypeOfNifti(std::int16_t(dt)))
         return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(std::int16_t(dt)));
+    // In a single-file NIfTI, nifticlib reads the extensions between the header and vox_offset,
+    // allocating what each claims up to that bound before it reads it (found by fuzz_volume: a
+    // claim of 956 MB in a file of 600 bytes): the file must reach vox_offset, where its data starts.
+    const bool onefile = size == 348 ? std::memcmp(h + 344, "n+1", 4) == 0 : std::memcmp(h + 4, "n+2", 4) == 0;
+    double voxOffset = 0.0;
+    if (size == 348) {
+        std::uint32_t bits = 0;
+        std::memcpy(&bits, h + 108, 4);
+        voxOffset = double(std::bit_cast<float>(swapped ? __builtin_bswap32(bits) : bits));
+    } else {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, h + 168, 8);
+        voxOffset = double(std::int64_t(swapped ? __builtin_bswap64(bits) : bits));
+    }
+    if (onefile && std::isfinite(voxOffset) && voxOffset > double(size) + 4.0) {
+        const std::uint64_t want = voxOffset < 0x1p62 ? std::uint64_t(voxOffset) : std::uint64_t(1) << 62;
+        g = gzopen(hdrName.get(), "rb");
+        if (!g)
+            return fileError(hdrName.get(), std::string("cannot open: ") + std::strerror(errno));
+        std::vector<unsigned char> chunk(1 << 16);
+        std::uint64_t have = 0;
+        for (int got; have < want && (got = gzread(g, chunk.data(), unsigned(std::min<std::uint64_t>(chunk.size(), want - have)))) > 0;)
+            have += std::uint64_t(got);
+        gzclose(g);
+        if (have < want)
+            return fileError(hdrName.get(), "truncated file (its data starts at vox_offset " + std::to_string(want) +
+                                                ", but it ends after " + std::to_string(have) + " bytes)");
+    }
     return {};
 }
 

@@ -759,6 +759,146 @@ TEST_CASE("io: malformed NRRD headers and data")
     CHECK(t < 1.0);
 }
 
+// The descriptors this process has open.
+std::size_t openFileCount()
+{
+    std::size_t n = 0;
+    for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator("/proc/self/fd"))
+        ++n;
+    return n;
+}
+
+TEST_CASE("io: Teem failing after a header it has read: one error, every file closed once")
+{
+    // Teem reads the whole header and opens the data before it checks the header as a whole; a
+    // failure there (a "block size" on a scalar type) once closed an attached file twice (found
+    // by fuzz_nrrd: an abort in glibc).
+    const std::string dir = scratchDir("io_nrrd_late");
+    const std::string fields = "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 2 2 1\nendian: little\nblocksize: 2\n";
+    const std::vector<unsigned char> eight{1, 2, 3, 4, 5, 6, 7, 8};
+    writeText(dir + "/raw.nrrd", fields + "encoding: raw\n\n", eight);
+    writeText(dir + "/gz.nrrd", fields + "encoding: gzip\n\n", eight);
+    writeText(dir + "/bz.nrrd", fields + "encoding: bzip2\n\n", eight);
+    writeText(dir + "/ascii.nrrd", fields + "encoding: ascii\n\n1 2 3 4\n");
+    writeText(dir + "/det.nhdr", fields + "encoding: raw\ndata file: det.raw\n");
+    writeBytes(dir + "/det.raw", eight);
+    const std::size_t before = openFileCount();
+    for (int round = 0; round < 20; ++round)
+        for (const char* name : {"raw.nrrd", "gz.nrrd", "bz.nrrd", "ascii.nrrd", "det.nhdr"})
+            checkFails(readNrrd(dir + "/" + name), {name, ": type is unsigned short (not block) but blockSize is 2"});
+    CHECK(openFileCount() == before);
+
+    // Data file errors after the header: a detached file shorter than its line or byte skip.
+    writeText(dir + "/ls.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 1\nencoding: raw\nline skip: 5\n"
+                                "data file: det.raw\n");
+    writeText(dir + "/bs.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 1\nencoding: raw\nbyte skip: 50\n"
+                                "data file: det.raw\n");
+    writeText(dir + "/ok.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: det.raw\n");
+    // Data that Teem's decoders refuse, in detached files; "byte skip: -1" (the last bytes of the
+    // file) with a file shorter than the data, and with an encoding it cannot apply to.
+    writeText(dir + "/bad.hex", "zz");
+    writeText(dir + "/bad.txt", "1 x 3 4\n");
+    writeText(dir + "/hex.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: hex\ndata file: bad.hex\n");
+    writeText(dir + "/asc.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 1\nencoding: ascii\ndata file: bad.txt\n");
+    writeText(dir + "/back.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\nbyte skip: -1\n"
+                                  "data file: det.raw\n");
+    writeText(dir + "/backhex.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: hex\nbyte skip: -1\n"
+                                     "data file: bad.hex\n");
+    for (int round = 0; round < 20; ++round) {
+        checkFails(readNrrd(dir + "/hex.nhdr"), {"hex.nhdr: ", "hex"});
+        checkFails(readNrrd(dir + "/asc.nhdr"), {"asc.nhdr: ", "element 2 of 4"});
+        checkFails(readNrrd(dir + "/back.nhdr"), {"back.nhdr: truncated data (byte skip -1 needs 64 bytes at the end of 'det.raw', which holds 8)"});
+        checkFails(readNrrd(dir + "/backhex.nhdr"), {"backhex.nhdr: a negative byte skip", "needs raw encoding, not hex"});
+    }
+    CHECK(openFileCount() == before);
+    for (int round = 0; round < 20; ++round) {
+        checkFails(readNrrd(dir + "/ls.nhdr"), {"ls.nhdr: the data file 'det.raw' ends at line 1 of the 5 it should skip"});
+        checkFails(readNrrd(dir + "/bs.nhdr"), {"bs.nhdr: ", "truncated data"});
+        auto ok = readNrrd(dir + "/ok.nhdr");
+        REQUIRE_MESSAGE(ok.ok(), ok.error());
+        CHECK(std::get<std::vector<std::uint8_t>>(ok->samples) == eight);
+    }
+    CHECK(openFileCount() == before);
+
+    // Line skips that the data files do hold (a CR-only line end counted as Teem does), one data
+    // file and several (a LIST, a template), and one of several that is short.
+    writeText(dir + "/lines.raw", "skip me\rand me\n", eight);
+    writeText(dir + "/lines1.raw", "one\n", {1, 2, 3, 4});
+    writeText(dir + "/lines2.raw", "two\n", {5, 6, 7, 8});
+    writeText(dir + "/short2.raw", "", {5, 6, 7, 8});
+    const std::string skip2 = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nline skip: 2\n";
+    const std::string skip1 = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nline skip: 1\n";
+    writeText(dir + "/ls2.nhdr", skip2 + "data file: lines.raw\n");
+    writeText(dir + "/list.nhdr", skip1 + "data file: LIST\nlines1.raw\nlines2.raw\n");
+    writeText(dir + "/tmpl.nhdr", skip1 + "data file: lines%d.raw 1 2 1\n");
+    writeText(dir + "/listshort.nhdr", skip1 + "data file: LIST\nlines1.raw\nshort2.raw\n");
+    for (const char* name : {"ls2.nhdr", "list.nhdr", "tmpl.nhdr"}) {
+        INFO(name);
+        auto v = readNrrd(dir + "/" + name);
+        REQUIRE_MESSAGE(v.ok(), v.error());
+        CHECK(std::get<std::vector<std::uint8_t>>(v->samples) == eight);
+    }
+    writeText(dir + "/list0.nhdr", skip1 + "data file: LIST 3\n");
+    checkFails(readNrrd(dir + "/list0.nhdr"), {"list0.nhdr: the header names 0 data files for a last axis of 2 slices"});
+    writeText(dir + "/list3.nhdr", skip1 + "data file: LIST 2\nlines1.raw\nlines2.raw\nlines1.raw\n");
+    checkFails(readNrrd(dir + "/list3.nhdr"), {"list3.nhdr: the header names 3 data files for 2 pieces of dimension 2"});
+    checkFails(readNrrd(dir + "/listshort.nhdr"), {"listshort.nhdr: the data file 'short2.raw' ends at line 1 of the 1 it should skip"});
+    CHECK(openFileCount() == before);
+}
+
+TEST_CASE("io: NRRD headers Teem cannot be trusted with are refused first: one line, nothing leaked")
+{
+    // Each once leaked memory, crashed or read standard input inside Teem (fuzz_nrrd finds the
+    // leaks under LeakSanitizer; here the message is checked, and the sanitizer build checks the rest).
+    const std::string dir = scratchDir("io_nrrd_screen");
+    auto nrrd = [&](const std::string& name, const std::string& fields) {
+        writeText(dir + "/" + name, "NRRD0004\n" + fields + "\n", {1, 2, 3, 4});
+        return readNrrd(dir + "/" + name);
+    };
+    const std::string geom = "type: uchar\ndimension: 3\nsizes: 2 2 1\nencoding: raw\n";
+    // Fields as Teem identifies them: any case, either spelling.
+    checkFails(nrrd("case.nrrd", "type: uchar\nData File: LIST\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"),
+               {"case.nrrd: the field 'Data File' comes before 'dimension'"});
+    checkFails(nrrd("case2.nrrd", "type: uchar\nCENTERINGS: cell cell cell\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"),
+               {"case2.nrrd: the field 'CENTERINGS' comes before 'dimension'"});
+    // Lines are read to a bound, not to the end of whatever file it is.
+    writeText(dir + "/long.nrrd", std::string(17u << 20, 'x'));
+    checkFails(readNrrd(dir + "/long.nrrd"), {"long.nrrd: not a NRRD file (its first line is longer than 16 MiB)"});
+    writeText(dir + "/longh.nrrd", "NRRD0004\n" + geom + "# " + std::string(17u << 20, 'x'));
+    checkFails(readNrrd(dir + "/longh.nrrd"), {"longh.nrrd: the header is longer than 16 MiB"});
+    // A NUL inside a header line.
+    writeText(dir + "/nul.nrrd", std::string("NRRD0004\ndata \0file: LIST\n", 26) + geom + "\n", {1, 2, 3, 4});
+    checkFails(readNrrd(dir + "/nul.nrrd"), {"nul.nrrd: line 2 of the header holds a NUL byte"});
+    // Unclosed quotes.
+    checkFails(nrrd("q1.nrrd", geom + "labels: \"x\" \"y\" \"z\n"), {"q1.nrrd: a quoted string in 'labels' is not closed"});
+    checkFails(nrrd("q2.nrrd", geom + "Units: \"mm\" \"m\\\"\n"), {"q2.nrrd: a quoted string in 'Units' is not closed"});
+    checkFails(nrrd("q3.nrrd", "type: uchar\ndimension: 3\nspace dimension: 3\nspace units: \"a\" \"b\" \"c\" \"d\n"
+                               "sizes: 2 2 1\nencoding: raw\n"),
+               {"q3.nrrd: a quoted string in 'space units' is not closed"});
+    // Closed ones (an escaped quote inside) are Teem's to read.
+    writeText(dir + "/lab.nrrd", "NRRD0004\n" + geom + "labels: \"x\" \"y \\\"quoted\\\"\" \"z\"\n\n", {1, 2, 3, 4});
+    auto lab = readNrrd(dir + "/lab.nrrd");
+    CHECK_MESSAGE(lab.ok(), lab.error());
+    // Standard input, and templates sprintf would misread.
+    checkFails(nrrd("stdin.nhdr", geom + "data file: -\n"), {"stdin.nhdr: data from standard input"});
+    checkFails(nrrd("list-.nhdr", geom + "data file: LIST\n-\n"), {"list-.nhdr: data from standard input"});
+    checkFails(nrrd("fmt.nhdr", geom + "data file: a%d%s 1 1 1\n"), {"fmt.nhdr: the data file template 'a%d%s' must hold one"});
+    checkFails(nrrd("fmt2.nhdr", geom + "data file: a%d%d 1 1 1\n"), {"fmt2.nhdr: the data file template"});
+    checkFails(nrrd("fmt3.nhdr", geom + "data file: a%999d 1 1 1\n"), {"fmt3.nhdr: the data file template"});
+    // A single detached file before "dimension" is valid NRRD; a template with "%%" and a
+    // zero-padded width names its files as printf would.
+    writeText(dir + "/one.raw", "", {1, 2, 3, 4});
+    writeText(dir + "/early.nhdr", "NRRD0004\ndata file: one.raw\n" + geom);
+    auto early = readNrrd(dir + "/early.nhdr");
+    REQUIRE_MESSAGE(early.ok(), early.error());
+    CHECK(std::get<std::vector<std::uint8_t>>(early->samples) == std::vector<std::uint8_t>{1, 2, 3, 4});
+    writeText(dir + "/p%-007.raw", "", {1, 2, 3, 4});
+    writeText(dir + "/pct.nhdr", "NRRD0004\n" + geom + "data file: p%%%04d.raw -7 -7 1\n");
+    auto pct = readNrrd(dir + "/pct.nhdr");
+    REQUIRE_MESSAGE(pct.ok(), pct.error());
+    CHECK(std::get<std::vector<std::uint8_t>>(pct->samples) == std::vector<std::uint8_t>{1, 2, 3, 4});
+}
+
 TEST_CASE("io: corrupt and truncated gzip in NRRD and NIfTI")
 {
     const std::string dir = scratchDir("io_gzip_bad");
@@ -938,6 +1078,33 @@ TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absu
         });
         CHECK(t < 1.0);
     }
+    // An extension claiming 900 MB before a vox_offset of 1 GB, in files of a few hundred bytes
+    // (nifticlib would allocate the claim before reading it; found by fuzz_volume).
+    auto extClaim = [&](const std::string& from, const std::string& name, std::size_t voxAt, bool nifti2) {
+        auto b = readBytes(dir + "/" + from);
+        const std::size_t hsize = nifti2 ? 540 : 348;
+        if (nifti2) {
+            const std::int64_t vox = 1000000000;
+            std::memcpy(&b[voxAt], &vox, 8);
+        } else {
+            const float vox = 1e9f;
+            std::memcpy(&b[voxAt], &vox, 4);
+        }
+        b.resize(hsize + 4 + 16);
+        b[hsize] = 1; // the extender: extensions follow
+        const std::int32_t esize = 900000000, ecode = 4;
+        std::memcpy(&b[hsize + 4], &esize, 4);
+        std::memcpy(&b[hsize + 8], &ecode, 4);
+        writeBytes(dir + "/" + name, b);
+        return readNifti(dir + "/" + name);
+    };
+    t = seconds([&] {
+        checkFails(extClaim("small.nii", "ext1.nii", 108, false),
+                   {"ext1.nii: truncated file (its data starts at vox_offset 1000000000, but it ends after 368 bytes)"});
+        checkFails(extClaim("small2.nii", "ext2.nii", 168, true),
+                   {"ext2.nii: truncated file (its data starts at vox_offset 1000000000, but it ends after 560 bytes)"});
+    });
+    CHECK(t < 1.0);
     // .nii.gz claiming 1 GiB in a stream of a few hundred bytes.
     spec.niftiType = NIFTI_FTYPE_NIFTI1_1;
     writeNifti(dir + "/small.nii.gz", spec, std::vector<unsigned char>(8));

@@ -46,6 +46,14 @@ seeds_nrrd = {
     "detached_gzip.nhdr": nrrd(b"uchar", (3, 2, 2), b"gzip", data_file=b"input.data")[:-1] + SPLIT + gz(u8),
     "detached_raw_skip.nhdr": nrrd(b"uchar", (3, 2, 2), b"raw", b"byte skip: 4\n", b"input.data")[:-1] + SPLIT
     + b"skip" + u8,
+    # The fields bccray screens before Teem parses them (volume_io.cpp, checkNrrdHeader).
+    "cc_quoted.nrrd": nrrd(b"uchar", (3, 2, 2), b"raw", b"space dimension: 3\nlabels: \"x\" \"y \\\"q\\\"\" \"z\"\n"
+                           b"units: \"mm\" \"mm\" \"mm\"\nspace units: \"mm\" \"mm\" \"mm\"\n"
+                           b"centers: cell cell cell\n") + u8,
+    "detached_list_lineskip.nhdr": nrrd(b"uchar", (3, 2, 2), b"raw", b"line skip: 1\n")[:-1]
+    + b"data file: LIST 3\ninput.data" + SPLIT + b"a line\n" + u8,
+    # Teem once closed this attached file twice (its header check fails after the data file is open).
+    "late_header_check.nrrd": nrrd(b"ushort", (2, 2, 1), b"raw", b"block size: 2\n") + struct.pack("<4H", 1, 2, 3, 4),
 }
 for name, data in seeds_nrrd.items():
     put("fuzz_nrrd", name, data)
