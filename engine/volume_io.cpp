@@ -859,6 +859,24 @@ std::optional<std::string> nrrdLine(std::FILE* f, std::size_t limit = std::size_
     }
 }
 
+// Skips one such line without keeping it; false at the end of the file.
+bool skipNrrdLine(std::FILE* f)
+{
+    for (;;) {
+        const int c = std::getc(f);
+        if (c == EOF)
+            return false;
+        if (c == '\n')
+            return true;
+        if (c == '\r') {
+            const int next = std::getc(f);
+            if (next != '\n' && next != EOF)
+                std::ungetc(next, f);
+            return true;
+        }
+    }
+}
+
 // Where a NRRD's data is, from its header.
 struct NrrdDataSpec
 {
@@ -886,8 +904,8 @@ struct NrrdDataSpec
 //  - a first line that is not exactly a NRRD magic: Teem reads more formats than NRRD under any
 //    name (plain text, PNM, VTK, ...), which bccray refuses anyway, and its text reader leaks on
 //    malformed input, as does its NRRD reader on a line that only begins with the magic;
-//  - a NUL byte in a line (Teem's line reader assembles a long line from C strings, dropping
-//    what follows a NUL in each piece: the line Teem parsed would not be the one checked here);
+//  - a NUL byte in a line (Teem's parsers stop at it: the line Teem parsed would not be the one
+//    checked here);
 //  - a per-axis field before "dimension" (the parsers of centers and kinds leak there; the rest
 //    are refused by Teem anyway);
 //  - a quoted string (labels, units, space units) that is never closed.
@@ -1084,10 +1102,13 @@ Result<FilePtr> openNrrdPiece(NrrdPiece& piece, const NrrdDataSpec& spec, const 
     if (!raw)
         return fail("cannot open the data file '" + piece.name + "': " + std::strerror(errno));
     FilePtr f(raw);
+    struct stat st;
+    if (::fstat(fileno(f.get()), &st) != 0 || !S_ISREG(st.st_mode))
+        return fail("the data file '" + piece.name + "' is not a regular file");
     if (startAt && fseeko(f.get(), off_t(startAt), SEEK_SET) != 0)
         return fail("cannot seek to the data");
     for (unsigned i = 1; i <= spec.lineSkip; ++i)
-        if (!nrrdLine(f.get()))
+        if (!skipNrrdLine(f.get()))
             return fail("the data file '" + piece.name + "' ends at line " + std::to_string(i) + " of the " +
                         std::to_string(spec.lineSkip) + " it should skip");
     const std::uint64_t size = fileSizeOf(f.get());
@@ -1198,6 +1219,9 @@ Result<Volume> readNrrdLocked(const std::string& path)
             return fileError(path, "the header names " + std::to_string(files) + " data files for " +
                                        (pieceDim < 3 ? std::to_string(expected) + " pieces of dimension " + std::to_string(pieceDim)
                                                      : "a last axis of " + std::to_string(dims->z) + " slices"));
+        constexpr std::uint64_t kMaxFiles = 65536; // a slice per file along the longest axis
+        if (files > kMaxFiles)
+            return fileError(path, std::to_string(files) + " data files exceed the limit of " + std::to_string(kMaxFiles));
         for (std::uint64_t i = 0; i < files; ++i) {
             const std::string name = spec.kind == NrrdDataSpec::Kind::List
                                          ? spec.names[i]

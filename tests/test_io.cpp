@@ -842,6 +842,10 @@ TEST_CASE("io: Teem failing after a header it has read: one error, every file cl
     checkFails(readNrrd(dir + "/list0.nhdr"), {"list0.nhdr: the header names 0 data files for a last axis of 2 slices"});
     writeText(dir + "/list3.nhdr", skip1 + "data file: LIST 2\nlines1.raw\nlines2.raw\nlines1.raw\n");
     checkFails(readNrrd(dir + "/list3.nhdr"), {"list3.nhdr: the header names 3 data files for 2 pieces of dimension 2"});
+    writeText(dir + "/many.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 512 512\nencoding: raw\n"
+                                  "data file: row%d.raw 1 262144 1 1\n");
+    const double t = seconds([&] { checkFails(readNrrd(dir + "/many.nhdr"), {"many.nhdr: 262144 data files exceed the limit of 65536"}); });
+    CHECK(t < 1.0);
     checkFails(readNrrd(dir + "/listshort.nhdr"), {"listshort.nhdr: the data file 'short2.raw' ends at line 1 of the 1 it should skip"});
     CHECK(openFileCount() == before);
 }
@@ -879,6 +883,10 @@ TEST_CASE("io: NRRD headers Teem cannot be trusted with are refused first: one l
     writeText(dir + "/lab.nrrd", "NRRD0004\n" + geom + "labels: \"x\" \"y \\\"quoted\\\"\" \"z\"\n\n", {1, 2, 3, 4});
     auto lab = readNrrd(dir + "/lab.nrrd");
     CHECK_MESSAGE(lab.ok(), lab.error());
+    // Data that is not a file: a device (endless), a directory.
+    checkFails(nrrd("dev.nhdr", geom + "line skip: 1\ndata file: /dev/zero\n"),
+               {"dev.nhdr: the data file '/dev/zero' is not a regular file"});
+    checkFails(nrrd("dir.nhdr", geom + "data file: .\n"), {"dir.nhdr: the data file '.' is not a regular file"});
     // Standard input, and templates sprintf would misread.
     checkFails(nrrd("stdin.nhdr", geom + "data file: -\n"), {"stdin.nhdr: data from standard input"});
     checkFails(nrrd("list-.nhdr", geom + "data file: LIST\n-\n"), {"list-.nhdr: data from standard input"});
