@@ -832,40 +832,21 @@ Result<NrrdDataFileTemplate> parseDataFileTemplate(std::string_view format)
     return t;
 }
 
-// One line as Teem's airOneLine reads it: it ends at '\n', '\r' or "\r\n"; nullopt at the end
-// of the file, also after characters without a line end (Teem drops such a last line), and
-// (with *tooLong set) once the line would pass `limit` characters.
-std::optional<std::string> nrrdLine(std::FILE* f, std::size_t limit = std::size_t(-1), bool* tooLong = nullptr)
+// One line as Teem's airOneLine reads it: it ends at '\n', '\r' or "\r\n". Appended to *line
+// (null: skipped, not kept) up to `limit` characters; false at the end of the file, also after
+// characters without a line end (Teem drops such a last line), and (with *tooLong set) once the
+// line would pass the limit.
+bool nrrdLine(std::FILE* f, std::string* line, std::size_t limit = std::size_t(-1), bool* tooLong = nullptr)
 {
-    std::string line;
-    for (;;) {
-        const int c = std::getc(f);
-        if (c == EOF)
-            return std::nullopt;
-        if (line.size() >= limit) {
-            if (tooLong)
-                *tooLong = true;
-            return std::nullopt;
-        }
-        if (c == '\n')
-            return line;
-        if (c == '\r') {
-            const int next = std::getc(f);
-            if (next != '\n' && next != EOF)
-                std::ungetc(next, f);
-            return line;
-        }
-        line += char(c);
-    }
-}
-
-// Skips one such line without keeping it; false at the end of the file.
-bool skipNrrdLine(std::FILE* f)
-{
-    for (;;) {
+    for (std::size_t n = 0;; ++n) {
         const int c = std::getc(f);
         if (c == EOF)
             return false;
+        if (n >= limit) {
+            if (tooLong)
+                *tooLong = true;
+            return false;
+        }
         if (c == '\n')
             return true;
         if (c == '\r') {
@@ -874,6 +855,8 @@ bool skipNrrdLine(std::FILE* f)
                 std::ungetc(next, f);
             return true;
         }
+        if (line)
+            *line += char(c);
     }
 }
 
@@ -940,14 +923,14 @@ Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
     std::uint64_t size = 0;
     for (int lineNo = 1;; ++lineNo) {
         bool tooLong = false;
-        std::optional<std::string> line = nrrdLine(file->get(), std::size_t(size < kMaxHeader ? kMaxHeader - size : 0), &tooLong);
+        std::string text;
+        const bool more = nrrdLine(file->get(), &text, std::size_t(size < kMaxHeader ? kMaxHeader - size : 0), &tooLong);
         if (tooLong)
             return fileError(path, lineNo == 1 ? "not a NRRD file (its first line is longer than 16 MiB)"
                                                : "the header is longer than 16 MiB");
-        if (!line)
+        if (!more)
             break;
-        size += line->size() + 1;
-        const std::string& text = *line;
+        size += text.size() + 1;
         if (lineNo == 1) {
             if (text.size() == 8 && text.starts_with("NRRD000") && text[7] >= '1' && text[7] <= '5') {
                 spec.magic = text;
@@ -1108,7 +1091,7 @@ Result<FilePtr> openNrrdPiece(NrrdPiece& piece, const NrrdDataSpec& spec, const 
     if (startAt && fseeko(f.get(), off_t(startAt), SEEK_SET) != 0)
         return fail("cannot seek to the data");
     for (unsigned i = 1; i <= spec.lineSkip; ++i)
-        if (!skipNrrdLine(f.get()))
+        if (!nrrdLine(f.get(), nullptr))
             return fail("the data file '" + piece.name + "' ends at line " + std::to_string(i) + " of the " +
                         std::to_string(spec.lineSkip) + " it should skip");
     const std::uint64_t size = fileSizeOf(f.get());
