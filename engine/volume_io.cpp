@@ -891,7 +891,8 @@ struct NrrdDataSpec
 //    checked here);
 //  - a per-axis field before "dimension" (the parsers of centers and kinds leak there; the rest
 //    are refused by Teem anyway);
-//  - a quoted string (labels, units, space units) that is never closed.
+//  - a quoted string (labels, units, space units) that is never closed, and more space units
+//    than the space has dimensions.
 // Fields are identified by Teem's own table (airEnumVal: case and spelling variants included);
 // the data lines are parsed as Teem parses them.
 Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
@@ -900,25 +901,37 @@ Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
     if (!file)
         return fail(file.error());
     auto isSep = [](char c) { return c == ' ' || c == '\t'; }; // Teem's _nrrdFieldSep
-    // Teem's _nrrdGetQuotedString: quoted strings one after another; \" is a quote inside one.
-    auto unterminatedQuote = [&](std::string_view v) {
+    // Teem's _nrrdGetQuotedString, one after another as its parsers call it: how many closed
+    // quoted strings lead the value, and whether an opening quote after them is never closed.
+    // (\" is a quote inside one.)
+    struct Quoted
+    {
+        unsigned closed = 0;
+        bool unterminated = false;
+    };
+    auto quotedStrings = [&](std::string_view v) {
+        Quoted q;
         std::size_t i = 0;
         for (;;) {
             while (i < v.size() && isSep(v[i]))
                 ++i;
             if (i >= v.size() || v[i] != '"')
-                return false;
+                return q;
             for (++i; i < v.size() && v[i] != '"'; ++i)
                 if (v[i] == '\\' && i + 1 < v.size() && v[i + 1] == '"')
                     ++i;
-            if (i >= v.size())
-                return true;
+            if (i >= v.size()) {
+                q.unterminated = true;
+                return q;
+            }
             ++i;
+            ++q.closed;
         }
     };
     constexpr std::uint64_t kMaxHeader = 16u << 20;
     NrrdDataSpec spec;
     bool haveDimension = false, haveDataFile = false, haveLineSkip = false, haveByteSkip = false;
+    unsigned spaceDim = 0; // from "space dimension" or "space", as Teem will have it
     bool blankLine = false;
     std::uint64_t size = 0;
     for (int lineNo = 1;; ++lineNo) {
@@ -977,14 +990,25 @@ Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
             if (!haveDimension)
                 return before();
             break;
+        case nrrdField_space_dimension:
+            if (std::sscanf(value.c_str(), "%u", &spaceDim) != 1)
+                spaceDim = 0; // Teem refuses it
+            break;
+        case nrrdField_space: spaceDim = nrrdSpaceDimension(airEnumVal(nrrdSpace, value.c_str())); break;
         case nrrdField_labels:
         case nrrdField_units:
-        case nrrdField_space_units:
+        case nrrdField_space_units: {
             if (fld != nrrdField_space_units && !haveDimension)
                 return before();
-            if (unterminatedQuote(value))
+            const Quoted q = quotedStrings(value);
+            if (q.unterminated)
                 return fileError(path, "a quoted string in '" + field + "' is not closed");
+            // Teem reads one string past the space dimension, to refuse it, and leaks it.
+            if (fld == nrrdField_space_units && spaceDim > 0 && q.closed > spaceDim)
+                return fileError(path, "'" + field + "' holds " + std::to_string(q.closed) + " strings for a space of " +
+                                           std::to_string(spaceDim) + " dimensions");
             break;
+        }
         case nrrdField_line_skip:
             if (std::exchange(haveLineSkip, true))
                 return twice();

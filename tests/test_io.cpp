@@ -879,6 +879,12 @@ TEST_CASE("io: NRRD headers Teem cannot be trusted with are refused first: one l
     checkFails(nrrd("q3.nrrd", "type: uchar\ndimension: 3\nspace dimension: 3\nspace units: \"a\" \"b\" \"c\" \"d\n"
                                "sizes: 2 2 1\nencoding: raw\n"),
                {"q3.nrrd: a quoted string in 'space units' is not closed"});
+    checkFails(nrrd("q4.nrrd", "type: uchar\ndimension: 3\nspace dimension: 2\nspace units: \"a\" \"b\" \"c\"\n"
+                               "sizes: 2 2 1\nencoding: raw\n"),
+               {"q4.nrrd: 'space units' holds 3 strings for a space of 2 dimensions"});
+    checkFails(nrrd("q5.nrrd", "type: uchar\ndimension: 3\nspace: RAS\nSpace Units: \"a\" \"b\" \"c\" \"d\"\n"
+                               "sizes: 2 2 1\nencoding: raw\n"),
+               {"q5.nrrd: 'Space Units' holds 4 strings for a space of 3 dimensions"});
     // Closed ones (an escaped quote inside) are Teem's to read.
     writeText(dir + "/lab.nrrd", "NRRD0004\n" + geom + "labels: \"x\" \"y \\\"quoted\\\"\" \"z\"\n\n", {1, 2, 3, 4});
     auto lab = readNrrd(dir + "/lab.nrrd");
