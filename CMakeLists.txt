@@ -27,6 +27,7 @@ find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 if(NOT BCCRAY_SPIRV_FROM)
   find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+  find_program(SPIRV_OPT spirv-opt REQUIRED)
 endif()
 
 # Bit-comparable CPU reference: no FMA contraction, no fast-math (REFERENCE.md section 3).
@@ -61,7 +62,7 @@ endif()
 set(BCCRAY_SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 file(GLOB BCCRAY_SHARED_HEADERS CONFIGURE_DEPENDS ${BCCRAY_SHADER_DIR}/shared/*.h)
 set(BCCRAY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
-file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR})
+file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR} ${BCCRAY_GEN_DIR}/spv)
 # Index = BCC_SCHEME_* in shaders/shared/params.h.
 set(BCCRAY_SCHEMES cc_trilinear bcc_sheared cc_nearest cc_bilinear cc_bilinear_mid bcc_nearest bcc_bilinear
   bcc_bilinear_mid bcc_trilinear bcc_barycentric cc_catmull_rom cc_bspline bcc_radial_bspline bcc_box_spline
@@ -73,8 +74,31 @@ set(BCCRAY_SPIRV_HEADERS)
 set(BCCRAY_SPIRV_INCLUDES "")
 set(BCCRAY_SPIRV_RAYCAST_CASES "")
 set(BCCRAY_SPIRV_PROBE_CASES "")
-# -Os: glslang's optimiser inlines and removes the unused code; lavapipe then compiles a pipeline
-# several times faster, and the code runs faster.
+# Each module: glslang without optimisation (a fraction of a second), then spirv-opt with
+# BCCRAY_SPIRV_OPT_PASSES, then spirv_embed writes the header. Optimised SPIR-V matters: lavapipe
+# builds a pipeline several times faster from it, and the code runs faster. The passes are those
+# of `glslangValidator -Os` (= `spirv-opt -Os`, SPIRV-Tools 2023.1), preceded by six that work on
+# each function before anything is inlined: they remove the branches that are already constant (the
+# scheme, the feature set: shaders/shared/schemes.h, BCC_PIPELINE_SCHEME) and the functions that
+# nothing calls then, and bring the locals into SSA form. -Os alone inlines first, so every call
+# site carried every scheme's code (a 117 KB module grew to 5.5 MB, 8.8 MB for the box splines),
+# and it took 10-25 s a module; these take 0.6-9 s (docs/building.md).
+set(BCCRAY_SPIRV_OPT_PASSES
+  --eliminate-dead-branches --eliminate-dead-functions --eliminate-local-single-block
+  --eliminate-local-single-store --ssa-rewrite --eliminate-dead-code-aggressive
+  # spirv-opt -Os:
+  --wrap-opkill --eliminate-dead-branches --merge-return --inline-entry-points-exhaustive
+  --eliminate-dead-functions --private-to-local --scalar-replacement=0 --ssa-rewrite --ccp --loop-unroll
+  --eliminate-dead-branches --simplify-instructions --scalar-replacement=0 --eliminate-local-single-store
+  --if-conversion --simplify-instructions --eliminate-dead-code-aggressive --eliminate-dead-branches
+  --merge-blocks --convert-local-access-chains --eliminate-local-single-block --eliminate-dead-code-aggressive
+  --copy-propagate-arrays --vector-dce --eliminate-dead-inserts --eliminate-dead-members
+  --eliminate-local-single-store --merge-blocks --ssa-rewrite --redundancy-elimination --simplify-instructions
+  --eliminate-dead-code-aggressive --cfg-cleanup)
+if(NOT BCCRAY_SPIRV_FROM)
+  # The host tool that embeds a module (built for the build machine, before the shaders).
+  add_executable(bccray_spirv_embed tools/gen/spirv_embed.cpp)
+endif()
 function(bccray_spirv shader variant defines)
   set(out ${BCCRAY_GEN_DIR}/${shader}_${variant}.spv.h)
   if(BCCRAY_SPIRV_FROM)
@@ -86,12 +110,23 @@ function(bccray_spirv shader variant defines)
       COMMENT "SPIR-V: ${shader}_${variant}.spv.h from ${BCCRAY_SPIRV_FROM}"
       VERBATIM)
   else()
+    set(spv ${BCCRAY_GEN_DIR}/spv/${shader}_${variant})
+    # glslang's depfile names the includes this module really has: a change to one shared header
+    # rebuilds the modules that include it, and nothing else.
+    add_custom_command(
+      OUTPUT ${spv}.unopt.spv
+      COMMAND ${GLSLANG_VALIDATOR} -V --quiet --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
+              --depfile ${spv}.d -o ${spv}.unopt.spv ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPFILE ${spv}.d
+      COMMENT "glslang: ${shader}.comp (${variant})"
+      VERBATIM)
     add_custom_command(
       OUTPUT ${out}
-      COMMAND ${GLSLANG_VALIDATOR} -V -Os --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
-              --vn bccray_spirv_${shader}_${variant} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
-      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHADER_DIR}/bricks.glsl ${BCCRAY_SHARED_HEADERS}
-      COMMENT "glslang: ${shader}.comp (${variant})"
+      COMMAND ${SPIRV_OPT} ${BCCRAY_SPIRV_OPT_PASSES} ${spv}.unopt.spv -o ${spv}.spv
+      COMMAND bccray_spirv_embed ${spv}.spv bccray_spirv_${shader}_${variant} ${out}
+      DEPENDS ${spv}.unopt.spv bccray_spirv_embed
+      COMMENT "spirv-opt: ${shader}_${variant}"
       VERBATIM)
   endif()
   set(BCCRAY_SPIRV_HEADERS ${BCCRAY_SPIRV_HEADERS} ${out} PARENT_SCOPE)

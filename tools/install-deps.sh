@@ -7,7 +7,7 @@ packages=(
   libvulkan-dev                        # Vulkan loader and headers
   mesa-vulkan-drivers                  # lavapipe, the CPU Vulkan driver
   vulkan-validationlayers              # VK_LAYER_KHRONOS_validation (tests, --validate)
-  glslang-tools                        # glslangValidator: GLSL -> SPIR-V at build time
+  glslang-tools spirv-tools            # glslangValidator (GLSL -> SPIR-V), spirv-opt: at build time
   libglm-dev libstb-dev                # vector maths, PNG writer
   nlohmann-json3-dev libcli11-dev      # JSON (transfer functions, --stats), command line
   libteem-dev libnifti2-dev zlib1g-dev # volume files: NRRD, NIfTI, gzip
@@ -15,6 +15,7 @@ packages=(
   doctest-dev                          # tests
   mricron-data                         # tests: the ch2.nii.gz template
   gnuplot-nox                          # bccray bench: time_vs_error.png
+  python3                              # tools/compare_builds.py
   clang libclang-rt-14-dev             # tools/fuzz.sh: libFuzzer, clang's ASan and UBSan runtimes
 )
 missing=()

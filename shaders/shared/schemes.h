@@ -1,9 +1,22 @@
 // schemes.h - the scheme of a pipeline by number (BCC_SCHEME_*). Shared by GLSL and C++; no
 // include guard (see lattice.h). In a shader the scheme is a compile-time constant, so every
 // branch here folds away and each pipeline contains its own scheme only.
+//
+// BCC_PIPELINE_SCHEME(s) is the scheme the functions below branch on: s itself in C++, and in a
+// pipeline (GLSL, compiled with -DBCC_SCHEME) the constant BCC_SCHEME, whatever the argument. The
+// branches are then constant in the SPIR-V that glslang writes, before any inlining, so that
+// spirv-opt removes the other schemes' code first and inlines only this one's (CMakeLists.txt:
+// BCCRAY_SPIRV_OPT_PASSES). Inlined first, every call site would carry every scheme, and the
+// optimiser took 10-25 s per module instead of under one.
+#ifdef __cplusplus
+#define BCC_PIPELINE_SCHEME(s) (s)
+#else
+#define BCC_PIPELINE_SCHEME(s) BCC_SCHEME
+#endif
 
-BCC_INLINE bool schemePlaneLocked(int s)
+BCC_INLINE bool schemePlaneLocked(int s_)
 {
+    const int s = BCC_PIPELINE_SCHEME(s_);
     return s == BCC_SCHEME_CC_BILINEAR || s == BCC_SCHEME_CC_BILINEAR_MID || s == BCC_SCHEME_BCC_BILINEAR ||
            s == BCC_SCHEME_BCC_BILINEAR_MID;
 }
@@ -12,8 +25,9 @@ BCC_INLINE bool schemePlaneLocked(int s)
 // scheme is stackAxis() (supplied by the including side: a specialisation constant in the render
 // shader, so that component indexing by it is static), the shear signs come from P.shear.yz; both
 // are chosen per view on the host.
-BCC_INLINE float reconstructScheme(int s, vec3 q)
+BCC_INLINE float reconstructScheme(int s_, vec3 q)
 {
+    const int s = BCC_PIPELINE_SCHEME(s_);
     if (s == BCC_SCHEME_CC_NEAREST)
         return reconCCNearest(q);
     if (s == BCC_SCHEME_CC_TRILINEAR)
@@ -41,14 +55,16 @@ BCC_INLINE float reconstructScheme(int s, vec3 q)
 
 // Schemes with an analytic gradient (the box spline's derivative pieces); the others shade with
 // central differences (raymarch.h: gradientAt).
-BCC_INLINE bool schemeHasGradient(int s)
+BCC_INLINE bool schemeHasGradient(int s_)
 {
+    const int s = BCC_PIPELINE_SCHEME(s_);
     return s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI;
 }
 
 // That gradient at lattice coordinates q, per lattice unit.
-BCC_INLINE vec3 gradientScheme(int s, vec3 q)
+BCC_INLINE vec3 gradientScheme(int s_, vec3 q)
 {
+    const int s = BCC_PIPELINE_SCHEME(s_);
     if (s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI)
         return gradBCCBoxSpline(q);
     return vec3(0.0f, 0.0f, 0.0f);
