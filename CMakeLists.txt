@@ -29,7 +29,7 @@ if(NOT BCCRAY_SPIRV_FROM)
   find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 endif()
 
-# Bit-comparable CPU reference: no FMA contraction, no fast-math (REFERENCE.md section 3).
+# Bit-comparable CPU reference: no FMA contraction, no fast-math (docs/reference.md#floating-point).
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
   # `VkFooInfo info{VK_STRUCTURE_TYPE_FOO}` value-initialises the rest: the Vulkan idiom.
   -Wno-missing-field-initializers)

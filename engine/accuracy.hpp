@@ -1,4 +1,4 @@
-// accuracy.hpp - reconstruction error against the Marschner-Lobb function (REFERENCE.md §2):
+// accuracy.hpp - reconstruction error against the Marschner-Lobb function (docs/reference.md#error-protocol):
 // RMS and max of (reconstruction - f) over uniform random points in [-1,1]^3, fixed seed.
 #pragma once
 

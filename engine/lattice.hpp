@@ -37,8 +37,8 @@ struct Lattice
     glm::dvec3 position(glm::ivec3 idx) const;
     // Factor from world offsets to lattice units: 1/T for CC, 2/a for BCC.
     glm::dvec3 latticeScale() const;
-    // The CC spacing this lattice is equivalent to (REFERENCE: a = sqrt(2)*T), per axis. Steps are
-    // expressed in multiples of it.
+    // The CC spacing this lattice is equivalent to (a = sqrt(2)*T), per axis. Steps are expressed in
+    // multiples of it (docs/reference.md#equivalent-resolution, #steps).
     glm::dvec3 ccEquivalentSpacing() const;
     // Bounding box of the stored samples.
     glm::dvec3 boundsMin() const;

@@ -50,7 +50,7 @@ std::optional<ResampleFilter> resampleFilterFromName(std::string_view name);
 // Largest B-spline coefficient copy resample() allocates: 2 GiB of float, 2^29 samples (812^3).
 inline constexpr std::size_t kMaxResampleCoefficientBytes = std::size_t(2) << 30;
 
-// The BCC lattice for a CC lattice by the paper's dimension rule (REFERENCE.md §1, Table 1): dims
+// The BCC lattice for a CC lattice by the paper's dimension rule (docs/reference.md#equivalent-resolution): dims
 // (Nx, Ny, Nz) -> floor(Nx/sqrt2) x floor(Ny/sqrt2) x floor(sqrt2*Nz) (z counts the planes of both
 // cosets), cube side a = sqrt2*T per axis, same origin: about the same physical extent at 70.7% of
 // the samples. Errors: not a CC lattice, a resulting dim < 2, more than kMaxSamples samples.

@@ -74,7 +74,7 @@ enum class NonFinite
 // samples were replaced, or why the volume is refused. Updates the range when it replaced any.
 Result<std::size_t> treatNonFinite(Volume& vol, NonFinite policy);
 
-// Marschner-Lobb test function (REFERENCE.md section 2): alpha = 0.25, f_M = 6, domain [-1,1]^3.
+// Marschner-Lobb test function (docs/reference.md#marschner-lobb): alpha = 0.25, f_M = 6, domain [-1,1]^3.
 double marschnerLobb(glm::dvec3 p);
 
 // Padding of synthetic lattices beyond [-1,1]^3, in equivalent CC voxels: wider than the support of

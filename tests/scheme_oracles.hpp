@@ -1,7 +1,7 @@
 // scheme_oracles.hpp - brute-force geometric oracles for the paper's reconstruction schemes
 // (Theussl et al. 2003, sections 3.1-3.3), shared by test_schemes.cpp and test_schemes_bcc.cpp.
 //
-// Written here in double from REFERENCE.md and the paper; no code is shared with shaders/shared/:
+// Written here in double from docs/reference.md#lattices and the paper; no code is shared with shaders/shared/:
 //  - nearest: every candidate lattice point within 3 of q, by squared distance;
 //  - planes (CC slices, BCC planes): bilinear on the plane's own grid, found from its parity;
 //  - fitted cube: the primary cube intersected with the secondary cube, each missing corner
@@ -79,7 +79,7 @@ inline bool isBCC(glm::ivec3 h) { return ((h.x ^ h.y) & 1) == 0 && ((h.y ^ h.z) 
 inline bool isPrimary(glm::ivec3 h) { return ((h.x | h.y | h.z) & 1) == 0; }
 
 // The stored sample at lattice point h: a CC voxel, or a BCC point in half units through
-// REFERENCE.md's stack of planes (plane k = z; x = 2i + (k & 1), y = 2j + (k & 1)).
+// The stack of planes of docs/reference.md#bcc-storage (plane k = z; x = 2i + (k & 1), y = 2j + (k & 1)).
 inline double at(const Volume& vol, glm::ivec3 h)
 {
     const glm::ivec3 n = vol.lattice.dims;

@@ -108,7 +108,7 @@ TEST_CASE("box spline: the recurrence matches the convolution definition, sums t
     MESSAGE("M(2,1,1,1) against the integral of M(1,1,1,1) along xi0: within " << worstConv);
 
     // The linear spline 4 M(1,1,1,1)(x + (1,1,1)) is the hat function of BCC barycentric
-    // interpolation (REFERENCE.md section 1): the barycentric scheme on a delta volume.
+    // interpolation (docs/reference.md#scheme-identities): the barycentric scheme on a delta volume.
     const glm::ivec3 k0(8, 8, 8);
     const Volume delta = deltaVolume(glm::ivec3(8, 8, 16), k0);
     double worstHat = 0.0;

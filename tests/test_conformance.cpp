@@ -1,7 +1,7 @@
 // Conformance: the Vulkan backend against the CPU reference, on lavapipe, with the validation
 // layer on. Both run the same shared code (shaders/shared/) on bit-identical inputs; lavapipe has
 // no FMA and rounds division and sqrt correctly, and the CPU side is built with
-// -ffp-contract=off, so the claim tested is bit-identity of the float output (REFERENCE.md §3).
+// -ffp-contract=off, so the claim tested is bit-identity of the float output (docs/reference.md#floating-point).
 #include <doctest/doctest.h>
 
 #include <algorithm>

@@ -1,8 +1,8 @@
 // test_kernels.cpp - the CPU reconstruction schemes (shaders/shared/recon_*.h compiled as C++, reached
 // through bccray::reconstructAtLattice and probeCpu) against their geometric definitions.
 //
-// The oracles below are written from REFERENCE.md and the paper, in double precision, and share no
-// code with the shaders: CC trilinear from the unit cube's 8 corners; BCC sheared trilinear (paper
+// The oracles below are written from docs/reference.md#lattices and the paper, in double precision,
+// and share no code with the shaders: CC trilinear from the unit cube's 8 corners; BCC sheared trilinear (paper
 // section 3.4) by inverting the shear matrix, building the cell's corners as M*(i,j,k) and reading
 // them through the stack-of-planes layout written out here.
 //
@@ -75,8 +75,9 @@ std::size_t indexCC(const Lattice& lat, glm::ivec3 c)
            std::size_t(c.x);
 }
 
-// Storage index of the BCC point h (half units, x = y = z mod 2) per REFERENCE.md's stack of planes:
-// plane k = z; even planes hold primary points x = 2i, odd planes secondary points x = 2i + 1.
+// Storage index of the BCC point h (half units, x = y = z mod 2) per the stack of planes
+// (docs/reference.md#bcc-storage): plane k = z; even planes hold primary points x = 2i, odd planes
+// secondary points x = 2i + 1.
 std::size_t indexBCC(const Lattice& lat, glm::ivec3 h)
 {
     if (h.x < 0 || h.y < 0 || h.z < 0)

@@ -1,6 +1,6 @@
 // test_lattice.cpp - the lattice index <-> position mapping (engine/lattice.hpp) against the layout
-// documented in REFERENCE.md section 1, and the synthetic Marschner-Lobb lattices (engine/volume.hpp)
-// against REFERENCE.md section 2.
+// documented in docs/reference.md#lattices, and the synthetic Marschner-Lobb lattices (engine/volume.hpp)
+// against docs/reference.md#marschner-lobb.
 #include <cmath>
 #include <limits>
 #include <cstddef>
@@ -98,7 +98,8 @@ TEST_CASE("lattice: BCC positions follow the stack-of-planes layout")
         CAPTURE(i);
         CAPTURE(j);
         CAPTURE(k);
-        // REFERENCE.md: even k primary at o + a*(i, j, k/2); odd k secondary at o + a*(i+1/2, j+1/2, k/2).
+        // docs/reference.md#bcc-storage: even k primary at o + a*(i, j, k/2); odd k secondary at
+        // o + a*(i+1/2, j+1/2, k/2).
         const double off = (k % 2 == 0) ? 0.0 : 0.5;
         const glm::dvec3 expect = lat.origin + a * glm::dvec3(i + off, j + off, 0.5 * k);
         for (int c = 0; c < 3; ++c)

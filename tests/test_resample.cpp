@@ -1,6 +1,6 @@
 // test_resample.cpp - CC -> BCC resampling (engine/resample.hpp): the paper's dimension rule
-// (REFERENCE.md §1), interpolation, polynomial precision of each filter, the Marschner-Lobb
-// resampling error (REFERENCE.md §2), voxel-type conversion and bad input.
+// (docs/reference.md#equivalent-resolution), interpolation, polynomial precision of each filter, the Marschner-Lobb
+// resampling error (docs/reference.md#marschner-lobb), voxel-type conversion and bad input.
 //
 // Polynomial precision, from the theory: trilinear reproduces degree 1; Catmull-Rom (Keys' cubic,
 // a = -1/2) reproduces degree 2 but not 3; cubic B-spline interpolation reproduces degree 3 where
@@ -96,7 +96,7 @@ TEST_CASE("resample: BCC dimensions by the paper's rule")
         int n;
         glm::ivec3 bcc;
     };
-    // REFERENCE.md §1 (Table 1) for 64 and 256; 41/sqrt2 = 28.99, sqrt2*41 = 57.98.
+    // The paper's Table 1 (docs/reference.md#equivalent-resolution) for 64 and 256; 41/sqrt2 = 28.99, sqrt2*41 = 57.98.
     for (Row r : {Row{64, {45, 45, 90}}, Row{41, {28, 28, 57}}, Row{256, {181, 181, 362}}}) {
         CAPTURE(r.n);
         const Lattice cc = ccLattice(glm::ivec3(r.n), glm::dvec3(-1.0, 2.0, 0.5), glm::dvec3(0.25));

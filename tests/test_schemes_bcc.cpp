@@ -1,6 +1,6 @@
 // test_schemes_bcc.cpp - BCC geometry behind the oracles and schemes of test_schemes.cpp: the
 // enumerated tetrahedra are the Delaunay tetrahedralization, barycentric interpolation is the
-// linear box spline (REFERENCE.md section 1), and on a plane the sheared scheme equals the planes'
+// linear box spline (docs/reference.md#scheme-identities), and on a plane the sheared scheme equals the planes'
 // bilinear interpolation (paper section 3.4). Tolerances: scheme_oracles.hpp.
 #include <doctest/doctest.h>
 

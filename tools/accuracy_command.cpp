@@ -22,7 +22,7 @@ struct AccuracyOptions
     std::vector<int> res{40, 64};
     std::size_t points = 1000000;
     std::uint64_t seed = 1;
-    // The paper's view, at cos(theta) = 0.9366 to z (REFERENCE.md §1), picks the sheared frame.
+    // The paper's view, at cos(theta) = 0.9366 to z (docs/reference.md#the-papers-view), picks the sheared frame.
     std::string viewDir = "0.3028,0.1748,0.9366";
 };
 

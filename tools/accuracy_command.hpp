@@ -1,5 +1,5 @@
 // accuracy_command.hpp - `bccray accuracy`: reconstruction error of every probe-able scheme on
-// Marschner-Lobb (REFERENCE.md §2 protocol), as a Markdown table.
+// Marschner-Lobb (docs/reference.md#error-protocol), as a Markdown table.
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -61,7 +61,7 @@ constexpr LatticeVariant kLattices[] = {
     {Grid::BCC, 0.0, "bcc-same-samples"}, // scale filled in from bccSameSamplesScale()
 };
 
-// The paper's view: cos(theta) = 0.9366 between the central ray and z (REFERENCE.md §1).
+// The paper's view: cos(theta) = 0.9366 between the central ray and z (docs/reference.md#the-papers-view).
 OrbitView paperView()
 {
     OrbitView v;
