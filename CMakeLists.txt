@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(bccray VERSION 0.1.0 LANGUAGES CXX)
+project(bccray VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -205,6 +205,8 @@ add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_comm
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+# `bccray --version`: the project's version, written only in project() above.
+target_compile_definitions(bccray PRIVATE BCCRAY_VERSION="${PROJECT_VERSION}")
 if(BCCRAY_SANITIZE)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)

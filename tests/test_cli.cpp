@@ -79,6 +79,20 @@ TEST_CASE("cli: help exits 0")
     CHECK(r.out.find("--interp") != std::string::npos);
 }
 
+TEST_CASE("cli: --version prints the project version and exits 0")
+{
+    // The version is project(VERSION) in CMakeLists.txt; this pins the release (CHANGELOG.md).
+    const std::string dir = bccray::test::scratchDir("cli-version");
+    Run r = runBccray("--version", dir);
+    CHECK(r.code == 0);
+    CHECK(r.out == "bccray 0.2.0\n");
+    CHECK(r.err.empty());
+    // Without a subcommand or --version, one is still required.
+    r = runBccray("", dir);
+    CHECK(r.code == 2);
+    CHECK(r.err.find("subcommand") != std::string::npos);
+}
+
 TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
 {
     const std::string dir = bccray::test::scratchDir("cli-bad");

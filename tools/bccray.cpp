@@ -17,6 +17,8 @@ int main(int argc, char** argv)
     using namespace bccray::cli;
     CLI::App app{"bccray: Vulkan compute raycaster for body-centred cubic (BCC) and Cartesian cubic (CC) volumes"};
     app.require_subcommand(1);
+    // BCCRAY_VERSION is project(VERSION) in CMakeLists.txt, the one place the version is written.
+    app.set_version_flag("--version", "bccray " BCCRAY_VERSION, "Print the version and exit");
     int exitCode = kExitOk;
     addRenderCommand(app, &exitCode);
     addProbeCommand(app, &exitCode);
@@ -30,6 +32,9 @@ int main(int argc, char** argv)
         return kExitOk;
     } catch (const CLI::CallForAllHelp&) {
         std::printf("%s", app.help("", CLI::AppFormatMode::All).c_str());
+        return kExitOk;
+    } catch (const CLI::CallForVersion& e) {
+        std::printf("%s\n", e.what());
         return kExitOk;
     } catch (const CLI::ParseError& e) {
         std::fprintf(stderr, "bccray: error: %s (see bccray --help)\n", e.what());
