@@ -227,7 +227,7 @@ if(BCCRAY_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# --- installation: the CMake package bccray (find_package(bccray CONFIG); README.md, "Embedding") ---
+# --- installation: the CMake package bccray (find_package(bccray CONFIG); docs/embedding.md) ---
 # libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers in
 # include/bccray/ (<bccray/bccray.hpp>; their quoted includes resolve beside them, shaders/shared/
 # in include/bccray/shared/), and the bccray command. The volume file readers (bccray_io) and the

@@ -92,9 +92,9 @@ struct ResampleError
 Result<ResampleError> resampleErrorOnMarschnerLobb(const Volume& ccMl, const Lattice& target, ResampleFilter filter,
                                                    int threads = 0);
 
-// The README figure: ML sampled on the fine CC lattice at resolution N, resampled to the BCC
-// lattice syntheticLattice(Grid::BCC, N) (the one synthMarschnerLobb(Grid::BCC, N) samples), error
-// against ML at those BCC points inside [-1,1]^3.
+// The table in docs/benchmarks.md#real-volumes-colin27-and-resampling: ML sampled on the fine CC
+// lattice at resolution N, resampled to the BCC lattice syntheticLattice(Grid::BCC, N) (the one
+// synthMarschnerLobb(Grid::BCC, N) samples), error against ML at those BCC points inside [-1,1]^3.
 Result<ResampleError> resampleErrorOnMarschnerLobb(int N, ResampleFilter filter);
 
 } // namespace bccray

@@ -310,7 +310,7 @@ TEST_CASE("resample: Marschner-Lobb error, fine CC -> BCC")
             CHECK(rows[r].paper[f].max < maxBound[r][f]);
         }
     }
-    // The README entry point is the same computation.
+    // The entry point behind the documented table (docs/benchmarks.md) is the same computation.
     auto e = resampleErrorOnMarschnerLobb(64, ResampleFilter::CubicBSpline);
     REQUIRE(e.ok());
     CHECK(e->rms == rows[0].synth[2].rms);

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Renders the README's figures: every scheme on Marschner-Lobb N = 40 (the classic 41^3 volume)
-# at 256x256, on each grid (the paper's Figure 7 as a grid of images), the higher-order schemes
-# at N = 40 and 64, and the sheared scheme with
-# the right and two forced wrong shear frames (the paper's Figure 8, ML 70^3 as there).
+# Renders the figures of README.md and docs/schemes.md#images: every scheme on Marschner-Lobb
+# N = 40 (the classic 41^3 volume) at 256x256, on each grid (the paper's Figure 7 as a grid of
+# images), the higher-order schemes at N = 40 and 64, and the sheared scheme with the right and two
+# forced wrong shear frames (the paper's Figure 8, ML 70^3 as there).
 # Usage: tools/figures.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
 build=${1:-build}
@@ -15,7 +15,7 @@ done
 for interp in nearest bilinear bilinear-mid trilinear barycentric sheared; do
   render --grid bcc --interp "$interp" --res 40 --size 256x256 -o "$out/ml40_bcc_${interp}.png"
 done
-# The higher-order schemes (README: Higher-order schemes), N = 40 and 64.
+# The higher-order schemes (docs/schemes.md#higher-order-schemes), N = 40 and 64.
 for n in 40 64; do
   for interp in trilinear catmull-rom bspline; do
     render --grid cc --interp "$interp" --res "$n" --size 256x256 -o "$out/ml${n}_cc_${interp}.png"

@@ -4,7 +4,7 @@
 // sampling, size and background (not how or where to run: backend, device, output file). Values
 // given on the command line override the file's; `render --save-scene` writes the effective
 // scene. Unknown keys and values of the wrong type are errors that name the key. Paths in a scene
-// file are relative to the file's directory. The format (README: Scene files):
+// file are relative to the file's directory. The format (docs/cli.md#scene-files):
 //
 //   { "volume": { "file": "ch2.nii.gz" | "synth": "ml", "res": 64,
 //                 "raw": { "dims": [x,y,z], "type": "uint8", "endian": "little", "spacing": [1,1,1] },
