@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(bccray VERSION 0.1.0 LANGUAGES CXX)
+project(bccray VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -30,7 +30,7 @@ if(NOT BCCRAY_SPIRV_FROM)
   find_program(SPIRV_OPT spirv-opt REQUIRED)
 endif()
 
-# Bit-comparable CPU reference: no FMA contraction, no fast-math (REFERENCE.md section 3).
+# Bit-comparable CPU reference: no FMA contraction, no fast-math (docs/reference.md#floating-point).
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
   # `VkFooInfo info{VK_STRUCTURE_TYPE_FOO}` value-initialises the rest: the Vulkan idiom.
   -Wno-missing-field-initializers)
@@ -240,6 +240,8 @@ add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_comm
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+# `bccray --version`: the project's version, written only in project() above.
+target_compile_definitions(bccray PRIVATE BCCRAY_VERSION="${PROJECT_VERSION}")
 if(BCCRAY_SANITIZE)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
@@ -260,7 +262,7 @@ if(BCCRAY_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# --- installation: the CMake package bccray (find_package(bccray CONFIG); README.md, "Embedding") ---
+# --- installation: the CMake package bccray (find_package(bccray CONFIG); docs/embedding.md) ---
 # libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers in
 # include/bccray/ (<bccray/bccray.hpp>; their quoted includes resolve beside them, shaders/shared/
 # in include/bccray/shared/), and the bccray command. The volume file readers (bccray_io) and the
