@@ -144,8 +144,21 @@ add_library(bccray_engine STATIC
   engine/prefilter.cpp
   engine/box_spline.cpp
   engine/macrocells.cpp)
+# Include roots. An application (installed package or add_subdirectory) sees include/ alone:
+# <bccray/...>, the public API. The shared GLSL/C++ headers that a public header needs
+# (<bccray/shared/params.h>) are copied into the build tree's include/ (and installed beside the
+# public headers). Inside the project, "volume.hpp" and friends resolve in include/bccray/ too,
+# and engine/, shaders/ and host/ are private (bccray_internal, for the command and the tests).
+set(BCCRAY_BUILD_INCLUDE_DIR ${CMAKE_CURRENT_BINARY_DIR}/include)
+foreach(header IN LISTS BCCRAY_SHARED_HEADERS)
+  get_filename_component(name ${header} NAME)
+  configure_file(${header} ${BCCRAY_BUILD_INCLUDE_DIR}/bccray/shared/${name} COPYONLY)
+endforeach()
+set(BCCRAY_PRIVATE_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/include/bccray ${CMAKE_CURRENT_SOURCE_DIR}/engine
+  ${BCCRAY_SHADER_DIR})
 target_include_directories(bccray_engine PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/engine> $<BUILD_INTERFACE:${BCCRAY_SHADER_DIR}>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${BCCRAY_BUILD_INCLUDE_DIR}>
+  PRIVATE ${BCCRAY_PRIVATE_INCLUDE_DIRS})
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
 # The public headers are C++20 (std::span, designated initialisers in the examples): consumers too.
 target_compile_features(bccray_engine PUBLIC cxx_std_20)
@@ -153,13 +166,23 @@ find_package(Threads REQUIRED)
 target_link_libraries(bccray_engine PUBLIC Threads::Threads)
 
 # --- the library an application embeds: <bccray/bccray.hpp>, bccray::bccray ---
+# host/: one responsibility per file (host/renderer_impl.hpp lists them).
 add_library(bccray_renderer STATIC
   host/vk_util.cpp
+  host/registry.cpp
+  host/memory.cpp
+  host/pipeline_cache.cpp
+  host/pipelines.cpp
+  host/submit_wait.cpp
+  host/upload.cpp
+  host/frame.cpp
+  host/target_pass.cpp
+  host/probe.cpp
   host/renderer.cpp
   ${BCCRAY_GEN_DIR}/spirv.cpp
   ${BCCRAY_SPIRV_HEADERS})
-target_include_directories(bccray_renderer PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
-  PRIVATE ${BCCRAY_GEN_DIR})
+target_include_directories(bccray_renderer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${BCCRAY_PRIVATE_INCLUDE_DIRS}
+  ${BCCRAY_GEN_DIR})
 target_link_libraries(bccray_renderer PUBLIC bccray_engine Vulkan::Vulkan)
 set_target_properties(bccray_renderer PROPERTIES OUTPUT_NAME bccray EXPORT_NAME bccray)
 add_library(bccray::bccray ALIAS bccray_renderer)
@@ -171,6 +194,10 @@ if(BCCRAY_BUILD_TESTS AND NOT BCCRAY_BUILD_TOOLS)
 endif()
 if(BCCRAY_BUILD_TOOLS)
 find_package(CLI11 CONFIG REQUIRED)
+
+# The project's own code (the command, its Vulkan layer, the tests) reaches the internal headers.
+add_library(bccray_internal INTERFACE)
+target_include_directories(bccray_internal INTERFACE ${BCCRAY_PRIVATE_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/host)
 
 # --- volume files: the readers and writers of the command and the tests (not in the library) ---
 # Teem's NRRD, nifticlib (its NIfTI-2 library, which reads NIfTI-1 too), zlib, libbz2. Found
@@ -187,15 +214,17 @@ find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
 add_library(bccray_io STATIC engine/volume_io.cpp)
 target_include_directories(bccray_io SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
-target_link_libraries(bccray_io PUBLIC bccray_engine ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
+target_link_libraries(bccray_io PUBLIC bccray_engine bccray_internal ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
   PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB BZip2::BZip2 nlohmann_json::nlohmann_json)
 
-# --- bccray's own instance, device and submit-and-wait layer (the command and the tests) ---
+# --- bccray's own instance, device and submit-and-wait layer (the command and the tests; not the
+# library: tools/vulkan/) ---
 add_library(bccray_host STATIC
-  host/context.cpp
-  host/submit.cpp
-  host/vulkan_backend.cpp)
-target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io)
+  tools/vulkan/context.cpp
+  tools/vulkan/submit.cpp
+  tools/vulkan/vulkan_backend.cpp)
+target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/vulkan)
+target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io bccray_internal)
 
 # --- the bccray command ---
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
@@ -214,7 +243,7 @@ endif()
 # Writes shaders/shared/box_spline_tables.h (run by hand; tools/box_spline_tables.cpp says how; the
 # test box_spline_tables_current checks that the committed file is its output).
 add_executable(box_spline_tables tools/box_spline_tables.cpp)
-target_link_libraries(box_spline_tables PRIVATE bccray_engine)
+target_link_libraries(box_spline_tables PRIVATE bccray_engine bccray_internal)
 endif() # BCCRAY_BUILD_TOOLS
 
 if(BCCRAY_BUILD_TESTS)
@@ -225,10 +254,10 @@ if(BCCRAY_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# --- installation: the CMake package bccray (find_package(bccray CONFIG); README.md, "Embedding") ---
-# libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers in
-# include/bccray/ (<bccray/bccray.hpp>; their quoted includes resolve beside them, shaders/shared/
-# in include/bccray/shared/), and the bccray command. The volume file readers (bccray_io) and the
+# --- installation: the CMake package bccray (find_package(bccray CONFIG); docs/embedding.md) ---
+# libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers of
+# include/bccray/ (<bccray/bccray.hpp>; the shared headers they need in include/bccray/shared/),
+# and the bccray command. The volume file readers (bccray_io) and the
 # command's Vulkan layer (bccray_host) are not part of the package. Off by default in a subproject,
 # whose application installs what it needs.
 option(BCCRAY_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
@@ -245,10 +274,8 @@ if(BCCRAY_INSTALL)
   if(BCCRAY_BUILD_TOOLS)
     install(TARGETS bccray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
-  file(GLOB BCCRAY_ENGINE_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.hpp)
-  list(REMOVE_ITEM BCCRAY_ENGINE_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/engine/volume_io.hpp)
-  install(FILES host/bccray/bccray.hpp host/renderer.hpp host/vk_functions.hpp ${BCCRAY_ENGINE_HEADERS}
-    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray)
+  file(GLOB BCCRAY_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/bccray/*.hpp)
+  install(FILES ${BCCRAY_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray)
   install(FILES ${BCCRAY_SHARED_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray/shared)
   install(EXPORT bccrayTargets NAMESPACE bccray:: DESTINATION ${BCCRAY_CMAKE_DIR})
   configure_package_config_file(cmake/bccrayConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/bccrayConfig.cmake

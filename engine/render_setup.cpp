@@ -239,6 +239,8 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
                     std::string(gridName(schemeGrid(scheme))) + " volume");
     if (vol.sampleCount() != vol.lattice.sampleCount() || vol.sampleCount() == 0)
         return fail("volume data does not match its lattice");
+    if (auto e = tf.validate(); !e)
+        return e.failure();
     const Shading& sh = s.shading;
     if (s.mode != RenderMode::DVR && s.mode != RenderMode::MIP && s.mode != RenderMode::ISO)
         return fail("unknown render mode");
@@ -305,6 +307,7 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         return fail("unit length must be a non-negative number");
     const double eqMin = s.unitLength > 0.0 ? s.unitLength : std::min({eq.x, eq.y, eq.z});
     Frame fr;
+    fr.scheme = scheme;
     fr.shear = shearFrameWithOverrides(f, s);
     const double planeStep = planeStepOf(scheme);
     if (planeStep > 0.0) {

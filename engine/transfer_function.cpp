@@ -10,6 +10,47 @@
 
 namespace bccray {
 
+namespace {
+
+// Point i of a function after `previous` (null for the first).
+Result<void> checkPoint(std::size_t i, const TfPoint& pt, const TfPoint* previous)
+{
+    const std::string where = "transfer function point " + std::to_string(i);
+    for (int c = 0; c < 5; ++c) {
+        const double v = c == 0 ? pt.value : pt.rgba[c - 1];
+        if (!std::isfinite(v))
+            return fail(where + ": element " + std::to_string(c) + " is not finite");
+        if (c == 0 && std::abs(v) > 1e30)
+            return fail(where + ": value must lie within +-1e30 (the table is single precision)");
+        if (c > 0 && (v < 0.0 || v > 1.0))
+            return fail(where + ": colour and opacity must lie in [0, 1]");
+    }
+    if (previous && pt.value < previous->value)
+        return fail(where + ": values must be non-decreasing");
+    return {};
+}
+
+Result<void> checkSpan(const std::vector<TfPoint>& points)
+{
+    const double span = points.back().value - points.front().value;
+    if (span > 0.0 && span < 1e-20 * std::max(1.0, std::abs(points.front().value)))
+        return fail("transfer function values span " + std::to_string(span) +
+                    ": too narrow for a single-precision table (make them equal for a step)");
+    return {};
+}
+
+} // namespace
+
+Result<void> TransferFunction::validate() const
+{
+    if (points.empty())
+        return fail("transfer function has no points");
+    for (std::size_t i = 0; i < points.size(); ++i)
+        if (auto e = checkPoint(i, points[i], i == 0 ? nullptr : &points[i - 1]); !e)
+            return e;
+    return checkSpan(points);
+}
+
 glm::dvec4 TransferFunction::evaluate(double value) const
 {
     if (points.empty())
@@ -65,26 +106,14 @@ Result<TransferFunction> TransferFunction::fromJson(const std::string& text)
         for (std::size_t c = 0; c < 5; ++c) {
             if (!p[c].is_number())
                 return fail(where + ": element " + std::to_string(c) + " is not a number");
-            const double v = p[c].get<double>();
-            if (!std::isfinite(v))
-                return fail(where + ": element " + std::to_string(c) + " is not finite");
-            if (c == 0 && std::abs(v) > 1e30)
-                return fail(where + ": value must lie within +-1e30 (the table is single precision)");
-            if (c == 0)
-                pt.value = v;
-            else if (v < 0.0 || v > 1.0)
-                return fail(where + ": colour and opacity must lie in [0, 1]");
-            else
-                pt.rgba[int(c) - 1] = v;
+            (c == 0 ? pt.value : pt.rgba[int(c) - 1]) = p[c].get<double>();
         }
-        if (!tf.points.empty() && pt.value < tf.points.back().value)
-            return fail(where + ": values must be non-decreasing");
+        if (auto e = checkPoint(i, pt, tf.points.empty() ? nullptr : &tf.points.back()); !e)
+            return e.failure();
         tf.points.push_back(pt);
     }
-    const double span = tf.points.back().value - tf.points.front().value;
-    if (span > 0.0 && span < 1e-20 * std::max(1.0, std::abs(tf.points.front().value)))
-        return fail("transfer function values span " + std::to_string(span) +
-                    ": too narrow for a single-precision table (make them equal for a step)");
+    if (auto e = checkSpan(tf.points); !e)
+        return e.failure();
     return tf;
 }
 

@@ -5,7 +5,7 @@
 
 #include <vulkan/vulkan.h>
 
-#include "result.hpp"
+#include <bccray/error.hpp>
 
 namespace bccray {
 

@@ -1,11 +1,11 @@
-// vk_util.hpp - small helpers for Vulkan results and debug names.
+// vk_util.hpp - Vulkan results as bccray errors (the one place VkResult maps to ErrorCode).
 #pragma once
 
 #include <string>
 
 #include <vulkan/vulkan.h>
 
-#include "vk_functions.hpp"
+#include <bccray/error.hpp>
 
 namespace bccray::vk {
 
@@ -13,5 +13,15 @@ const char* resultName(VkResult r);
 
 // "what: VK_ERROR_..." for an error message.
 std::string describe(const char* what, VkResult r);
+
+// VK_ERROR_OUT_OF_DEVICE_MEMORY -> out_of_device_memory, VK_ERROR_DEVICE_LOST -> device_lost, ...
+ErrorCode errorCode(VkResult r);
+
+// The error of a failed call: its code, the VkResult and describe(what, r).
+Error error(const char* what, VkResult r);
+inline Error error(const std::string& what, VkResult r)
+{
+    return error(what.c_str(), r);
+}
 
 } // namespace bccray::vk

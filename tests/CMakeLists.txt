@@ -75,6 +75,10 @@ bccray_test(test_skipping vulkan test_skipping.cpp)
 bccray_test(test_faults vulkan test_faults.cpp)
 # The embedding API: targets, staged uploads, frames updated in place, lifetimes, allocation callbacks.
 bccray_test(test_renderer_api vulkan test_renderer_api.cpp)
+# What the API refuses: codes and messages for each refused input.
+bccray_test(test_api_checks vulkan test_api_checks.cpp)
+# The API under load: memory and handle counts flat over thousands of cycles (BCCRAY_SOAK_CYCLES).
+bccray_test(test_soak vulkan test_soak.cpp)
 bccray_test(test_cli cli test_cli.cpp)
 add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
@@ -137,3 +141,26 @@ if(NOT BCCRAY_SANITIZE AND NOT BCCRAY_FUZZ AND (BCCRAY_INSTALL OR NOT DEFINED BC
     ENVIRONMENT "${BCCRAY_TEST_ENV}")
 endif()
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${BCCRAY_TEST_ENV_FILE})
+
+# The embedding guide's snippet (docs/embedding.md, the ```cpp block after the marker
+# "<!-- snippet: embedding_snippet.cpp -->") is compiled as written, against the public headers
+# only: the document cannot drift from the API. Extracted at configure time (editing the document
+# re-runs it).
+set(BCCRAY_EMBEDDING_DOC ${PROJECT_SOURCE_DIR}/docs/embedding.md)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${BCCRAY_EMBEDDING_DOC})
+file(READ ${BCCRAY_EMBEDDING_DOC} BCCRAY_DOC_TEXT)
+string(FIND "${BCCRAY_DOC_TEXT}" "<!-- snippet: embedding_snippet.cpp -->" BCCRAY_SNIPPET_AT)
+if(BCCRAY_SNIPPET_AT LESS 0)
+  message(FATAL_ERROR "docs/embedding.md has no snippet marker <!-- snippet: embedding_snippet.cpp -->")
+endif()
+string(SUBSTRING "${BCCRAY_DOC_TEXT}" ${BCCRAY_SNIPPET_AT} -1 BCCRAY_SNIPPET)
+string(FIND "${BCCRAY_SNIPPET}" "```cpp\n" BCCRAY_SNIPPET_OPEN)
+string(LENGTH "```cpp\n" BCCRAY_FENCE_LENGTH)
+math(EXPR BCCRAY_SNIPPET_OPEN "${BCCRAY_SNIPPET_OPEN} + ${BCCRAY_FENCE_LENGTH}")
+string(SUBSTRING "${BCCRAY_SNIPPET}" ${BCCRAY_SNIPPET_OPEN} -1 BCCRAY_SNIPPET)
+string(FIND "${BCCRAY_SNIPPET}" "\n```" BCCRAY_SNIPPET_CLOSE)
+string(SUBSTRING "${BCCRAY_SNIPPET}" 0 ${BCCRAY_SNIPPET_CLOSE} BCCRAY_SNIPPET)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedding_snippet.cpp CONTENT "${BCCRAY_SNIPPET}\n" @ONLY)
+add_library(bccray_embedding_snippet OBJECT ${CMAKE_CURRENT_BINARY_DIR}/embedding_snippet.cpp)
+# The public API alone: no internal include directory.
+target_link_libraries(bccray_embedding_snippet PRIVATE bccray::bccray)

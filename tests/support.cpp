@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -23,7 +24,67 @@ std::string g_error;
 std::size_t g_seen = 0;
 std::once_flag g_once;
 
+// A size header in front of each allocation (realloc must know the old size); alignments up to
+// its size are kept.
+constexpr std::size_t kHeader = 64;
+
+void* VKAPI_PTR countAlloc(void* user, std::size_t size, std::size_t align, VkSystemAllocationScope)
+{
+    if (align > kHeader)
+        return nullptr;
+    auto* base = static_cast<unsigned char*>(std::aligned_alloc(kHeader, kHeader + (size + kHeader - 1) / kHeader * kHeader));
+    if (!base)
+        return nullptr;
+    std::memcpy(base, &size, sizeof(size));
+    auto* c = static_cast<CountingAllocator*>(user);
+    ++c->live;
+    ++c->total;
+    c->bytes += long(size);
+    return base + kHeader;
+}
+
+void VKAPI_PTR countFree(void* user, void* p)
+{
+    if (!p)
+        return;
+    auto* base = static_cast<unsigned char*>(p) - kHeader;
+    std::size_t size = 0;
+    std::memcpy(&size, base, sizeof(size));
+    auto* c = static_cast<CountingAllocator*>(user);
+    --c->live;
+    c->bytes -= long(size);
+    std::free(base);
+}
+
+void* VKAPI_PTR countRealloc(void* user, void* old, std::size_t size, std::size_t align, VkSystemAllocationScope scope)
+{
+    if (!old)
+        return countAlloc(user, size, align, scope);
+    if (size == 0) {
+        countFree(user, old);
+        return nullptr;
+    }
+    void* p = countAlloc(user, size, align, scope);
+    if (!p)
+        return nullptr;
+    std::size_t oldSize = 0;
+    std::memcpy(&oldSize, static_cast<unsigned char*>(old) - kHeader, sizeof(oldSize));
+    std::memcpy(p, old, oldSize < size ? oldSize : size);
+    countFree(user, old);
+    return p;
+}
+
 } // namespace
+
+VkAllocationCallbacks CountingAllocator::callbacks()
+{
+    VkAllocationCallbacks cb{};
+    cb.pUserData = this;
+    cb.pfnAllocation = &countAlloc;
+    cb.pfnReallocation = &countRealloc;
+    cb.pfnFree = &countFree;
+    return cb;
+}
 
 VulkanSession* vulkan()
 {

@@ -2,6 +2,7 @@
 // difference image, and per-test scratch paths in the build tree.
 #pragma once
 
+#include <atomic>
 #include <string>
 
 #include "cpu_raycaster.hpp"
@@ -37,5 +38,21 @@ ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b);
 // Writes a | b | 16*|a-b| side by side to the test output directory; returns the path.
 std::string writeDiffImage(const std::string& name, const RenderOutput& a, const RenderOutput& b);
 
+// VkAllocationCallbacks that count what is live through them (allocations and bytes) and what
+// was ever allocated; reallocation keeps the counts right. callbacks() points at this object.
+struct CountingAllocator
+{
+    std::atomic<long> live{0};
+    std::atomic<long> total{0};
+    std::atomic<long> bytes{0};
+    VkAllocationCallbacks callbacks();
+};
+
+// Volumes, frames and probes the renderer holds (created, not yet destroyed).
+inline int liveObjects(const Renderer& r)
+{
+    const RendererStats s = r.stats();
+    return s.volumes + s.frames + s.probes;
+}
 
 } // namespace bccray::test

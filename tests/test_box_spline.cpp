@@ -1,6 +1,6 @@
 // test_box_spline.cpp - the BCC quintic 8-direction box spline (schemes box-spline and
 // box-spline-qi, one reconstruction on interpolation or quasi-interpolation coefficients:
-// shaders/shared/recon_box.h, engine/prefilter.hpp), CPU side. The oracle is its definition (engine/box_spline.hpp: de
+// shaders/shared/recon_box.h, <bccray/prefilter.hpp>), CPU side. The oracle is its definition (engine/box_spline.hpp: de
 // Boor's recurrence), itself checked here against the convolution definition, the partition of
 // unity, its symmetry and the linear box spline that BCC barycentric interpolation is. Then:
 // the piecewise-polynomial form against the definition at random points and on knot planes, the

@@ -65,7 +65,7 @@ void conform(Scheme scheme, int res, int w, int h, const RenderSettings& base = 
         auto frame = prepareFrame(*vol, tf, rs, scheme);
         REQUIRE_MESSAGE(frame.ok(), frame.error());
         const RenderOutput cpu = renderCpu(*vol, *frame, scheme);
-        auto gpu = renderVulkan(*vk, *vol, *frame, scheme);
+        auto gpu = renderVulkan(*vk, *vol, *frame);
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
         test::checkValidationClean();
         const test::ImageDiff d = test::compareImages(gpu->output, cpu);
@@ -149,7 +149,7 @@ TEST_CASE("conformance: early ray termination off and a background")
     auto frame = prepareFrame(*vol, TransferFunction::defaultPreset(), rs, Scheme::CCTrilinear);
     REQUIRE(frame.ok());
     const RenderOutput cpu = renderCpu(*vol, *frame, Scheme::CCTrilinear);
-    auto gpu = renderVulkan(*vk, *vol, *frame, Scheme::CCTrilinear);
+    auto gpu = renderVulkan(*vk, *vol, *frame);
     REQUIRE(gpu.ok());
     test::checkValidationClean();
     const test::ImageDiff d = test::compareImages(gpu->output, cpu);
@@ -244,7 +244,7 @@ TEST_CASE("a volume beyond one texel buffer is split into bricks, beyond the bri
     vol.allocate(VoxelType::UInt8);
     auto gv = vk->renderer->createVolume(vol);
     REQUIRE_MESSAGE(gv.ok(), gv.error());
-    CHECK(gv->brickCount == 2);
+    CHECK(vk->renderer->volumeInfo(*gv)->bricks == 2);
     vk->renderer->destroyVolume(*gv);
     auto refused = vk->renderer->createVolume(vol, {.maxBrickSamples = vol.sampleCount() / (BCC_MAX_BRICKS + 1)});
     REQUIRE_FALSE(refused.ok());
@@ -287,7 +287,7 @@ TEST_CASE("adaptive refinement at the deepest level bisects every interval fully
     VulkanSession* vk = test::vulkan();
     if (!vk)
         return;
-    auto gpu = renderVulkan(*vk, *vol, *deep, Scheme::BCCSheared);
+    auto gpu = renderVulkan(*vk, *vol, *deep);
     REQUIRE(gpu.ok());
     test::checkValidationClean();
     const test::ImageDiff d = test::compareImages(gpu->output, b);
@@ -317,7 +317,7 @@ TEST_CASE("a distant camera loses no precision: 10^6 bounding radii frames like 
         REQUIRE_MESSAGE(frame.ok(), frame.error());
         img[i] = renderCpu(*vol, *frame, Scheme::BCCSheared);
         if (VulkanSession* vk = test::vulkan(); vk && i == 1) {
-            auto gpu = renderVulkan(*vk, *vol, *frame, Scheme::BCCSheared);
+            auto gpu = renderVulkan(*vk, *vol, *frame);
             REQUIRE(gpu.ok());
             test::checkValidationClean();
             CHECK(test::compareImages(gpu->output, img[i]).maxFloat == 0.0f);

@@ -420,10 +420,10 @@ TEST_CASE("every failing call of a render, one at a time, returns its error and 
         // A first render creates the pipelines (a pipeline failure is tested below); then the
         // calls of one render are counted.
         g_inj.disarm();
-        auto first = renderVulkan(*fs.s, vol, frame, Scheme::BCCSheared);
+        auto first = renderVulkan(*fs.s, vol, frame);
         REQUIRE_MESSAGE(first.ok(), first.error());
         g_inj.disarm();
-        REQUIRE(renderVulkan(*fs.s, vol, frame, Scheme::BCCSheared).ok());
+        REQUIRE(renderVulkan(*fs.s, vol, frame).ok());
         int counted[FnCount];
         std::memcpy(counted, g_inj.calls, sizeof(counted));
         CHECK(counted[AllocateMemory] >= 6);
@@ -434,15 +434,18 @@ TEST_CASE("every failing call of a render, one at a time, returns its error and 
                 CAPTURE(kFnNames[f]);
                 CAPTURE(n);
                 g_inj.arm(Fn(f), n);
-                auto r = renderVulkan(*fs.s, vol, frame, Scheme::BCCSheared);
+                auto r = renderVulkan(*fs.s, vol, frame);
                 g_inj.disarm();
                 REQUIRE_FALSE(r.ok());
                 ++injected;
                 CHECK_MESSAGE(r.error().find(vk::resultName(failureOf(Fn(f)))) != std::string::npos, r.error());
-                CHECK(fs.s->renderer->liveObjects() == 0);
-                CHECK(fs.s->renderer->ownedHandles() == 0);
+                CHECK(r.code() == vk::errorCode(failureOf(Fn(f))));
+                CHECK(r.vkResult() == failureOf(Fn(f)));
+                CHECK(test::liveObjects(*fs.s->renderer) == 0);
+                CHECK(fs.s->renderer->stats().ownedHandles == 0);
+                CHECK(fs.s->renderer->stats().allocations == 0);
                 // Still usable, and still right.
-                auto again = renderVulkan(*fs.s, vol, frame, Scheme::BCCSheared);
+                auto again = renderVulkan(*fs.s, vol, frame);
                 REQUIRE_MESSAGE(again.ok(), again.error());
                 CHECK(test::compareImages(cpu, again->output).maxFloat == 0.0f);
             }
@@ -513,13 +516,13 @@ Result<std::vector<float>> embeddedRender(VulkanSession& s, const Volume& vol, c
             if (upload) {
                 auto made = r.createVolume(vol, {.commands = cmd});
                 if (!made) {
-                    inner = fail(made.error());
+                    inner = made.failure();
                     return;
                 }
                 gv = *made;
-                auto frame = r.createFrame(gv, first, Scheme::BCCSheared, false);
+                auto frame = r.createFrame(gv, first);
                 if (!frame) {
-                    inner = fail(frame.error());
+                    inner = frame.failure();
                     return;
                 }
                 gf = *frame;
@@ -537,7 +540,10 @@ Result<std::vector<float>> embeddedRender(VulkanSession& s, const Volume& vol, c
             b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
             vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_HOST_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
                                  0, nullptr, 1, &b);
-            r.recordRender(cmd, gf);
+            if (auto e = r.recordRender(cmd, gf); !e) {
+                inner = e;
+                return;
+            }
             VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
             mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
             mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
@@ -549,12 +555,13 @@ Result<std::vector<float>> embeddedRender(VulkanSession& s, const Volume& vol, c
         return run;
     };
     if (auto e = render(true, true); !e)
-        return finish(fail(e.error()));
-    r.finishUpload(gv);
-    if (auto e = r.updateFrame(gf, gv, second); !e)
-        return finish(fail(e.error()));
+        return finish(e.failure());
+    if (auto e = r.finishUpload(gv); !e)
+        return finish(e.failure());
+    if (auto e = r.updateFrame(gf, second); !e)
+        return finish(e.failure());
     if (auto e = render(false, false); !e)
-        return finish(fail(e.error()));
+        return finish(e.failure());
     VkSubresourceLayout layout;
     const VkImageSubresource sub{VK_IMAGE_ASPECT_COLOR_BIT, 0, 0};
     vkGetImageSubresourceLayout(ctx.device(), image, &sub, &layout);
@@ -612,8 +619,11 @@ TEST_CASE("every failing call of an embedded frame (recorded upload, image targe
             REQUIRE_FALSE(r.ok());
             ++injected;
             CHECK_MESSAGE(r.error().find(vk::resultName(failureOf(Fn(f)))) != std::string::npos, r.error());
-            CHECK(fs.s->renderer->liveObjects() == 0);
-            CHECK(fs.s->renderer->ownedHandles() == 0);
+            // The code an application branches on, and the VkResult behind it.
+            CHECK(r.code() == vk::errorCode(failureOf(Fn(f))));
+            CHECK(r.vkResult() == failureOf(Fn(f)));
+            CHECK(test::liveObjects(*fs.s->renderer) == 0);
+            CHECK(fs.s->renderer->stats().ownedHandles == 0);
         }
     }
     auto again = embeddedRender(*fs.s, vol, first, *second);
@@ -634,33 +644,34 @@ TEST_CASE("failing pipeline creation, probes and renderer creation return errors
     for (Fn f : {CreateShaderModule, CreateComputePipelines}) {
         CAPTURE(kFnNames[f]);
         g_inj.arm(f, 0);
-        auto r = renderVulkan(*fs.s, vol, frame, Scheme::BCCSheared);
+        auto r = renderVulkan(*fs.s, vol, frame);
         g_inj.disarm();
         REQUIRE_FALSE(r.ok());
         CHECK(r.error().find(kFnNames[f]) != std::string::npos);
-        CHECK(fs.s->renderer->liveObjects() == 0);
+        CHECK(test::liveObjects(*fs.s->renderer) == 0);
     }
-    REQUIRE(renderVulkan(*fs.s, vol, frame, Scheme::BCCSheared).ok());
+    REQUIRE(renderVulkan(*fs.s, vol, frame).ok());
     // The target pass's pipeline, made by the first setTarget of a format.
     {
         Renderer& r = *fs.s->renderer;
         auto gv = r.createVolume(vol, {.queue = fs.s->context->queue()});
         REQUIRE(gv.ok());
-        auto gf = r.createFrame(*gv, frame, Scheme::BCCSheared, false);
+        auto gf = r.createFrame(*gv, frame);
         REQUIRE(gf.ok());
         // Any non-null view: the pipeline is made, and fails, before the view is written anywhere.
         const VkImageView fakeView = reinterpret_cast<VkImageView>(std::uintptr_t(0x1000));
         for (Fn f : {CreateShaderModule, CreateComputePipelines}) {
             CAPTURE(kFnNames[f]);
             g_inj.arm(f, 0);
-            auto t = r.setTarget(*gf, RenderTarget::image(fakeView, VK_FORMAT_R16G16B16A16_SFLOAT, gf->width, gf->height));
+            auto t = r.setTarget(*gf, RenderTarget::image(fakeView, VK_FORMAT_R16G16B16A16_SFLOAT,
+                                                          r.frameInfo(*gf)->width, r.frameInfo(*gf)->height));
             g_inj.disarm();
             REQUIRE_FALSE(t.ok());
             CHECK(t.error().find(kFnNames[f]) != std::string::npos);
         }
         r.destroyFrame(*gf);
         r.destroyVolume(*gv);
-        CHECK(r.ownedHandles() == 0);
+        CHECK(r.stats().ownedHandles == 0);
     }
 
     // Probing: the device lost while waiting for the batch.
@@ -670,7 +681,8 @@ TEST_CASE("failing pipeline creation, probes and renderer creation return errors
     g_inj.disarm();
     REQUIRE_FALSE(probed.ok());
     CHECK(probed.error().find("VK_ERROR_DEVICE_LOST") != std::string::npos);
-    CHECK(fs.s->renderer->liveObjects() == 0);
+    CHECK(probed.code() == ErrorCode::device_lost);
+    CHECK(test::liveObjects(*fs.s->renderer) == 0);
 
     // A renderer that cannot be made says why and leaves nothing behind (close() checks the
     // layer's report of objects left alive).

@@ -69,10 +69,11 @@ Frame frameFor(const Volume& vol, const TransferFunction& tf, const RenderSettin
 RenderOutput vulkanEqualsCpu(const Volume& vol, const Frame& frame, Scheme scheme, const RenderOutput& cpu,
                              const std::string& tag)
 {
+    REQUIRE(frame.scheme == scheme); // the frame renders the scheme it was prepared for
     VulkanSession* vk = test::vulkan();
     if (!vk)
         return cpu;
-    auto gpu = renderVulkan(*vk, vol, frame, scheme);
+    auto gpu = renderVulkan(*vk, vol, frame);
     REQUIRE_MESSAGE(gpu.ok(), gpu.error());
     test::checkValidationClean();
     const test::ImageDiff d = test::compareImages(gpu->output, cpu);
@@ -244,9 +245,11 @@ TEST_CASE("features: uint8, uint16 and int16 volumes render as the same integers
         if (VulkanSession* vk = test::vulkan()) {
             auto gv = vk->renderer->createVolume(typed);
             REQUIRE_MESSAGE(gv.ok(), gv.error());
-            CHECK(gv->type == qt.type);
-            CHECK(gv->brickCount == 1);
-            CHECK(gv->bricks[0].size == VkDeviceSize(typed.sampleCount() * voxelBytes(qt.type)));
+            auto info = vk->renderer->volumeInfo(*gv);
+            REQUIRE(info.ok());
+            CHECK(info->type == qt.type);
+            CHECK(info->bricks == 1);
+            CHECK(info->bytes == VkDeviceSize(typed.sampleCount() * voxelBytes(qt.type)));
             CHECK(typed.byteSize() == typed.sampleCount() * voxelBytes(qt.type));
             vk->renderer->destroyVolume(*gv);
             test::checkValidationClean();

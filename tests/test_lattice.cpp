@@ -1,5 +1,5 @@
-// test_lattice.cpp - the lattice index <-> position mapping (engine/lattice.hpp) against the layout
-// documented in REFERENCE.md section 1, and the synthetic Marschner-Lobb lattices (engine/volume.hpp)
+// test_lattice.cpp - the lattice index <-> position mapping (<bccray/lattice.hpp>) against the layout
+// documented in REFERENCE.md section 1, and the synthetic Marschner-Lobb lattices (<bccray/volume.hpp>)
 // against REFERENCE.md section 2.
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-// The renderer as an application embeds it (host/renderer.hpp): uploads recorded into the
+// The renderer as an application embeds it (<bccray/renderer.hpp>): uploads recorded into the
 // application's command buffer or submitted on its queue, staging copies, renders into the
 // application's storage images and buffers, frames updated in place, lifetimes, allocation
 // callbacks. Every render is compared with the frame's own buffer (readback) and the CPU.
@@ -166,17 +166,19 @@ void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageLayout from, VkImag
 // Renders `f` into the image between the application's barriers and copies it to its buffer.
 void renderIntoImage(VulkanSession& s, const GpuFrame& f, AppImage& img)
 {
+    auto info = s.renderer->frameInfo(f);
+    REQUIRE(info.ok());
     auto run = s.submitter->run([&](VkCommandBuffer cmd) {
         imageBarrier(cmd, img.image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
                      VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                      VK_ACCESS_SHADER_WRITE_BIT);
-        s.renderer->recordRender(cmd, f);
+        REQUIRE(s.renderer->recordRender(cmd, f).ok());
         imageBarrier(cmd, img.image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                      VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
                      VK_ACCESS_TRANSFER_READ_BIT);
         VkBufferImageCopy region{};
         region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        region.imageExtent = {std::uint32_t(f.width), std::uint32_t(f.height), 1};
+        region.imageExtent = {std::uint32_t(info->width), std::uint32_t(info->height), 1};
         vkCmdCopyImageToBuffer(cmd, img.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, img.readback, 1, &region);
         VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -213,11 +215,11 @@ TEST_CASE("renders into the application's rgba8, rgba16f and rgba32f storage ima
     const Frame frame = testFrame(vol, w, h);
     auto gv = r.createVolume(vol, {.queue = vk->context->queue()});
     REQUIRE_MESSAGE(gv.ok(), gv.error());
-    auto gf = r.createFrame(*gv, frame, defaultScheme(Grid::BCC), false);
+    auto gf = r.createFrame(*gv, frame);
     REQUIRE_MESSAGE(gf.ok(), gf.error());
 
     // The frame's own buffer: the reference, equal to the CPU.
-    REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf); }).ok());
+    REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }).ok());
     auto own = r.readback(*gf);
     REQUIRE(own.ok());
     const RenderOutput cpu = renderCpu(vol, frame, defaultScheme(Grid::BCC));
@@ -266,7 +268,7 @@ TEST_CASE("renders into the application's rgba8, rgba16f and rgba32f storage ima
         std::memset(mapped, 0xAB, offset + bytes);
         REQUIRE(r.setTarget(*gf, RenderTarget::storageBuffer(buf, offset, offset + bytes)).ok());
         auto run = vk->submitter->run([&](VkCommandBuffer cmd) {
-            r.recordRender(cmd, *gf);
+            REQUIRE(r.recordRender(cmd, *gf).ok());
             VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
             mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
             mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
@@ -297,7 +299,7 @@ TEST_CASE("renders into the application's rgba8, rgba16f and rgba32f storage ima
     }
     r.destroyFrame(*gf);
     r.destroyVolume(*gv);
-    CHECK(r.liveObjects() == 0);
+    CHECK(test::liveObjects(r) == 0);
     test::checkValidationClean();
 }
 
@@ -335,17 +337,17 @@ TEST_CASE("uploads through staging copies, recorded or submitted, equal direct w
                 made = r.createVolume(vol, {.commands = cmd, .maxBrickSamples = vol.sampleCount() / 3 + 1});
                 if (!made)
                     return;
-                frameMade = r.createFrame(*made, frame, scheme, false);
+                frameMade = r.createFrame(*made, frame);
                 if (frameMade)
-                    r.recordRender(cmd, *frameMade);
+                    REQUIRE(r.recordRender(cmd, *frameMade).ok());
             });
             REQUIRE(run.ok());
             REQUIRE_MESSAGE(made.ok(), made.error());
             REQUIRE_MESSAGE(frameMade.ok(), frameMade.error());
-            CHECK(made->brickCount > 1); // bricks of a power of two of samples: 3 to 6
-            CHECK(made->staging[0].buffer != VK_NULL_HANDLE);
-            r.finishUpload(*made);
-            CHECK(made->staging[0].buffer == VK_NULL_HANDLE);
+            CHECK(r.volumeInfo(*made)->bricks > 1); // bricks of a power of two of samples: 3 to 6
+            CHECK(r.volumeInfo(*made)->uploadPending);
+            REQUIRE(r.finishUpload(*made).ok());
+            CHECK_FALSE(r.volumeInfo(*made)->uploadPending);
             auto recorded = r.readback(*frameMade);
             REQUIRE(recorded.ok());
             CHECK(test::compareImages(cpu, *recorded).maxFloat == 0.0f);
@@ -354,10 +356,10 @@ TEST_CASE("uploads through staging copies, recorded or submitted, equal direct w
             // Submitted on the application's queue by the helper.
             auto gq = r.createVolume(vol, {.queue = vk->context->queue()});
             REQUIRE_MESSAGE(gq.ok(), gq.error());
-            CHECK(gq->staging[0].buffer == VK_NULL_HANDLE); // released after the wait
-            auto gf = r.createFrame(*gq, frame, scheme, false);
+            CHECK_FALSE(r.volumeInfo(*gq)->uploadPending); // released after the wait
+            auto gf = r.createFrame(*gq, frame);
             REQUIRE(gf.ok());
-            REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf); }).ok());
+            REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }).ok());
             auto submitted = r.readback(*gf);
             REQUIRE(submitted.ok());
             CHECK(test::compareImages(cpu, *submitted).maxFloat == 0.0f);
@@ -365,7 +367,7 @@ TEST_CASE("uploads through staging copies, recorded or submitted, equal direct w
             r.destroyVolume(*gq);
         }
     }
-    CHECK(r.liveObjects() == 0);
+    CHECK(test::liveObjects(r) == 0);
     staged->reset();
     test::checkValidationClean();
 }
@@ -381,7 +383,7 @@ TEST_CASE("a frame is updated in place for a new camera, transfer function and s
     auto gv = r.createVolume(vol, {.queue = vk->context->queue()});
     REQUIRE(gv.ok());
     const Frame first = testFrame(vol, 32, 24, 30.0);
-    auto gf = r.createFrame(*gv, first, scheme, false);
+    auto gf = r.createFrame(*gv, first);
     REQUIRE(gf.ok());
     // Views whose shear frames differ (a new pipeline variant), a transfer function of another
     // size, skipping off and on, adaptive sampling (a larger table).
@@ -401,72 +403,27 @@ TEST_CASE("a frame is updated in place for a new camera, transfer function and s
             tf.points.resize(2);
         auto frame = prepareFrame(vol, tf, rs, scheme);
         REQUIRE(frame.ok());
-        REQUIRE(r.updateFrame(*gf, *gv, *frame).ok());
-        REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf); }).ok());
+        REQUIRE(r.updateFrame(*gf, *frame).ok());
+        REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }).ok());
         auto out = r.readback(*gf);
         REQUIRE(out.ok());
         CHECK(test::compareImages(renderCpu(vol, *frame, scheme), *out).maxFloat == 0.0f);
     }
     // Another image size needs another frame.
-    auto bigger = r.updateFrame(*gf, *gv, testFrame(vol, 33, 24));
+    auto bigger = r.updateFrame(*gf, testFrame(vol, 33, 24));
     REQUIRE_FALSE(bigger.ok());
     CHECK(bigger.error().find("new image size") != std::string::npos);
     r.destroyFrame(*gf);
     // A destroyed frame or volume is refused, and destroying twice is harmless.
-    CHECK_FALSE(r.updateFrame(*gf, *gv, first).ok());
+    CHECK_FALSE(r.updateFrame(*gf, first).ok());
     r.destroyFrame(*gf);
     GpuVolume copy = *gv;
     r.destroyVolume(*gv);
     r.destroyVolume(copy);
-    CHECK_FALSE(r.createFrame(copy, first, scheme, false).ok());
-    CHECK(r.liveObjects() == 0);
+    CHECK_FALSE(r.createFrame(copy, first).ok());
+    CHECK(test::liveObjects(r) == 0);
     test::checkValidationClean();
 }
-
-namespace {
-
-// Allocation callbacks that count what is live through them.
-struct Counting
-{
-    std::atomic<long> live{0};
-    std::atomic<long> total{0};
-};
-
-void* VKAPI_PTR countAlloc(void* user, std::size_t size, std::size_t align, VkSystemAllocationScope)
-{
-    auto* c = static_cast<Counting*>(user);
-    void* p = std::aligned_alloc(align, (size + align - 1) / align * align);
-    if (p) {
-        ++c->live;
-        ++c->total;
-    }
-    return p;
-}
-
-void* VKAPI_PTR countRealloc(void* user, void* old, std::size_t size, std::size_t align, VkSystemAllocationScope scope)
-{
-    if (!old)
-        return countAlloc(user, size, align, scope);
-    if (size == 0) {
-        std::free(old);
-        --static_cast<Counting*>(user)->live;
-        return nullptr;
-    }
-    // aligned_alloc memory has no portable realloc: the callbacks do not know the old size, so
-    // they cannot copy; the tests' drivers never reallocate (checked: a call fails the test).
-    FAIL("unexpected reallocation through the allocation callbacks");
-    return nullptr;
-}
-
-void VKAPI_PTR countFree(void* user, void* p)
-{
-    if (!p)
-        return;
-    std::free(p);
-    --static_cast<Counting*>(user)->live;
-}
-
-} // namespace
 
 TEST_CASE("the application's allocation callbacks see every object, and destroying the renderer releases what is left")
 {
@@ -480,12 +437,8 @@ TEST_CASE("the application's allocation callbacks see every object, and destroyi
         REQUIRE_MESSAGE(ctx.ok(), ctx.error());
         auto sub = Submitter::create(**ctx);
         REQUIRE(sub.ok());
-        Counting counts;
-        VkAllocationCallbacks cb{};
-        cb.pUserData = &counts;
-        cb.pfnAllocation = &countAlloc;
-        cb.pfnReallocation = &countRealloc;
-        cb.pfnFree = &countFree;
+        test::CountingAllocator counts;
+        const VkAllocationCallbacks cb = counts.callbacks();
         DeviceHandles h{(*ctx)->instance(), (*ctx)->physicalDevice(), (*ctx)->device(), (*ctx)->queueFamily()};
         h.allocator = &cb;
         h.getInstanceProcAddr = &vkGetInstanceProcAddr;
@@ -496,14 +449,14 @@ TEST_CASE("the application's allocation callbacks see every object, and destroyi
         const Frame frame = testFrame(vol, 16, 16);
         auto gv = r->createVolume(vol);
         REQUIRE(gv.ok());
-        auto gf = r->createFrame(*gv, frame, defaultScheme(Grid::CC), true);
+        auto gf = r->createFrame(*gv, frame, {.timestamps = true});
         REQUIRE(gf.ok());
-        REQUIRE((*sub)->run([&](VkCommandBuffer cmd) { r->recordRender(cmd, *gf); }).ok());
+        REQUIRE((*sub)->run([&](VkCommandBuffer cmd) { return r->recordRender(cmd, *gf); }).ok());
         auto out = r->readback(*gf);
         REQUIRE(out.ok());
         CHECK(test::compareImages(renderCpu(vol, frame, defaultScheme(Grid::CC)), *out).maxFloat == 0.0f);
         CHECK(counts.total > 0);
-        CHECK(r->liveObjects() == 2);
+        CHECK(test::liveObjects(*r) == 2);
         // The frame and the volume are left to the renderer's destructor.
         r.reset();
         CHECK(counts.live == 0);
@@ -539,7 +492,7 @@ TEST_CASE("a renderer is refused what it cannot work with")
     const Volume vol = testVolume(Grid::CC);
     auto gv = (*second)->createVolume(vol);
     REQUIRE(gv.ok());
-    auto foreign = vk->renderer->createFrame(*gv, testFrame(vol, 8, 8), Scheme::CCTrilinear, false);
+    auto foreign = vk->renderer->createFrame(*gv, testFrame(vol, 8, 8));
     CHECK_FALSE(foreign.ok()); // another renderer's volume
     (*second)->destroyVolume(*gv);
     test::checkValidationClean();
@@ -594,7 +547,7 @@ TEST_CASE("two renderers on one device render at once from two threads")
         cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
         cai.commandBufferCount = 1;
         auto gv = (*r)->createVolume(j.vol);
-        auto gf = gv ? (*r)->createFrame(*gv, j.frame, defaultScheme(j.grid), false) : Result<GpuFrame>(fail(gv.error()));
+        auto gf = gv ? (*r)->createFrame(*gv, j.frame) : Result<GpuFrame>(fail(gv.error()));
         if (!gf || vkAllocateCommandBuffers(ctx.device(), &cai, &cmd) != VK_SUCCESS) {
             j.error = gf ? "command buffer" : gf.error();
         } else {
@@ -602,7 +555,8 @@ TEST_CASE("two renderers on one device render at once from two threads")
                 VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
                 vkResetCommandBuffer(cmd, 0);
                 vkBeginCommandBuffer(cmd, &bi);
-                (*r)->recordRender(cmd, *gf);
+                if (!(*r)->recordRender(cmd, *gf))
+                    j.error = "record";
                 vkEndCommandBuffer(cmd);
                 VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
                 si.commandBufferCount = 1;

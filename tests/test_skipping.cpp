@@ -164,7 +164,7 @@ void imagesUnchanged(Grid grid)
                                                                                       : Scheme::BCCBilinearMid));
                 if (!vk || !onDevice)
                     continue;
-                auto gpu = renderVulkan(*vk, vol, *on, scheme);
+                auto gpu = renderVulkan(*vk, vol, *on);
                 REQUIRE_MESSAGE(gpu.ok(), gpu.error());
                 test::checkValidationClean();
                 const test::ImageDiff g = test::compareImages(gpu->output, a);
@@ -343,7 +343,7 @@ TEST_CASE("bricks: a volume split into several texel buffers renders and probes 
         auto frame = prepareFrame(typed, airTransparent(60000.0), rs, scheme);
         REQUIRE_MESSAGE(frame.ok(), frame.error());
         vk->maxBrickSamples = 0;
-        auto whole = renderVulkan(*vk, typed, *frame, scheme);
+        auto whole = renderVulkan(*vk, typed, *frame);
         REQUIRE_MESSAGE(whole.ok(), whole.error());
         std::vector<glm::vec3> points;
         std::mt19937 rng(3);
@@ -357,10 +357,10 @@ TEST_CASE("bricks: a volume split into several texel buffers renders and probes 
         vk->maxBrickSamples = brick;
         auto gv = vk->renderer->createVolume(typed, {.maxBrickSamples = brick});
         REQUIRE_MESSAGE(gv.ok(), gv.error());
-        CHECK(gv->brickCount >= 5);
-        CHECK(gv->brickCount <= 8);
+        CHECK(vk->renderer->volumeInfo(*gv)->bricks >= 5);
+        CHECK(vk->renderer->volumeInfo(*gv)->bricks <= 8);
         vk->renderer->destroyVolume(*gv);
-        auto split = renderVulkan(*vk, typed, *frame, scheme);
+        auto split = renderVulkan(*vk, typed, *frame);
         auto probeSplit = probeVulkan(*vk, typed, pp, scheme, points);
         vk->maxBrickSamples = 0;
         REQUIRE_MESSAGE(split.ok(), split.error());
@@ -420,7 +420,7 @@ TEST_CASE("a 512^3 uint16 volume (256 MiB) renders on the device and matches the
     for (std::uint64_t brick : {std::uint64_t(0), std::uint64_t(1) << 25}) {
         CAPTURE(brick);
         vk->maxBrickSamples = brick;
-        auto gpu = renderVulkan(*vk, vol, *frame, scheme);
+        auto gpu = renderVulkan(*vk, vol, *frame);
         vk->maxBrickSamples = 0;
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
         test::checkValidationClean();
@@ -466,7 +466,7 @@ TEST_CASE("pipeline cache: written when a renderer goes, read by the next, a bad
         {
             auto s = VulkanSession::open(co, ro);
             REQUIRE_MESSAGE(s.ok(), s.error());
-            auto r = renderVulkan(*s, vol, *frame, Scheme::CCTrilinear);
+            auto r = renderVulkan(*s, vol, *frame);
             REQUIRE_MESSAGE(r.ok(), r.error());
             CHECK(s->context->validationMessages().empty());
             if (run == 0)

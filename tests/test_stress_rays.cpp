@@ -76,7 +76,7 @@ RenderOutput renderBoth(const Volume& vol, const TransferFunction& tf, const Ren
     CHECK(bad == 0);
     CHECK(over == 0);
     if (VulkanSession* vk = test::vulkan()) {
-        auto gpu = renderVulkan(*vk, vol, *frame, scheme);
+        auto gpu = renderVulkan(*vk, vol, *frame);
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
         test::checkValidationClean();
         const test::ImageDiff d = test::compareImages(gpu->output, cpu);

@@ -192,7 +192,7 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     base.shading.enabled = false;
     auto render = [&](const Volume& v, const Frame& f, Scheme s, bool gpu) -> Result<RenderOutput> {
         if (gpu) {
-            auto r = renderVulkan(*session, v, f, s, 1);
+            auto r = renderVulkan(*session, v, f, 1);
             if (!r)
                 return fail(r.error());
             return std::move(r->output);
@@ -275,8 +275,8 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
                     const auto t1 = std::chrono::steady_clock::now();
                     std::vector<double> gpuMs;
                     if (gpu) {
-                        auto r = ref ? renderVulkan(*session, *cc, *refFrame, Scheme::CCTrilinear, 1)
-                                     : renderVulkan(*session, *job.vol, *frame, job.scheme, 1);
+                        auto r = ref ? renderVulkan(*session, *cc, *refFrame, 1)
+                                     : renderVulkan(*session, *job.vol, *frame, 1);
                         if (!r)
                             return error(kExitFailure, r.error());
                         (ref ? refMs : ms).push_back(r->renderMs.front());
@@ -475,12 +475,12 @@ int runBench(const BenchOptions& o)
             RenderOutput out;
             for (int i = 0; i < o.repeat; ++i) {
                 if (i < refRepeats) {
-                    auto rr = renderVulkan(*session, refVol, refFrame, Scheme::CCTrilinear, 1);
+                    auto rr = renderVulkan(*session, refVol, refFrame, 1);
                     if (!rr)
                         return error(kExitFailure, rr.error());
                     refMs.push_back(rr->renderMs.front());
                 }
-                auto r = renderVulkan(*session, *vol, *frame, job.scheme, 1);
+                auto r = renderVulkan(*session, *vol, *frame, 1);
                 if (!r)
                     return error(kExitFailure, r.error());
                 ms.push_back(r->renderMs.front());
@@ -489,7 +489,7 @@ int runBench(const BenchOptions& o)
             }
             Frame fb = *frame;
             fb.fetchBound = true;
-            auto f = renderVulkan(*session, *vol, fb, job.scheme, refRepeats);
+            auto f = renderVulkan(*session, *vol, fb, refRepeats);
             if (!f)
                 return error(kExitFailure, f.error());
             BenchRow v = row;

@@ -208,7 +208,7 @@ int runSkippingBench(const SkippingBenchOptions& o)
                     RenderOutput out;
                     if (gpu) {
                         // renderVulkan warms the pipeline up before the timed dispatch.
-                        auto r = renderVulkan(*session, vol, f, scheme, 1);
+                        auto r = renderVulkan(*session, vol, f, 1);
                         if (!r)
                             return error(kExitFailure, r.error());
                         ms = r->renderMs.front();

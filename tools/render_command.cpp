@@ -91,7 +91,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
             return error(kExitFailure, s.error());
         session = std::move(*s);
         deviceName = session->context->deviceName();
-        auto r = renderVulkan(*session, *vol, *frame, scheme, o.repeat);
+        auto r = renderVulkan(*session, *vol, *frame, o.repeat);
         if (!r)
             return error(kExitFailure, r.error());
         out = std::move(r->output);

@@ -1,5 +1,5 @@
-// embed_example.cpp - an application that embeds bccray on its own Vulkan objects (README.md,
-// "Embedding"): its instance, device, queue, command buffer, storage image and readback buffer;
+// embed_example.cpp - an application that embeds bccray on its own Vulkan objects
+// (docs/embedding.md): its instance, device, queue, command buffer, storage image and readback buffer;
 // bccray records the render into the application's command buffer between the application's
 // barriers. Renders what `bccray render --grid G --res N --size WxH [--interp I]` renders and writes
 // it to a PNG. Built by the test suite against the installed package and as a subdirectory
@@ -351,7 +351,7 @@ int render(App& app, const Args& args)
     auto gpuVol = r->createVolume(*vol, upload);
     if (!gpuVol)
         return fail(gpuVol.error());
-    auto gpuFrame = r->createFrame(*gpuVol, *frame, *scheme, false);
+    auto gpuFrame = r->createFrame(*gpuVol, *frame);
     if (!gpuFrame) {
         r->destroyVolume(*gpuVol);
         return fail(gpuFrame.error());
@@ -368,10 +368,13 @@ int render(App& app, const Args& args)
         !t)
         return done(fail(t.error()));
 
-    // The application's barriers around bccray's render (renderer.hpp, synchronisation).
+    // The application's barriers around bccray's render (<bccray/renderer.hpp>, synchronisation).
     imageBarrier(app.cmd, app.image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
                  0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT);
-    r->recordRender(app.cmd, *gpuFrame);
+    if (auto e = r->recordRender(app.cmd, *gpuFrame); !e) {
+        vkEndCommandBuffer(app.cmd);
+        return done(fail(e.error()));
+    }
     imageBarrier(app.cmd, app.image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                  VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
                  VK_ACCESS_TRANSFER_READ_BIT);
@@ -398,7 +401,8 @@ int render(App& app, const Args& args)
         return done(fail(vkFailure("vkQueueSubmit", e)));
     if (VkResult e = vkWaitForFences(app.device, 1, &app.fence, VK_TRUE, UINT64_MAX); e != VK_SUCCESS)
         return done(fail(vkFailure("vkWaitForFences", e)));
-    r->finishUpload(*gpuVol); // the upload's command buffer has completed
+    if (auto e = r->finishUpload(*gpuVol); !e) // the upload's command buffer has completed
+        return done(fail(e.error()));
 
     void* mapped = nullptr;
     if (VkResult e = vkMapMemory(app.device, app.readbackMemory, 0, VK_WHOLE_SIZE, 0, &mapped); e != VK_SUCCESS)

@@ -22,7 +22,7 @@
 
 #include <glm/glm.hpp>
 
-#include "volume.hpp"
+#include <bccray/volume.hpp>
 
 namespace bccray {
 

@@ -40,7 +40,7 @@ struct VulkanRender
 Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const sh::RenderParams& params,
                                        Scheme scheme, const std::vector<glm::vec3>& worldPoints);
 
-Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme,
-                                  int repeats = 1);
+// Renders `frame` with its scheme (Frame::scheme).
+Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, int repeats = 1);
 
 } // namespace bccray

@@ -6,13 +6,12 @@
 // target_link_libraries(app PRIVATE bccray::bccray). README.md, "Embedding", has the minimal code.
 #pragma once
 
-#include "cpu_raycaster.hpp"
-#include "image.hpp"
-#include "lattice.hpp"
-#include "macrocells.hpp"
-#include "prefilter.hpp"
-#include "render_setup.hpp"
-#include "renderer.hpp"
-#include "result.hpp"
-#include "transfer_function.hpp"
-#include "volume.hpp"
+#include <bccray/cpu_raycaster.hpp>
+#include <bccray/lattice.hpp>
+#include <bccray/macrocells.hpp>
+#include <bccray/prefilter.hpp>
+#include <bccray/render_setup.hpp>
+#include <bccray/renderer.hpp>
+#include <bccray/error.hpp>
+#include <bccray/transfer_function.hpp>
+#include <bccray/volume.hpp>

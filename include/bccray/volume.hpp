@@ -8,8 +8,8 @@
 #include <variant>
 #include <vector>
 
-#include "lattice.hpp"
-#include "result.hpp"
+#include <bccray/lattice.hpp>
+#include <bccray/error.hpp>
 
 namespace bccray {
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <string_view>
 
-#include "shared/params.h"
-#include "transfer_function.hpp"
-#include "volume.hpp"
+#include <bccray/shared/params.h>
+#include <bccray/transfer_function.hpp>
+#include <bccray/volume.hpp>
 
 namespace bccray {
 
@@ -44,7 +44,7 @@ bool planeLocked(Scheme s);
 const std::vector<Scheme>& allSchemes();
 // Schemes that interpolate a coefficient volume instead of the samples (CC bspline, BCC box-spline
 // and box-spline-qi): render
-// prefilterFor(vol, scheme) (engine/prefilter.hpp), on either backend.
+// prefilterFor(vol, scheme) (<bccray/prefilter.hpp>), on either backend.
 bool schemeNeedsPrefilter(Scheme s);
 // The largest sum of |weight| of a scheme's reconstruction, whose weights sum to 1: 1 for convex
 // combinations, 125/64 for the tensor-product Catmull-Rom (negative lobes). A reconstruction from
@@ -144,13 +144,14 @@ struct RenderSettings
     // Jittered ray starts: each ray's samples shift by a per-pixel pseudo-random fraction of the
     // step, the same for a seed (free-step schemes only).
     std::optional<std::uint32_t> jitterSeed;
-    // Empty-space skipping (engine/macrocells.hpp): rays leap over macrocells that cannot change
+    // Empty-space skipping (<bccray/macrocells.hpp>): rays leap over macrocells that cannot change
     // the image. The image is the same either way.
     bool skipEmpty = true;
 };
 
 struct Frame
 {
+    Scheme scheme = Scheme::CCTrilinear; // the scheme it was prepared for (the renderer renders it)
     sh::RenderParams params{};
     TfTable tf;          // adaptiveDepth + 1 levels, level L for a step of stepCC / 2^L
     double stepCC = 0.0; // the step actually used, in equivalent CC voxels (plane-locked: central ray)
@@ -173,7 +174,8 @@ ShearFrame shearFrameWithOverrides(glm::dvec3 viewDir, const RenderSettings& s);
 // The parameter block for probing (lattice and shear frame only; no camera or image).
 sh::RenderParams probeParams(const Volume& vol, ShearFrame shear);
 
-// Validates the settings against the volume and builds the frame for `scheme`. With skipping on,
+// Validates the settings (and the transfer function: TransferFunction::validate) against the
+// volume and builds the frame for `scheme`. With skipping on,
 // `cells` is the volume's macrocell grid (buildMacrocells(vol)): pass it when rendering several
 // frames of one volume, or leave it null and it is built here. Skipping stays off in a frame where
 // no macrocell could be skipped.

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "render_setup.hpp"
+#include <bccray/render_setup.hpp>
 
 namespace bccray {
 

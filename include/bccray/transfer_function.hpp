@@ -10,7 +10,7 @@
 
 #include <glm/glm.hpp>
 
-#include "result.hpp"
+#include <bccray/error.hpp>
 
 namespace bccray {
 
@@ -30,6 +30,12 @@ struct TfTable
 struct TransferFunction
 {
     std::vector<TfPoint> points;
+
+    // What every use of a function needs, however it was built (fromJson checks it too): at least
+    // one point; values finite, within +-1e30 and non-decreasing, spanning either nothing (a
+    // step) or at least 1e-20 of their magnitude; colour and opacity finite and in [0, 1].
+    // prepareFrame refuses a function that fails it (invalid_argument, the message names the point).
+    Result<void> validate() const;
 
     // Evaluates the piecewise-linear function (uncorrected opacity).
     glm::dvec4 evaluate(double value) const;

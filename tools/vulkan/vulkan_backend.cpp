@@ -19,7 +19,7 @@ Result<VulkanSession> VulkanSession::open(const ContextOptions& opts, const Rend
     VulkanSession s;
     auto ctx = Context::create(opts);
     if (!ctx)
-        return fail(ctx.error());
+        return ctx.failure();
     s.context = std::move(*ctx);
     DeviceHandles h;
     h.instance = s.context->instance();
@@ -30,11 +30,11 @@ Result<VulkanSession> VulkanSession::open(const ContextOptions& opts, const Rend
     h.getInstanceProcAddr = opts.getInstanceProcAddr;
     auto r = Renderer::create(h, rendererOptions);
     if (!r)
-        return fail(r.error());
+        return r.failure();
     s.renderer = std::move(*r);
     auto sub = Submitter::create(*s.context);
     if (!sub)
-        return fail(sub.error());
+        return sub.failure();
     s.submitter = std::move(*sub);
     return s;
 }
@@ -47,48 +47,51 @@ VulkanSession::~VulkanSession()
     context.reset();
 }
 
-Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, Scheme scheme,
-                                  int repeats)
+Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Frame& frame, int repeats)
 {
     VulkanRender out;
     Renderer& r = *s.renderer;
     auto t0 = std::chrono::steady_clock::now();
     auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(), .maxBrickSamples = s.maxBrickSamples});
     if (!gv)
-        return fail(gv.error());
+        return gv.failure();
     const double volumeMs = msSince(t0);
     auto tp = std::chrono::steady_clock::now();
-    if (auto p = r.pipeline(*gv, scheme, frame); !p) {
+    if (auto p = r.preparePipeline(*gv, frame); !p) {
         r.destroyVolume(*gv);
-        return fail(p.error());
+        return p.failure();
     }
     out.pipelineMs = msSince(tp);
     t0 = std::chrono::steady_clock::now();
-    auto gf = r.createFrame(*gv, frame, scheme, s.context->timestampsSupported());
+    auto gf = r.createFrame(*gv, frame, {.timestamps = s.context->timestampsSupported()});
     if (!gf) {
         r.destroyVolume(*gv);
-        return fail(gf.error());
+        return gf.failure();
     }
     out.uploadMs = volumeMs + msSince(t0);
     auto done = [&](Result<void> e) -> Result<VulkanRender> {
         r.destroyFrame(*gf);
         r.destroyVolume(*gv);
         if (!e)
-            return fail(e.error());
+            return e.failure();
         return out;
     };
-    if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, true); }); !e)
+    if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf, {.warmup = true}); }); !e)
         return done(e);
+    auto info = r.frameInfo(*gf);
+    if (!info)
+        return done(info.failure());
+    const bool timestamped = info->timestamps;
     for (int i = 0; i < std::max(1, repeats); ++i) {
         auto t1 = std::chrono::steady_clock::now();
-        if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { r.recordRender(cmd, *gf, false); }); !e)
+        if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }); !e)
             return done(e);
         double ms = msSince(t1);
         out.wallMs.push_back(ms);
-        if (gf->timestamps) {
+        if (timestamped) {
             auto gpuMs = r.renderMilliseconds(*gf);
             if (!gpuMs)
-                return done(Error{gpuMs.error()});
+                return done(gpuMs.failure());
             ms = *gpuMs;
             out.timestamped = true;
         }
@@ -96,7 +99,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     }
     auto image = r.readback(*gf);
     if (!image)
-        return done(Error{image.error()});
+        return done(image.failure());
     out.output = std::move(*image);
     return done({});
 }
@@ -114,25 +117,29 @@ Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, cons
     Renderer& r = *s.renderer;
     auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(), .maxBrickSamples = s.maxBrickSamples});
     if (!gv)
-        return fail(gv.error());
+        return gv.failure();
     const std::size_t batch = std::min(worldPoints.size(), r.maxProbeBatch());
     auto gp = r.createProbe(*gv, params, scheme, batch);
     if (!gp) {
         r.destroyVolume(*gv);
-        return fail(gp.error());
+        return gp.failure();
     }
     Result<void> status;
     for (std::size_t first = 0; first < worldPoints.size() && status.ok(); first += batch) {
         const std::size_t n = std::min(batch, worldPoints.size() - first);
-        r.setProbePoints(*gp, worldPoints.data() + first, n);
-        status = s.submitter->run([&](VkCommandBuffer cmd) { r.recordProbe(cmd, *gp); });
+        status = r.setProbePoints(*gp, std::span<const glm::vec3>(worldPoints.data() + first, n));
         if (status)
-            std::copy_n(r.probeValues(*gp), n, values.begin() + std::ptrdiff_t(first));
+            status = s.submitter->run([&](VkCommandBuffer cmd) { return r.recordProbe(cmd, *gp); });
+        auto got = status ? r.probeValues(*gp) : Result<std::span<const float>>(status.failure());
+        if (!got)
+            status = got.failure();
+        else
+            std::copy_n(got->begin(), n, values.begin() + std::ptrdiff_t(first));
     }
     r.destroyProbe(*gp);
     r.destroyVolume(*gv);
     if (!status)
-        return fail(status.error());
+        return status.failure();
     return values;
 }
 

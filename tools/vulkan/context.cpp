@@ -109,17 +109,17 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
 
     std::uint32_t loaderVersion = 0;
     if (vkEnumerateInstanceVersion(&loaderVersion) != VK_SUCCESS || loaderVersion < VK_API_VERSION_1_2)
-        return fail("the Vulkan loader is older than 1.2");
+        return fail(ErrorCode::unsupported, "the Vulkan loader is older than 1.2");
 
     std::vector<const char*> layers, exts;
     if (opts.validation) {
         if (!hasLayer(kValidationLayer))
-            return fail("--validate needs VK_LAYER_KHRONOS_validation (Debian: vulkan-validationlayers)");
+            return fail(ErrorCode::unsupported, "--validate needs VK_LAYER_KHRONOS_validation (Debian: vulkan-validationlayers)");
         layers.push_back(kValidationLayer);
     }
     const bool debugUtils = hasInstanceExtension(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     if (opts.validation && !debugUtils)
-        return fail("--validate needs the VK_EXT_debug_utils instance extension");
+        return fail(ErrorCode::unsupported, "--validate needs the VK_EXT_debug_utils instance extension");
     if (debugUtils)
         exts.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
 
@@ -152,8 +152,9 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
         ici.pNext = &features;
     }
     if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->instance_); r != VK_SUCCESS)
-        return fail(r == VK_ERROR_INCOMPATIBLE_DRIVER ? "no Vulkan driver found (Debian: mesa-vulkan-drivers)"
-                                                      : vk::describe("vkCreateInstance", r));
+        return r == VK_ERROR_INCOMPATIBLE_DRIVER
+                   ? fail(ErrorCode::unsupported, "no Vulkan driver found (Debian: mesa-vulkan-drivers)")
+                   : vk::error("vkCreateInstance", r);
 
     if (opts.validation) {
         auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
@@ -164,7 +165,7 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
 
     std::uint32_t n = 0;
     if (VkResult r = vkEnumeratePhysicalDevices(ctx->instance_, &n, nullptr); r != VK_SUCCESS)
-        return fail(vk::describe("vkEnumeratePhysicalDevices", r));
+        return vk::error("vkEnumeratePhysicalDevices", r);
     std::vector<VkPhysicalDevice> devices(n);
     if (n)
         vkEnumeratePhysicalDevices(ctx->instance_, &n, devices.data());
@@ -188,7 +189,7 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
             usable.push_back(c);
     }
     if (usable.empty())
-        return fail(n == 0 ? "no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)"
+        return fail(ErrorCode::unsupported, n == 0 ? "no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)"
                            : "no Vulkan device with version 1.2 and a compute queue (seen: " + seen + ")");
 
     const Candidate* pick = nullptr;
@@ -224,7 +225,7 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
     dci.queueCreateInfoCount = 1;
     dci.pQueueCreateInfos = &qci;
     if (VkResult r = vkCreateDevice(ctx->phys_, &dci, nullptr, &ctx->device_); r != VK_SUCCESS)
-        return fail(vk::describe("vkCreateDevice", r));
+        return vk::error("vkCreateDevice", r);
     vkGetDeviceQueue(ctx->device_, ctx->queueFamily_, 0, &ctx->queue_);
     if (debugUtils)
         ctx->setName_ = reinterpret_cast<PFN_vkSetDebugUtilsObjectNameEXT>(

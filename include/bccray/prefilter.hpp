@@ -21,9 +21,9 @@
 // scheme, and so must an embedding application.
 #pragma once
 
-#include "render_setup.hpp"
-#include "result.hpp"
-#include "volume.hpp"
+#include <bccray/render_setup.hpp>
+#include <bccray/error.hpp>
+#include <bccray/volume.hpp>
 
 namespace bccray {
 

@@ -1,0 +1,132 @@
+#include "memory.hpp"
+
+#include <string>
+
+#include "device.hpp"
+#include "registry.hpp"
+#include "vk_util.hpp"
+
+namespace bccray {
+
+namespace {
+
+constexpr VkMemoryPropertyFlags kHost = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+
+} // namespace
+
+Result<void> DeviceMemory::init(const Device& d, bool stageUploads)
+{
+    d_ = &d;
+    d.vk.GetPhysicalDeviceMemoryProperties(d.h.physicalDevice, &mem_);
+    const VkMemoryPropertyFlags local = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+    int largestHeap = -1;
+    for (std::uint32_t i = 0; i < mem_.memoryHeapCount; ++i)
+        if ((mem_.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) &&
+            (largestHeap < 0 || mem_.memoryHeaps[i].size > mem_.memoryHeaps[largestHeap].size))
+            largestHeap = int(i);
+    int device = -1, upload = -1, readback = -1;
+    auto flagsOf = [&](int t) { return mem_.memoryTypes[t].propertyFlags; };
+    for (std::uint32_t i = 0; i < mem_.memoryTypeCount; ++i) {
+        const VkMemoryPropertyFlags f = mem_.memoryTypes[i].propertyFlags;
+        const int t = int(i);
+        if ((f & local) && int(mem_.memoryTypes[i].heapIndex) == largestHeap &&
+            (device < 0 || ((f & kHost) == kHost && (flagsOf(device) & kHost) != kHost)))
+            device = t;
+        if ((f & kHost) != kHost)
+            continue;
+        if (upload < 0 || (!(f & local) && (flagsOf(upload) & local)))
+            upload = t;
+        if (readback < 0 || ((f & VK_MEMORY_PROPERTY_HOST_CACHED_BIT) &&
+                             !(flagsOf(readback) & VK_MEMORY_PROPERTY_HOST_CACHED_BIT)))
+            readback = t;
+    }
+    if (upload < 0)
+        return fail(ErrorCode::unsupported, "the device has no host-visible coherent memory type");
+    uploadType_ = std::uint32_t(upload);
+    readbackType_ = std::uint32_t(readback);
+    deviceType_ = device < 0 ? uploadType_ : std::uint32_t(device);
+    staged_ = stageUploads || (flagsOf(int(deviceType_)) & kHost) != kHost;
+    return {};
+}
+
+Result<GpuBuffer> DeviceMemory::createBuffer(Registry& reg, std::uint64_t owner, VkDeviceSize size, const char* n,
+                                             VkBufferUsageFlags usage, Memory memory)
+{
+    const Device& d = *d_;
+    GpuBuffer b;
+    b.size = size < 16 ? 16 : size;
+    VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bci.size = b.size;
+    bci.usage = usage;
+    bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    if (VkResult e = d.vk.CreateBuffer(d.device(), &bci, d.alloc, &b.buffer); e != VK_SUCCESS)
+        return vk::error("vkCreateBuffer", e);
+    reg.own(owner, VK_OBJECT_TYPE_BUFFER, b.buffer);
+    VkMemoryRequirements req;
+    d.vk.GetBufferMemoryRequirements(d.device(), b.buffer, &req);
+    // The chosen type, else any type the buffer allows with the same essential properties.
+    std::uint32_t type = memory == Memory::Upload ? uploadType_ : memory == Memory::Readback ? readbackType_ : deviceType_;
+    // What the buffer's use needs: the host writes device memory directly unless it is staged.
+    const VkMemoryPropertyFlags need =
+        memory != Memory::Device ? kHost : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | (staged_ ? 0 : kHost);
+    if (!(req.memoryTypeBits & (1u << type))) {
+        type = ~0u;
+        for (std::uint32_t i = 0; i < mem_.memoryTypeCount && type == ~0u; ++i)
+            if ((req.memoryTypeBits & (1u << i)) && (mem_.memoryTypes[i].propertyFlags & need) == need)
+                type = i;
+        if (type == ~0u) {
+            destroyBuffer(reg, owner, b);
+            return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
+        }
+    }
+    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    mai.allocationSize = req.size;
+    mai.memoryTypeIndex = type;
+    if (VkResult e = d.vk.AllocateMemory(d.device(), &mai, d.alloc, &b.memory); e != VK_SUCCESS) {
+        b.memory = VK_NULL_HANDLE;
+        destroyBuffer(reg, owner, b);
+        return vk::error(std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n, e);
+    }
+    reg.own(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory);
+    b.allocated = req.size;
+    ++allocations_;
+    bytes_ += req.size;
+    VkResult e = d.vk.BindBufferMemory(d.device(), b.buffer, b.memory, 0);
+    if (e == VK_SUCCESS && (mem_.memoryTypes[type].propertyFlags & kHost) == kHost)
+        e = d.vk.MapMemory(d.device(), b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
+    if (e != VK_SUCCESS) {
+        destroyBuffer(reg, owner, b);
+        return vk::error("binding or mapping buffer memory", e);
+    }
+    d.name(VK_OBJECT_TYPE_BUFFER, b.buffer, n);
+    d.name(VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory, n);
+    return b;
+}
+
+void DeviceMemory::destroyBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& b)
+{
+    const Device& d = *d_;
+    if (reg.disown(owner, VK_OBJECT_TYPE_BUFFER, b.buffer))
+        d.vk.DestroyBuffer(d.device(), b.buffer, d.alloc);
+    if (reg.disown(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory)) {
+        d.vk.FreeMemory(d.device(), b.memory, d.alloc); // unmaps
+        --allocations_;
+        bytes_ -= b.allocated;
+    }
+    b = GpuBuffer{};
+}
+
+Result<void> DeviceMemory::ensureBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& b, VkDeviceSize size,
+                                        const char* n, VkBufferUsageFlags usage, Memory memory)
+{
+    if (b.buffer && b.size >= size)
+        return {};
+    auto made = createBuffer(reg, owner, size, n, usage, memory);
+    if (!made)
+        return made.failure();
+    destroyBuffer(reg, owner, b);
+    b = *made;
+    return {};
+}
+
+} // namespace bccray

@@ -1,0 +1,64 @@
+// memory.hpp - device memory: the choice of memory types and the allocator (one allocation per
+// buffer, owned through the Registry), with the accounting RendererStats reports.
+#pragma once
+
+#include <cstdint>
+
+#include <vulkan/vulkan.h>
+
+#include <bccray/error.hpp>
+
+namespace bccray {
+
+struct Device;
+class Registry;
+
+struct GpuBuffer
+{
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkDeviceSize size = 0;      // what the buffer holds
+    VkDeviceSize allocated = 0; // the memory allocated for it
+    void* mapped = nullptr;     // null for device-local memory that the host cannot map
+};
+
+// Where a buffer lives: Device, volumes and the frames' inputs (host-writable unless staged);
+// Upload, staging buffers; Readback, what the host reads.
+enum class Memory
+{
+    Device,
+    Upload,
+    Readback
+};
+
+class DeviceMemory
+{
+public:
+    // Device: the largest device-local heap (not a small BAR window), host-visible too where it
+    // can be, else volumes are staged. Upload: host-visible coherent, preferably not device-local.
+    // Readback: host-visible coherent, preferably cached.
+    Result<void> init(const Device& d, bool stageUploads);
+    // Whether volumes and the frames' inputs go through staging copies.
+    bool staged() const { return staged_; }
+
+    // Buffers and their memory belong to `owner` (Registry) until destroyBuffer.
+    Result<GpuBuffer> createBuffer(Registry& reg, std::uint64_t owner, VkDeviceSize size, const char* name,
+                                   VkBufferUsageFlags usage, Memory memory);
+    void destroyBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& b);
+    // b holds at least `size` bytes afterwards (a new buffer where it was smaller).
+    Result<void> ensureBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& b, VkDeviceSize size, const char* name,
+                              VkBufferUsageFlags usage, Memory memory);
+
+    std::size_t allocations() const { return allocations_; }
+    VkDeviceSize bytes() const { return bytes_; }
+
+private:
+    const Device* d_ = nullptr;
+    VkPhysicalDeviceMemoryProperties mem_{};
+    std::uint32_t deviceType_ = 0, uploadType_ = 0, readbackType_ = 0;
+    bool staged_ = false;
+    std::size_t allocations_ = 0;
+    VkDeviceSize bytes_ = 0;
+};
+
+} // namespace bccray

@@ -1,0 +1,140 @@
+// pipelines.hpp - the compute kernels (raycast, probe, target pass): descriptor-set and pipeline
+// layouts, pipeline variants specialised on first use, the pipeline cache, and the descriptor
+// sets of the objects that bind them.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+
+#include <vulkan/vulkan.h>
+
+#include <bccray/error.hpp>
+#include <bccray/render_setup.hpp>
+
+namespace bccray {
+
+struct Device;
+class Registry;
+
+// The shaders' interface as the host sees it: binding numbers, workgroup sizes and
+// specialisation-constant ids (shaders/raycast.comp, probe.comp, target.comp). Kept here alone so
+// that they can come from the shared interface header.
+namespace iface {
+// params, volume brick 0, transfer function, pixels, counts, macrocells (then bricks 1..)
+constexpr std::uint32_t kRaycastBindings = 6;
+constexpr std::uint32_t kRaycastParams = 0, kRaycastTransfer = 2, kRaycastPixels = 3, kRaycastCounts = 4,
+                        kRaycastCells = 5;
+constexpr std::uint32_t kProbeBindings = 4; // params, volume brick 0, points, values (then bricks 1..)
+constexpr std::uint32_t kProbeParams = 0, kProbePoints = 2, kProbeValues = 3;
+constexpr std::uint32_t kMaxBindings = kRaycastBindings + BCC_MAX_BRICKS - 1;
+// The volume is uniform texel buffers (R8/R16/R32_UINT) in both kernels: texelFetch is faster than
+// a storage-buffer load on lavapipe, and maxTexelBufferElements (2^27 there) exceeds
+// maxStorageBufferRange (128 MiB).
+constexpr std::uint32_t kVolumeBinding = 1;
+constexpr std::uint32_t kTargetPixels = 0, kTargetImage = 1; // the target pass
+constexpr std::uint32_t kGroupSize = 8;                      // local_size_x/y of raycast.comp and target.comp
+constexpr std::uint32_t kProbeGroupSize = 64;                // local_size_x of probe.comp
+// constant_id i is the i-th of these (ids 4..6 are compile-time feature sets now; ignored).
+enum Constant : std::uint32_t
+{
+    kAdaptive,
+    kStackAxis,
+    kFetchBound,
+    kVoxelType,
+    kMode,
+    kShading,
+    kPreclass,
+    kJitter,
+    kSkip,
+    kBricks,
+    kBrickShift,
+    kConstantCount
+};
+} // namespace iface
+
+// A pipeline variant: the values of the specialisation constants, one field of bits each.
+struct Variant
+{
+    bool adaptive = false;
+    int stackAxis = 2;
+    bool fetchBound = false;
+    int voxelType = BCC_VOXEL_FLOAT32;
+    int mode = BCC_MODE_DVR;
+    bool shading = false;
+    bool preclass = false;
+    bool jitter = false;
+    bool skip = false;
+    int bricks = 1;
+    int brickShift = 30;
+
+    std::uint32_t key() const;
+    int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it
+    // The variant that renders `frame` from a volume of `bricks` bricks of 2^brickShift samples.
+    static Variant of(const Frame& frame, int bricks, int brickShift);
+};
+
+// One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers,
+// the volume's first brick at 1; n..n+BCC_MAX_BRICKS-2: its other bricks), each specialised into
+// pipelines on first use.
+struct Kernel
+{
+    const char* name = "";
+    std::uint32_t bindings = 0; // n
+    std::uint32_t totalBindings() const { return bindings + BCC_MAX_BRICKS - 1; }
+    std::span<const std::uint32_t> (*spirv)(int scheme, int featureSet) = nullptr;
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    std::map<std::pair<int, std::uint32_t>, VkPipeline> pipelines; // (scheme, variant key)
+};
+
+// A pool of one set and the set (destroying the pool frees the set).
+struct DescriptorSet
+{
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+};
+
+class Pipelines
+{
+public:
+    Result<void> init(const Device& d, const std::string& cacheDir);
+    // Saves the cache and destroys every pipeline and layout.
+    void destroy();
+
+    Kernel raycast, probe;
+    // The target pass (shaders/target.comp): pixels buffer in, storage image out; the extent as a
+    // push constant.
+    VkDescriptorSetLayout targetSetLayout = VK_NULL_HANDLE;
+    VkPipelineLayout targetLayout = VK_NULL_HANDLE;
+
+    Result<VkPipeline> kernelPipeline(Kernel& k, Scheme scheme, const Variant& variant);
+    Result<VkPipeline> targetPipeline(VkFormat format);
+    std::size_t count() const;
+
+    // Sets owned by `owner` (Registry).
+    Result<DescriptorSet> allocateSet(Registry& reg, std::uint64_t owner, VkDescriptorSetLayout layout,
+                                      std::span<const VkDescriptorPoolSize> sizes, const char* name) const;
+    Result<DescriptorSet> allocateKernelSet(Registry& reg, std::uint64_t owner, const Kernel& k, const char* name) const;
+    // Binding 1 and n.. are the volume's bricks (views; bricks it does not have repeat brick 0);
+    // the other bindings below n are buffers[i].
+    void writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuffer* buffers,
+                        std::span<const VkBufferView> bricks) const;
+
+private:
+    Result<void> createKernel(Kernel& k);
+    void destroyKernel(Kernel& k);
+    Result<VkPipeline> createComputePipeline(std::span<const std::uint32_t> code, VkPipelineLayout layout,
+                                             const VkSpecializationInfo* spec);
+
+    const Device* d_ = nullptr;
+    std::map<VkFormat, VkPipeline> targetPipelines_;
+    VkPipelineCache cache_ = VK_NULL_HANDLE;
+    std::string cachePath_;
+};
+
+// -DBCC_TARGET_FORMAT of shaders/target.comp for a storage-image format, -1 if none.
+int targetFormatIndex(VkFormat f);
+
+} // namespace bccray

@@ -1,0 +1,178 @@
+// Volumes: bricks in device memory, written directly or through staging copies that are recorded
+// into the application's command buffer or submitted by the helper.
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "renderer_impl.hpp"
+#include "submit_wait.hpp"
+#include "vk_util.hpp"
+
+namespace bccray {
+
+Result<void> Renderer::Impl::submitAndWait(VkQueue queue, const std::function<void(VkCommandBuffer)>& fill)
+{
+    const VulkanFunctions& vk = dev.vk;
+    VkCommandPool pool = VK_NULL_HANDLE;
+    VkFence fence = VK_NULL_HANDLE;
+    auto finish = [&](Result<void> status) {
+        if (fence)
+            vk.DestroyFence(dev.device(), fence, dev.alloc);
+        if (pool)
+            vk.DestroyCommandPool(dev.device(), pool, dev.alloc); // frees the command buffer
+        return status;
+    };
+    VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    cpi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+    cpi.queueFamilyIndex = dev.h.queueFamily;
+    if (VkResult e = vk.CreateCommandPool(dev.device(), &cpi, dev.alloc, &pool); e != VK_SUCCESS) {
+        pool = VK_NULL_HANDLE;
+        return finish(vk::error("vkCreateCommandPool", e));
+    }
+    dev.name(VK_OBJECT_TYPE_COMMAND_POOL, pool, "bccray.upload.pool");
+    VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    cai.commandPool = pool;
+    cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    cai.commandBufferCount = 1;
+    VkCommandBuffer cmd = VK_NULL_HANDLE;
+    if (VkResult e = vk.AllocateCommandBuffers(dev.device(), &cai, &cmd); e != VK_SUCCESS)
+        return finish(vk::error("vkAllocateCommandBuffers", e));
+    VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    if (VkResult e = vk.CreateFence(dev.device(), &fci, dev.alloc, &fence); e != VK_SUCCESS) {
+        fence = VK_NULL_HANDLE;
+        return finish(vk::error("vkCreateFence", e));
+    }
+    return finish(bccray::submitAndWait(vk, dev.device(), queue, cmd, fence, [&](VkCommandBuffer c) -> Result<void> {
+        fill(c);
+        return {};
+    }));
+}
+
+Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const VolumeUpload& upload)
+{
+    const std::uint64_t count = vol.sampleCount();
+    if (count == 0 || count != vol.lattice.sampleCount())
+        return fail("volume data does not match its lattice");
+    if (mem.staged() && !upload.commands && !upload.queue)
+        return fail("this device's volume memory is not host-visible: createVolume needs a command buffer "
+                    "or a queue to upload through (VolumeUpload)");
+    const std::size_t bytes = vol.byteSize();
+    const std::uint64_t width = bytes / count;
+    const VkFormat format = width == 1 ? VK_FORMAT_R8_UINT : width == 2 ? VK_FORMAT_R16_UINT : VK_FORMAT_R32_UINT;
+    VkFormatProperties fp{};
+    dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, format, &fp);
+    if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+        return fail(ErrorCode::unsupported, "the device cannot read " + std::string(voxelTypeName(vol.type())) +
+                                                " samples from a uniform texel buffer");
+    // Bricks of a power of two of samples (the shader splits an index with a shift), as large as
+    // one texel buffer allows.
+    std::uint64_t limit = dev.props.limits.maxTexelBufferElements;
+    if (upload.maxBrickSamples > 0)
+        limit = std::min<std::uint64_t>(limit, upload.maxBrickSamples);
+    int shift = 0;
+    while (shift < 30 && (std::uint64_t(1) << (shift + 1)) <= limit)
+        ++shift;
+    if (count <= limit)
+        shift = 30; // one brick: the whole volume, whatever its size
+    const std::uint64_t per = std::uint64_t(1) << shift;
+    const std::uint64_t brickCount = (count + per - 1) / per;
+    if (brickCount > BCC_MAX_BRICKS)
+        return fail(ErrorCode::unsupported,
+                    "volume has " + std::to_string(count) + " samples, more than " + std::to_string(BCC_MAX_BRICKS) +
+                        " texel buffers of " + std::to_string(per) + " (this device's maxTexelBufferElements is " +
+                        std::to_string(dev.props.limits.maxTexelBufferElements) + ") hold");
+    // From here on destroyVolume() releases whatever was made.
+    VolumeData& v = volumes[++nextId];
+    v.id = nextId;
+    v.lattice = vol.lattice;
+    v.type = vol.type();
+    v.brickShift = shift;
+    v.brickCount = int(brickCount);
+    auto fails = [&](const Error& why) -> Result<std::uint64_t> {
+        destroyVolume(v);
+        return why;
+    };
+    const auto* src = static_cast<const unsigned char*>(vol.bytes());
+    for (std::uint64_t b = 0; b < brickCount; ++b) {
+        const std::uint64_t first = b * per;
+        const std::uint64_t n = std::min(per, count - first);
+        const std::string label = "bccray.volume.brick" + std::to_string(b);
+        auto buf = mem.createBuffer(reg, v.id, n * width, label.c_str(),
+                                    VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+                                        (mem.staged() ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
+                                    Memory::Device);
+        if (!buf)
+            return fails(buf.failure());
+        v.bricks[b] = *buf;
+        void* dst = buf->mapped;
+        if (mem.staged()) {
+            auto st = mem.createBuffer(reg, v.id, n * width, (label + ".staging").c_str(),
+                                       VK_BUFFER_USAGE_TRANSFER_SRC_BIT, Memory::Upload);
+            if (!st)
+                return fails(st.failure());
+            v.staging[b] = *st;
+            dst = st->mapped;
+        }
+        std::memcpy(dst, src + first * width, n * width);
+        VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+        vci.buffer = buf->buffer;
+        vci.format = format;
+        vci.offset = 0;
+        vci.range = VK_WHOLE_SIZE;
+        if (VkResult e = dev.vk.CreateBufferView(dev.device(), &vci, dev.alloc, &v.views[b]); e != VK_SUCCESS) {
+            v.views[b] = VK_NULL_HANDLE;
+            return fails(vk::error("vkCreateBufferView", e));
+        }
+        reg.own(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]);
+        dev.name(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b], (label + ".view").c_str());
+    }
+    if (!mem.staged())
+        return v.id;
+    // Staging copies, then one barrier: transfer writes -> the shaders' reads.
+    auto record = [&](VkCommandBuffer cmd) {
+        for (int b = 0; b < v.brickCount; ++b) {
+            const VkBufferCopy region{0, 0, v.staging[b].size};
+            dev.vk.CmdCopyBuffer(cmd, v.staging[b].buffer, v.bricks[b].buffer, 1, &region);
+        }
+        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        dev.vk.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
+                                  0, nullptr, 0, nullptr);
+    };
+    if (upload.commands) {
+        record(upload.commands);
+        return v.id;
+    }
+    if (auto e = submitAndWait(upload.queue, record); !e)
+        return fails(fail(e.failure(), "uploading the volume"));
+    finishUpload(v);
+    return v.id;
+}
+
+void Renderer::Impl::finishUpload(VolumeData& v)
+{
+    for (auto& b : v.staging)
+        mem.destroyBuffer(reg, v.id, b);
+}
+
+void Renderer::Impl::destroyVolume(VolumeData& v)
+{
+    for (int b = 0; b < v.brickCount; ++b) {
+        if (reg.disown(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]))
+            dev.vk.DestroyBufferView(dev.device(), v.views[b], dev.alloc);
+        mem.destroyBuffer(reg, v.id, v.bricks[b]);
+        mem.destroyBuffer(reg, v.id, v.staging[b]);
+    }
+    volumes.erase(v.id); // v is gone
+}
+
+VkDeviceSize Renderer::Impl::bytesOf(const VolumeData& v) const
+{
+    VkDeviceSize n = 0;
+    for (int b = 0; b < v.brickCount; ++b)
+        n += v.bricks[b].allocated + v.staging[b].allocated;
+    return n;
+}
+
+} // namespace bccray
