@@ -121,15 +121,15 @@ Result<TransferFunction> TransferFunction::load(const std::string& path)
 {
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec))
-        return fail(path + ": is a directory, not a transfer function file");
+        return fail(ErrorCode::io_error, path + ": is a directory, not a transfer function file");
     std::ifstream in(path, std::ios::binary);
     if (!in)
-        return fail("cannot open transfer function '" + path + "'");
+        return fail(ErrorCode::io_error, "cannot open transfer function '" + path + "'");
     std::ostringstream ss;
     ss << in.rdbuf();
     auto tf = fromJson(ss.str());
     if (!tf)
-        return fail(path + ": " + tf.error());
+        return fail(tf.failure(), path);
     return tf;
 }
 

@@ -88,6 +88,11 @@ TEST_CASE("transfer functions built in code are validated: finite, in range, inc
         checkRefused(b.tf.validate(), ErrorCode::invalid_argument, b.message);
         checkRefused(prepareFrame(vol, b.tf, rs, Scheme::CCTrilinear), ErrorCode::invalid_argument, b.message);
     }
+    // A file that cannot be read is an io_error; its contents, an invalid_argument.
+    checkRefused(TransferFunction::load("/nonexistent/tf.json"), ErrorCode::io_error,
+                 "cannot open transfer function '/nonexistent/tf.json'");
+    checkRefused(TransferFunction::fromJson("[[0, 0, 0, 0, 2]]"), ErrorCode::invalid_argument,
+                 "transfer function point 0: colour and opacity must lie in [0, 1]");
     CHECK(ramp().validate().ok());
     CHECK(TransferFunction::defaultPreset().validate().ok());
     // A step (two points at one value) is allowed.
