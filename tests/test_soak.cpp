@@ -74,9 +74,9 @@ TEST_CASE("thousands of updates and renders on one renderer keep memory and hand
     DeviceHandles h{vk->context->instance(), vk->context->physicalDevice(), vk->context->device(),
                     vk->context->queueFamily()};
     h.allocator = &cb;
-    // No debug names: below bccray (validation layer or loader) the names of destroyed objects stay
-    // (about 460 bytes
-    // of heap per volume created and destroyed, measured), which is not the renderer's to flatten.
+    // No debug names: below bccray (validation layer or loader) the names of destroyed objects
+    // stay (about 460 bytes of heap per volume created and destroyed, measured), which is not the
+    // renderer's to flatten.
     // Without them the heap grows as a loop of raw vkCreate/vkDestroy calls does (the layer's and
     // the driver's bookkeeping, about 80 bytes per volume): 45 KB over 20000 cycles.
     auto made = Renderer::create(h);
