@@ -109,11 +109,13 @@ Result<GpuVolume> Renderer::createVolume(const Volume& vol, const VolumeUpload& 
 
 Result<void> Renderer::finishUpload(GpuVolume v)
 {
-    VolumeData* d = lookup(impl_->volumes, v.id_, v.owner_, impl_.get());
-    if (!d)
-        return notThis("volume");
-    impl_->finishUpload(*d);
-    return {};
+    return guarded("finishing an upload", [&]() -> Result<void> {
+        VolumeData* d = lookup(impl_->volumes, v.id_, v.owner_, impl_.get());
+        if (!d)
+            return notThis("volume");
+        impl_->finishUpload(*d);
+        return {};
+    });
 }
 
 void Renderer::destroyVolume(GpuVolume v)
@@ -124,19 +126,21 @@ void Renderer::destroyVolume(GpuVolume v)
 
 Result<VolumeInfo> Renderer::volumeInfo(GpuVolume v) const
 {
-    const VolumeData* d = lookup(impl_->volumes, v.id_, v.owner_, impl_.get());
-    if (!d)
-        return notThis("volume");
-    VolumeInfo info;
-    info.lattice = d->lattice;
-    info.type = d->type;
-    info.samples = d->lattice.sampleCount();
-    info.bricks = d->brickCount;
-    for (int b = 0; b < d->brickCount; ++b)
-        info.bytes += d->bricks[b].size;
-    info.uploadPending = d->staging[0].buffer != VK_NULL_HANDLE;
-    info.deviceBytes = impl_->bytesOf(*d);
-    return info;
+    return guarded("querying a volume", [&]() -> Result<VolumeInfo> {
+        const VolumeData* d = lookup(impl_->volumes, v.id_, v.owner_, impl_.get());
+        if (!d)
+            return notThis("volume");
+        VolumeInfo info;
+        info.lattice = d->lattice;
+        info.type = d->type;
+        info.samples = d->lattice.sampleCount();
+        info.bricks = d->brickCount;
+        for (int b = 0; b < d->brickCount; ++b)
+            info.bytes += d->bricks[b].size;
+        info.uploadPending = d->staging[0].buffer != VK_NULL_HANDLE;
+        info.deviceBytes = impl_->bytesOf(*d);
+        return info;
+    });
 }
 
 Result<void> Renderer::preparePipeline(GpuVolume vol, const Frame& frame)
@@ -210,32 +214,36 @@ void Renderer::destroyFrame(GpuFrame f)
 
 Result<FrameInfo> Renderer::frameInfo(GpuFrame f) const
 {
-    const FrameData* fd = lookup(impl_->frames, f.id_, f.owner_, impl_.get());
-    if (!fd)
-        return notThis("frame");
-    FrameInfo info;
-    info.width = fd->width;
-    info.height = fd->height;
-    info.scheme = fd->scheme;
-    info.volume = GpuVolume(fd->volume, impl_.get());
-    info.volumeAlive = impl_->volumes.count(fd->volume) == 1;
-    info.timestamps = fd->timestamps != VK_NULL_HANDLE;
-    info.target = fd->target.kind;
-    info.deviceBytes = impl_->bytesOf(*fd);
-    return info;
+    return guarded("querying a frame", [&]() -> Result<FrameInfo> {
+        const FrameData* fd = lookup(impl_->frames, f.id_, f.owner_, impl_.get());
+        if (!fd)
+            return notThis("frame");
+        FrameInfo info;
+        info.width = fd->width;
+        info.height = fd->height;
+        info.scheme = fd->scheme;
+        info.volume = GpuVolume(fd->volume, impl_.get());
+        info.volumeAlive = impl_->volumes.count(fd->volume) == 1;
+        info.timestamps = fd->timestamps != VK_NULL_HANDLE;
+        info.target = fd->target.kind;
+        info.deviceBytes = impl_->bytesOf(*fd);
+        return info;
+    });
 }
 
 Result<void> Renderer::recordRender(VkCommandBuffer cmd, GpuFrame f, const RenderOptions& options) const
 {
-    const FrameData* fd = lookup(impl_->frames, f.id_, f.owner_, impl_.get());
-    if (!fd)
-        return notThis("frame");
-    if (impl_->volumes.count(fd->volume) == 0)
-        return fail("the frame's volume was destroyed: updateFrame(frame, volume, ...) gives it another");
-    if (!cmd)
-        return fail("recordRender needs a command buffer");
-    impl_->recordRender(cmd, *fd, options.warmup);
-    return {};
+    return guarded("recording a render", [&]() -> Result<void> {
+        const FrameData* fd = lookup(impl_->frames, f.id_, f.owner_, impl_.get());
+        if (!fd)
+            return notThis("frame");
+        if (impl_->volumes.count(fd->volume) == 0)
+            return fail("the frame's volume was destroyed: updateFrame(frame, volume, ...) gives it another");
+        if (!cmd)
+            return fail("recordRender needs a command buffer");
+        impl_->recordRender(cmd, *fd, options.warmup);
+        return {};
+    });
 }
 
 Result<RenderOutput> Renderer::readback(GpuFrame f) const
@@ -250,10 +258,12 @@ Result<RenderOutput> Renderer::readback(GpuFrame f) const
 
 Result<double> Renderer::renderMilliseconds(GpuFrame f) const
 {
-    const FrameData* fd = lookup(impl_->frames, f.id_, f.owner_, impl_.get());
-    if (!fd)
-        return notThis("frame");
-    return impl_->renderMilliseconds(*fd);
+    return guarded("reading the timestamps", [&]() -> Result<double> {
+        const FrameData* fd = lookup(impl_->frames, f.id_, f.owner_, impl_.get());
+        if (!fd)
+            return notThis("frame");
+        return impl_->renderMilliseconds(*fd);
+    });
 }
 
 Result<GpuProbe> Renderer::createProbe(GpuVolume vol, const sh::RenderParams& params, Scheme scheme,
@@ -283,46 +293,54 @@ std::size_t Renderer::maxProbeBatch() const
 
 Result<void> Renderer::setProbePoints(GpuProbe p, std::span<const glm::vec3> points)
 {
-    ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
-    if (!d)
-        return notThis("probe");
-    if (points.size() > d->capacity)
-        return fail(std::to_string(points.size()) + " points exceed the probe's capacity of " +
-                    std::to_string(d->capacity));
-    impl_->setProbePoints(*d, points);
-    return {};
+    return guarded("writing probe points", [&]() -> Result<void> {
+        ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
+        if (!d)
+            return notThis("probe");
+        if (points.size() > d->capacity)
+            return fail(std::to_string(points.size()) + " points exceed the probe's capacity of " +
+                        std::to_string(d->capacity));
+        impl_->setProbePoints(*d, points);
+        return {};
+    });
 }
 
 Result<void> Renderer::recordProbe(VkCommandBuffer cmd, GpuProbe p) const
 {
-    const ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
-    if (!d)
-        return notThis("probe");
-    if (!cmd)
-        return fail("recordProbe needs a command buffer");
-    impl_->recordProbe(cmd, *d);
-    return {};
+    return guarded("recording a probe", [&]() -> Result<void> {
+        const ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
+        if (!d)
+            return notThis("probe");
+        if (!cmd)
+            return fail("recordProbe needs a command buffer");
+        impl_->recordProbe(cmd, *d);
+        return {};
+    });
 }
 
 Result<std::span<const float>> Renderer::probeValues(GpuProbe p) const
 {
-    const ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
-    if (!d)
-        return notThis("probe");
-    return std::span<const float>(static_cast<const float*>(d->values.mapped), d->count);
+    return guarded("reading probe values", [&]() -> Result<std::span<const float>> {
+        const ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
+        if (!d)
+            return notThis("probe");
+        return std::span<const float>(static_cast<const float*>(d->values.mapped), d->count);
+    });
 }
 
 Result<ProbeInfo> Renderer::probeInfo(GpuProbe p) const
 {
-    const ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
-    if (!d)
-        return notThis("probe");
-    ProbeInfo info;
-    info.scheme = d->scheme;
-    info.capacity = d->capacity;
-    info.count = d->count;
-    info.deviceBytes = d->params.allocated + d->points.allocated + d->values.allocated;
-    return info;
+    return guarded("querying a probe", [&]() -> Result<ProbeInfo> {
+        const ProbeData* d = lookup(impl_->probes, p.id_, p.owner_, impl_.get());
+        if (!d)
+            return notThis("probe");
+        ProbeInfo info;
+        info.scheme = d->scheme;
+        info.capacity = d->capacity;
+        info.count = d->count;
+        info.deviceBytes = d->params.allocated + d->points.allocated + d->values.allocated;
+        return info;
+    });
 }
 
 RendererStats Renderer::stats() const
