@@ -1,5 +1,5 @@
-// test_lattice.cpp - the lattice index <-> position mapping (engine/lattice.hpp) against the layout
-// documented in docs/reference.md#lattices, and the synthetic Marschner-Lobb lattices (engine/volume.hpp)
+// test_lattice.cpp - the lattice index <-> position mapping (<bccray/lattice.hpp>) against the layout
+// documented in docs/reference.md#lattices, and the synthetic Marschner-Lobb lattices (<bccray/volume.hpp>)
 // against docs/reference.md#marschner-lobb.
 #include <cmath>
 #include <limits>
