@@ -1,4 +1,4 @@
-// test_io.cpp - volume files (engine/volume_io.hpp): round trips through every reader and the NRRD
+// test_io.cpp - volume files (engine/io/volume_io.hpp): round trips through every reader and the NRRD
 // writer for each voxel type, CC and BCC; geometry (spacing, origin, box); and malformed input, each
 // of which must give a one-line error naming the problem, quickly and without a large allocation.
 // NIfTI test files are written with nifticlib itself.
@@ -25,9 +25,9 @@
 #include <bzlib.h>
 #include <nifti/nifti2_io.h>
 
+#include "io/volume_io.hpp"
 #include "scratch.hpp"
 #include "volume.hpp"
-#include "volume_io.hpp"
 
 using namespace bccray;
 

@@ -8,8 +8,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "io/volume_io.hpp"
 #include "render_setup.hpp"
-#include "volume_io.hpp"
 #include "vulkan_backend.hpp"
 
 namespace bccray::cli {

@@ -12,8 +12,8 @@
 
 #include "common_options.hpp"
 #include "image.hpp"
+#include "io/volume_io.hpp"
 #include "resample.hpp"
-#include "volume_io.hpp"
 
 namespace bccray::cli {
 

@@ -6,7 +6,7 @@
 #include <cstring>
 
 #include "fuzz_support.hpp"
-#include "volume_io.hpp"
+#include "io/volume_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {

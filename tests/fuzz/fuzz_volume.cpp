@@ -1,7 +1,7 @@
 // fuzz_volume - readVolume's dispatch by file name: the first byte picks the name (the known
 // extensions in either case, and names it must refuse), the rest is the file.
 #include "fuzz_support.hpp"
-#include "volume_io.hpp"
+#include "io/volume_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
