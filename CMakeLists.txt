@@ -185,7 +185,11 @@ find_library(TEEM_LIBRARY teem REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
-add_library(bccray_io STATIC engine/io/volume_io.cpp)
+add_library(bccray_io STATIC
+  engine/io/common.cpp
+  engine/io/compression.cpp
+  engine/io/samples.cpp
+  engine/io/volume_io.cpp)
 target_include_directories(bccray_io SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
 target_link_libraries(bccray_io PUBLIC bccray_engine ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
   PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB BZip2::BZip2 nlohmann_json::nlohmann_json)
