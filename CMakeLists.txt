@@ -189,6 +189,7 @@ add_library(bccray_io STATIC
   engine/io/common.cpp
   engine/io/compression.cpp
   engine/io/nifti.cpp
+  engine/io/raw.cpp
   engine/io/samples.cpp
   engine/io/volume_io.cpp)
 target_include_directories(bccray_io SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
