@@ -189,8 +189,10 @@ add_library(bccray_io STATIC
   engine/io/common.cpp
   engine/io/compression.cpp
   engine/io/nifti.cpp
+  engine/io/nrrd_write.cpp
   engine/io/raw.cpp
   engine/io/samples.cpp
+  engine/io/teem.cpp
   engine/io/volume_io.cpp)
 target_include_directories(bccray_io SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
 target_link_libraries(bccray_io PUBLIC bccray_engine ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
