@@ -189,6 +189,8 @@ add_library(bccray_io STATIC
   engine/io/common.cpp
   engine/io/compression.cpp
   engine/io/nifti.cpp
+  engine/io/nrrd_header.cpp
+  engine/io/nrrd_read.cpp
   engine/io/nrrd_write.cpp
   engine/io/raw.cpp
   engine/io/samples.cpp
