@@ -1,5 +1,8 @@
 // volume_io.hpp - volumes from files: raw, NRRD (Teem) and NIfTI-1/-2 (nifticlib) readers, and a
-// NRRD writer for CC and BCC volumes.
+// NRRD writer for CC and BCC volumes: the library bccray_io of the command and the tests (not part of
+// the installed package). One source file per format here in engine/io/ - raw.cpp, nrrd_header.cpp
+// and nrrd_read.cpp, nrrd_write.cpp, nifti.cpp - on what they share: common, samples (voxel types),
+// compression (gzip, bzip2) and teem, whose headers are internal (namespace bccray::io_detail).
 //
 // Reading (every reader): the header is read and checked before any data is allocated - three
 // dimensions (NIfTI may add axes of size 1), each 1..kMaxVolumeDim samples, at most kMaxSamples
