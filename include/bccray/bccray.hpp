@@ -3,7 +3,7 @@
 // rules) and the device-independent core it renders from (volumes on the CC and BCC lattices,
 // transfer functions, camera and settings, frame preparation, the CPU reference raycaster).
 // CMake: find_package(bccray CONFIG REQUIRED) or add_subdirectory(bccray), then
-// target_link_libraries(app PRIVATE bccray::bccray). README.md, "Embedding", has the minimal code.
+// target_link_libraries(app PRIVATE bccray::bccray). docs/embedding.md has the minimal code.
 #pragma once
 
 #include <bccray/cpu_raycaster.hpp>
