@@ -119,10 +119,14 @@ if(NOT BCCRAY_SANITIZE AND NOT BCCRAY_FUZZ AND (BCCRAY_INSTALL OR NOT DEFINED BC
   add_test(NAME embed/build_installed COMMAND ${CMAKE_COMMAND} -DSTEP=build -DFRESH=ON
     -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/embed -DBINARY_DIR=${BCCRAY_EMBED_DIR}/installed-build
     "-DOPTIONS=${BCCRAY_EMBED_OPTIONS}|-DCMAKE_PREFIX_PATH=${BCCRAY_EMBED_DIR}/prefix" -P ${BCCRAY_EMBED_STEPS})
-  # The parent build's SPIR-V headers are copied, not compiled again.
+  # The parent build's SPIR-V headers are copied, not compiled again, and the library is compiled
+  # without optimisation (an empty build type, given last): this build checks that bccray works as
+  # a subdirectory, and its image is the device's, which the host code's optimisation cannot change
+  # (the CPU-side frame setup rounds the same at any level: -ffp-contract=off, no x87). -O0 halves
+  # the test's compile time.
   add_test(NAME embed/build_subdirectory COMMAND ${CMAKE_COMMAND} -DSTEP=build
     -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/embed -DBINARY_DIR=${BCCRAY_EMBED_DIR}/subdirectory-build
-    "-DOPTIONS=${BCCRAY_EMBED_OPTIONS}|-DBCCRAY_EMBED_SOURCE_DIR=${PROJECT_SOURCE_DIR}|-DBCCRAY_SPIRV_FROM=${BCCRAY_GEN_DIR}|-DBCCRAY_BUILD_TESTS=OFF|-DBCCRAY_WERROR=${BCCRAY_WERROR}"
+    "-DOPTIONS=${BCCRAY_EMBED_OPTIONS}|-DCMAKE_BUILD_TYPE=|-DBCCRAY_EMBED_SOURCE_DIR=${PROJECT_SOURCE_DIR}|-DBCCRAY_SPIRV_FROM=${BCCRAY_GEN_DIR}|-DBCCRAY_BUILD_TESTS=OFF|-DBCCRAY_WERROR=${BCCRAY_WERROR}"
     -DSPIRV_ONLY=${BCCRAY_EMBED_SPIRV_ONLY} -P ${BCCRAY_EMBED_STEPS})
   add_executable(test_embed test_embed.cpp)
   target_link_libraries(test_embed PRIVATE bccray_test_support)
