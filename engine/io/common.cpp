@@ -13,9 +13,14 @@
 
 namespace bccray::io_detail {
 
-Error fileError(const std::string& path, const std::string& what)
+Error fileError(const std::string& path, const std::string& what, ErrorCode code)
 {
-    return fail(path + ": " + what);
+    return fail(code, path + ": " + what);
+}
+
+Error fileError(const std::string& path, const Error& cause)
+{
+    return fail(cause, path);
 }
 
 bool endsWithNoCase(std::string_view s, std::string_view suffix)
@@ -74,7 +79,7 @@ bool finite3(glm::dvec3 v)
 Result<std::uint64_t> inputFileSize(const std::string& path)
 {
     if (path.empty())
-        return fail("input path is empty");
+        return fail("input path is empty"); // the caller's: invalid_argument
     struct stat st;
     if (::stat(path.c_str(), &st) != 0)
         return fileError(path, errno == ENOENT ? std::string("no such file") : std::strerror(errno));

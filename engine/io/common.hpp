@@ -1,6 +1,12 @@
 // common.hpp - what the volume file readers and writers share (internal to bccray_io): one-line
 // errors, numbers as text, input files, and the checks of a header's claims that every reader makes
 // before it allocates anything.
+//
+// Error codes: io_error where a file cannot be opened, read, written or renamed, is truncated, or its
+// contents are malformed or beyond the readers' limits; unsupported where a well-formed file holds
+// what bccray does not read (the message says "unsupported" or "not supported"); invalid_argument
+// for what the caller passed (an empty path, a raw layout, an output name, the volume to write);
+// out_of_host_memory for a failed allocation. An error from a helper is passed on whole, its code kept.
 #pragma once
 
 #include <array>
@@ -12,6 +18,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <glm/glm.hpp>
 
@@ -20,7 +27,15 @@
 
 namespace bccray::io_detail {
 
-Error fileError(const std::string& path, const std::string& what);
+// "<path>: <what>", an io_error unless told otherwise.
+Error fileError(const std::string& path, const std::string& what, ErrorCode code = ErrorCode::io_error);
+// "<path>: <cause's message>", with the cause's code.
+Error fileError(const std::string& path, const Error& cause);
+// An io_error without a path in front (a helper's; its caller adds the path).
+inline Error ioFail(std::string message)
+{
+    return fail(ErrorCode::io_error, std::move(message));
+}
 bool endsWithNoCase(std::string_view s, std::string_view suffix);
 std::string dimsText(const std::array<std::int64_t, 3>& d);
 // Shortest decimal that reads back as the same double.
@@ -44,21 +59,23 @@ std::uint64_t fileSizeOf(std::FILE* f);
 
 std::string truncatedText(std::uint64_t expected, std::uint64_t found);
 
-// The header's claim, checked before anything is allocated.
+// The header's claim, checked before anything is allocated. Both give invalid_argument, the code of
+// a check of what the caller gave (a raw layout, a volume to write); a reader checking a file's
+// header reports them as io_error: fileError(path, x.error()).
 Result<glm::ivec3> checkDims(const std::array<std::int64_t, 3>& d, std::size_t bytesPerSample);
 Result<glm::dvec3> checkSpacing(glm::dvec3 s, const char* what);
 Volume ccVolume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin);
 
-// Nothing escapes: a failed allocation (or any other exception) becomes an error.
+// Nothing escapes: a failed allocation becomes out_of_host_memory, any other exception internal.
 template <class F>
 auto guarded(const std::string& path, F&& f) -> decltype(f())
 {
     try {
         return f();
     } catch (const std::bad_alloc&) {
-        return fileError(path, "out of memory");
+        return fileError(path, "out of memory", ErrorCode::out_of_host_memory);
     } catch (const std::exception& e) {
-        return fileError(path, e.what());
+        return fileError(path, e.what(), ErrorCode::internal);
     }
 }
 

@@ -122,7 +122,8 @@ Result<void> checkNiftiHeader(const std::string& path)
     if (swapped)
         dt = __builtin_bswap16(dt);
     if (!fileTypeOfNifti(std::int16_t(dt)))
-        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(std::int16_t(dt)));
+        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(std::int16_t(dt)),
+                         ErrorCode::unsupported);
     // In a single-file NIfTI, nifticlib reads the extensions between the header and vox_offset,
     // allocating what each claims up to that bound before it reads it (found by fuzz_volume: a
     // claim of 956 MB in a file of 600 bytes): the file must reach vox_offset, where its data starts.
@@ -161,14 +162,14 @@ Result<Volume> readNiftiImpl(const std::string& path)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
-        return fail(fileSize.error());
+        return fileSize.failure();
     std::unique_lock lock(niftiMutex());
     nifti_set_debug_level(0); // its messages go to stderr; ours are the errors
 
     // The header's claims first, checked before nifticlib (which prints to stderr about some
     // broken headers whatever the debug level) makes anything of them.
     if (auto h = checkNiftiHeader(path); !h)
-        return fail(h.error());
+        return h.failure();
     const auto claims = niftiClaims(path);
     if (!claims)
         return fileError(path, "not a NIfTI file, or its header is corrupt or truncated");
@@ -181,7 +182,8 @@ Result<Volume> readNiftiImpl(const std::string& path)
         if (claims->dim[std::size_t(a)] != 1)
             return fileError(path, std::to_string(ndim) + "-D data with " + std::to_string(claims->dim[std::size_t(a)]) +
                                        " samples along axis " + std::to_string(a) +
-                                       " (a volume is 3-D; time series and vector data are not supported)");
+                                       " (a volume is 3-D; time series and vector data are not supported)",
+                             ErrorCode::unsupported);
     const std::array<std::int64_t, 3> d{claims->dim[1], claims->dim[2], claims->dim[3]};
     if (auto dims = checkDims(d, 1); !dims)
         return fileError(path, dims.error());
@@ -197,7 +199,8 @@ Result<Volume> readNiftiImpl(const std::string& path)
         return fileError(path, "inconsistent dimensions in the header");
     const auto type = fileTypeOfNifti(nim->datatype);
     if (!type)
-        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(nim->datatype));
+        return fileError(path, std::string("unsupported voxel type ") + nifti_datatype_string(nim->datatype),
+                         ErrorCode::unsupported);
     if (std::size_t(nim->nbyper) != fileTypeBytes(*type))
         return fileError(path, "inconsistent voxel size " + std::to_string(nim->nbyper));
     auto dims = checkDims(d, fileTypeBytes(*type));
@@ -221,7 +224,7 @@ Result<Volume> readNiftiImpl(const std::string& path)
     // Does the file hold the data? Checked before allocating it.
     auto dataSize = inputFileSize(dataPath);
     if (!dataSize)
-        return fail(dataSize.error());
+        return dataSize.failure();
     if (!gz && (*dataSize < offset || *dataSize - offset < bytes))
         return fileError(dataPath, truncatedText(bytes, *dataSize > offset ? *dataSize - offset : 0));
     if (gz && *dataSize * kDeflateMaxRatio < offset + bytes)
@@ -229,7 +232,7 @@ Result<Volume> readNiftiImpl(const std::string& path)
                                        std::to_string(*dataSize) + " bytes cannot hold them)");
     auto file = openInput(dataPath);
     if (!file)
-        return fail(file.error());
+        return file.failure();
 
     const bool swap = nim->byteorder != nifti_short_order();
     auto samples = readSamples(count, *type, swap, scale, [&](void* dst) -> std::optional<std::string> {
@@ -241,7 +244,7 @@ Result<Volume> readNiftiImpl(const std::string& path)
         return std::nullopt;
     });
     if (!samples)
-        return fileError(dataPath, samples.error());
+        return fileError(dataPath, samples.failure());
     Volume vol = ccVolume(*dims, *spacing, glm::dvec3(0.0));
     vol.samples = std::move(*samples);
     vol.updateRange();

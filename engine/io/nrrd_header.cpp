@@ -52,8 +52,8 @@ Result<NrrdDataFileTemplate> parseDataFileTemplate(std::string_view format)
             ++j;
         const std::string_view digits = format.substr(i + 1, j - i - 1);
         if (seen || j >= format.size() || format[j] != 'd' || digits.size() > 2)
-            return fail("the data file template '" + std::string(format) +
-                        "' must hold one conversion %d (with at most a 2-digit width) and %% for a percent sign");
+            return ioFail("the data file template '" + std::string(format) +
+                          "' must hold one conversion %d (with at most a 2-digit width) and %% for a percent sign");
         seen = true;
         t.zeroPad = !digits.empty() && digits[0] == '0';
         for (char c : digits)
@@ -93,7 +93,7 @@ Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
 {
     auto file = openInput(path);
     if (!file)
-        return fail(file.error());
+        return file.failure();
     auto isSep = [](char c) { return c == ' ' || c == '\t'; }; // Teem's _nrrdFieldSep
     // Teem's _nrrdGetQuotedString, one after another as its parsers call it: how many closed
     // quoted strings lead the value, and whether an opening quote after them is never closed.
@@ -224,7 +224,7 @@ Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
                 const std::size_t end = std::min(value.find_first_of(" \t"), value.size());
                 auto t = parseDataFileTemplate(std::string_view(value).substr(0, end));
                 if (!t)
-                    return fileError(path, t.error());
+                    return fileError(path, t.failure());
                 spec.kind = NrrdDataSpec::Kind::Template;
                 spec.templ = *t;
                 int lo = 0, hi = 0, step = 0;
@@ -270,7 +270,7 @@ Result<NrrdDataSpec> readNrrdHeaderText(const std::string& path)
     }
     for (const std::string& name : spec.names)
         if (name == "-")
-            return fileError(path, "data from standard input ('data file: -') is not supported");
+            return fileError(path, "data from standard input ('data file: -') is not supported", ErrorCode::unsupported);
     spec.teemHeader += "\n";
     return spec;
 }

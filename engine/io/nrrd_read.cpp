@@ -66,7 +66,7 @@ Result<std::optional<glm::dvec3>> keyVec3(const Nrrd* n, const char* key)
         return std::optional<glm::dvec3>();
     const auto v = parseVec3(*text);
     if (!v || !finite3(*v))
-        return fail(std::string(key) + " is not three finite numbers: '" + *text + "'");
+        return ioFail(std::string(key) + " is not three finite numbers: '" + *text + "'");
     return std::optional<glm::dvec3>(*v);
 }
 
@@ -100,14 +100,14 @@ Result<NrrdGeometry> nrrdGeometry(const Nrrd* n)
             if (nonZero == 1)
                 sp = n->axis[ax].spaceDirection[which];
         } else if (status != nrrdSpacingStatusScalarNoSpace && status != nrrdSpacingStatusScalarWithSpace) {
-            return fail("cannot determine the spacing of axis " + std::to_string(ax));
+            return ioFail("cannot determine the spacing of axis " + std::to_string(ax));
         }
         s[int(ax)] = sp;
         g.spacingGiven = true;
     }
     auto checked = checkSpacing(s, "spacing");
     if (!checked)
-        return fail(checked.error());
+        return ioFail(checked.error()); // the header's spacing
     g.spacing = *checked;
     if (n->spaceDim == 3) {
         const glm::dvec3 o(n->spaceOrigin[0], n->spaceOrigin[1], n->spaceOrigin[2]);
@@ -130,56 +130,56 @@ Result<Volume> nrrdLattice(const Nrrd* n, glm::ivec3 dims)
 {
     auto g = nrrdGeometry(n);
     if (!g)
-        return fail(g.error());
+        return g.failure();
     Volume vol = ccVolume(dims, g->spacing, g->origin);
     const auto lattice = keyValue(n, kNrrdKeyLattice);
     if (lattice && *lattice == "bcc") {
         const auto layout = keyValue(n, kNrrdKeyLayout);
         if (!layout)
-            return fail(std::string(kNrrdKeyLattice) + " is bcc but " + kNrrdKeyLayout + " is missing");
+            return ioFail(std::string(kNrrdKeyLattice) + " is bcc but " + kNrrdKeyLayout + " is missing");
         if (*layout != kNrrdBccLayout)
-            return fail(std::string("unknown ") + kNrrdKeyLayout + " '" + *layout + "' (known: '" + kNrrdBccLayout +
-                        "')");
+            return ioFail(std::string("unknown ") + kNrrdKeyLayout + " '" + *layout + "' (known: '" + kNrrdBccLayout +
+                          "')");
         auto side = keyVec3(n, kNrrdKeyCubeSide);
         if (!side)
-            return fail(side.error());
+            return side.failure();
         auto origin = keyVec3(n, kNrrdKeyOrigin);
         if (!origin)
-            return fail(origin.error());
+            return origin.failure();
         if (!*side || !*origin)
-            return fail(std::string("BCC volume without ") + (*side ? kNrrdKeyOrigin : kNrrdKeyCubeSide));
+            return ioFail(std::string("BCC volume without ") + (*side ? kNrrdKeyOrigin : kNrrdKeyCubeSide));
         auto a = checkSpacing(**side, kNrrdKeyCubeSide);
         if (!a)
-            return fail(a.error());
+            return ioFail(a.error()); // the header's cube side
         if (!(**side == *a))
-            return fail(std::string(kNrrdKeyCubeSide) + " must be positive");
+            return ioFail(std::string(kNrrdKeyCubeSide) + " must be positive");
         const glm::dvec3 planes = *a * glm::dvec3(1.0, 1.0, 0.5);
         if (g->spacingGiven && !closeTo(g->spacing, planes))
-            return fail(std::string(kNrrdKeyCubeSide) + " " + vecText(*a) + " disagrees with the array's spacing " +
-                        vecText(g->spacing) + " (expected a, a, a/2): resampled by another tool?");
+            return ioFail(std::string(kNrrdKeyCubeSide) + " " + vecText(*a) + " disagrees with the array's spacing " +
+                          vecText(g->spacing) + " (expected a, a, a/2): resampled by another tool?");
         if (g->originGiven && !closeTo(g->origin, **origin))
-            return fail(std::string(kNrrdKeyOrigin) + " " + vecText(**origin) + " disagrees with the space origin " +
-                        vecText(g->origin) + ": cropped by another tool?");
+            return ioFail(std::string(kNrrdKeyOrigin) + " " + vecText(**origin) + " disagrees with the space origin " +
+                          vecText(g->origin) + ": cropped by another tool?");
         vol.lattice.grid = Grid::BCC;
         vol.lattice.spacing = *a;
         vol.lattice.origin = **origin;
         vol.boxMin = vol.lattice.boundsMin();
         vol.boxMax = vol.lattice.boundsMax();
     } else if (lattice && *lattice != "cc") {
-        return fail(std::string("unknown ") + kNrrdKeyLattice + " '" + *lattice + "' (known: cc, bcc)");
+        return ioFail(std::string("unknown ") + kNrrdKeyLattice + " '" + *lattice + "' (known: cc, bcc)");
     }
     auto boxMin = keyVec3(n, kNrrdKeyBoxMin);
     if (!boxMin)
-        return fail(boxMin.error());
+        return boxMin.failure();
     auto boxMax = keyVec3(n, kNrrdKeyBoxMax);
     if (!boxMax)
-        return fail(boxMax.error());
+        return boxMax.failure();
     if (bool(*boxMin) != bool(*boxMax))
-        return fail(std::string(*boxMin ? kNrrdKeyBoxMax : kNrrdKeyBoxMin) + " is missing");
+        return ioFail(std::string(*boxMin ? kNrrdKeyBoxMax : kNrrdKeyBoxMin) + " is missing");
     if (*boxMin) {
         if (glm::any(glm::greaterThan(**boxMin, **boxMax)))
-            return fail(std::string(kNrrdKeyBoxMin) + " " + vecText(**boxMin) + " exceeds " + kNrrdKeyBoxMax + " " +
-                        vecText(**boxMax));
+            return ioFail(std::string(kNrrdKeyBoxMin) + " " + vecText(**boxMin) + " exceeds " + kNrrdKeyBoxMax + " " +
+                          vecText(**boxMax));
         vol.boxMin = **boxMin;
         vol.boxMax = **boxMax;
     }
@@ -212,32 +212,32 @@ Result<FilePtr> openNrrdPiece(NrrdPiece& piece, const NrrdDataSpec& spec, const 
 {
     std::FILE* raw = std::fopen(piece.path.c_str(), "rb");
     if (!raw)
-        return fail("cannot open the data file '" + piece.name + "': " + std::strerror(errno));
+        return ioFail("cannot open the data file '" + piece.name + "': " + std::strerror(errno));
     FilePtr f(raw);
     struct stat st;
     if (::fstat(fileno(f.get()), &st) != 0 || !S_ISREG(st.st_mode))
-        return fail("the data file '" + piece.name + "' is not a regular file");
+        return ioFail("the data file '" + piece.name + "' is not a regular file");
     if (startAt && fseeko(f.get(), off_t(startAt), SEEK_SET) != 0)
-        return fail("cannot seek to the data");
+        return ioFail("cannot seek to the data");
     for (unsigned i = 1; i <= spec.lineSkip; ++i)
         if (!nrrdLine(f.get(), nullptr))
-            return fail("the data file '" + piece.name + "' ends at line " + std::to_string(i) + " of the " +
-                        std::to_string(spec.lineSkip) + " it should skip");
+            return ioFail("the data file '" + piece.name + "' ends at line " + std::to_string(i) + " of the " +
+                          std::to_string(spec.lineSkip) + " it should skip");
     const std::uint64_t size = fileSizeOf(f.get());
     if (spec.byteSkip < 0) {
         // "byte skip: -1": the data is the file's last bytes (-N-1: with N bytes after it).
         if (enc != nrrdEncodingRaw)
-            return fail(std::string("a negative byte skip (data at the end of the file) needs raw encoding, not ") +
-                        enc->name);
+            return ioFail(std::string("a negative byte skip (data at the end of the file) needs raw encoding, not ") +
+                          enc->name);
         const std::uint64_t back = pieceBytes + std::uint64_t(-(spec.byteSkip + 1));
         if (back > size)
-            return fail("truncated data (byte skip " + std::to_string(spec.byteSkip) + " needs " + std::to_string(back) +
-                        " bytes at the end of '" + piece.name + "', which holds " + std::to_string(size) + ")");
+            return ioFail("truncated data (byte skip " + std::to_string(spec.byteSkip) + " needs " + std::to_string(back) +
+                          " bytes at the end of '" + piece.name + "', which holds " + std::to_string(size) + ")");
         if (fseeko(f.get(), off_t(size - back), SEEK_SET) != 0)
-            return fail("cannot seek to the data");
+            return ioFail("cannot seek to the data");
     } else if (!enc->isCompression && spec.byteSkip > 0) {
         if (fseeko(f.get(), off_t(spec.byteSkip), SEEK_CUR) != 0)
-            return fail("cannot seek to the data");
+            return ioFail("cannot seek to the data");
     }
     const off_t pos = ftello(f.get());
     piece.at = pos > 0 ? std::uint64_t(pos) : 0;
@@ -249,10 +249,10 @@ Result<Volume> readNrrdLocked(const std::string& path)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
-        return fail(fileSize.error());
+        return fileSize.failure();
     auto specOr = readNrrdHeaderText(path);
     if (!specOr)
-        return fail(specOr.error());
+        return specOr.failure();
     const NrrdDataSpec& spec = *specOr;
     TeemQuiet quiet;
 
@@ -263,17 +263,17 @@ Result<Volume> readNrrdLocked(const std::string& path)
     NrrdPtr hdr(nrrdNew());
     NioPtr nio(nrrdIoStateNew());
     if (!hdr || !nio)
-        return fileError(path, "out of memory");
+        return fileError(path, "out of memory", ErrorCode::out_of_host_memory);
     nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
     nio->format = nrrdFormatNRRD;
     nio->line = airStrdup(spec.magic.c_str()); // what nrrdRead leaves there: the reader checks it
     if (!nio->line)
-        return fileError(path, "out of memory");
+        return fileError(path, "out of memory", ErrorCode::out_of_host_memory);
     nio->lineLen = unsigned(spec.magic.size() + 1);
     {
         FilePtr text(fmemopen(const_cast<char*>(spec.teemHeader.data()), spec.teemHeader.size(), "rb"));
         if (!text)
-            return fileError(path, "out of memory");
+            return fileError(path, "out of memory", ErrorCode::out_of_host_memory);
         if (nrrdFormatNRRD->read(text.get(), hdr.get(), nio.get()))
             return fileError(path, biffMessage());
     }
@@ -286,11 +286,13 @@ Result<Volume> readNrrdLocked(const std::string& path)
     if (malformed)
         return fileError(path, biffMessage());
     if (hdr->dim != 3)
-        return fileError(path, std::to_string(hdr->dim) + "-D data (a volume is 3-D; vector or multi-channel data " +
-                                   "is not supported)");
+        return fileError(path,
+                         std::to_string(hdr->dim) + "-D data (a volume is 3-D; vector or multi-channel data " +
+                             "is not supported)",
+                         ErrorCode::unsupported);
     const auto type = fileTypeOfNrrd(hdr->type);
     if (!type)
-        return fileError(path, std::string("unsupported voxel type ") + airEnumStr(nrrdType, hdr->type));
+        return fileError(path, std::string("unsupported voxel type ") + airEnumStr(nrrdType, hdr->type), ErrorCode::unsupported);
     std::array<std::int64_t, 3> d{};
     for (int a = 0; a < 3; ++a)
         d[a] = std::int64_t(std::min<std::size_t>(hdr->axis[a].size, std::size_t(INT64_MAX)));
@@ -303,7 +305,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
     const bool gzip = enc == nrrdEncodingGzip;
     const bool bzip2 = enc == nrrdEncodingBzip2;
     if (!gzip && !bzip2 && enc != nrrdEncodingRaw && enc != nrrdEncodingAscii && enc != nrrdEncodingHex)
-        return fileError(path, std::string("unsupported encoding ") + enc->name);
+        return fileError(path, std::string("unsupported encoding ") + enc->name, ErrorCode::unsupported);
     if (enc->isCompression && spec.byteSkip < 0)
         return fileError(path, std::string("a negative byte skip (data at the end of the file) needs raw encoding, not ") +
                                    enc->name);
@@ -349,7 +351,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
     for (NrrdPiece& piece : pieces) {
         auto f = openNrrdPiece(piece, spec, enc, pieceBytes, spec.kind == NrrdDataSpec::Kind::Attached ? spec.attachedAt : 0);
         if (!f)
-            return fileError(path, f.error());
+            return fileError(path, f.failure());
         const std::uint64_t avail = piece.avail;
         if (enc == nrrdEncodingRaw && avail < pieceBytes)
             return fileError(path, truncatedText(pieceBytes, avail));
@@ -371,7 +373,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
     }
     auto geometry = nrrdLattice(hdr.get(), *dims);
     if (!geometry)
-        return fileError(path, geometry.error());
+        return fileError(path, geometry.failure());
     Volume vol = std::move(*geometry);
 
     // The samples, piece by piece, straight into the volume where the type is kept. gzip is
@@ -402,7 +404,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
         return std::nullopt;
     });
     if (!samples)
-        return fileError(path, samples.error());
+        return fileError(path, samples.failure());
     vol.samples = std::move(*samples);
     vol.updateRange();
     return vol;

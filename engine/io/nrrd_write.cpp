@@ -31,32 +31,38 @@ int nrrdTypeOf(VoxelType t)
 
 Result<void> writeNrrdImpl(const Volume& vol, const std::string& path, bool gzip)
 {
+    // The path and the volume are the caller's: invalid_argument. This build's Teem without gzip:
+    // unsupported. Teem refusing the header it is given after these checks: internal. Creating,
+    // writing and renaming the file: io_error.
+    constexpr ErrorCode caller = ErrorCode::invalid_argument;
     if (!endsWithNoCase(path, ".nrrd"))
-        return fileError(path, "a NRRD file written by bccray needs the extension .nrrd");
+        return fileError(path, "a NRRD file written by bccray needs the extension .nrrd", caller);
     const Lattice& lat = vol.lattice;
     const std::array<std::int64_t, 3> d{lat.dims.x, lat.dims.y, lat.dims.z};
     if (auto dims = checkDims(d, voxelBytes(vol.type())); !dims)
-        return fileError(path, "cannot write: " + dims.error());
+        return fileError(path, "cannot write: " + dims.error(), caller);
     if (vol.sampleCount() != lat.sampleCount())
-        return fileError(path, "cannot write: the volume has " + std::to_string(vol.sampleCount()) +
-                                   " samples, its lattice " + std::to_string(lat.sampleCount()));
+        return fileError(path,
+                         "cannot write: the volume has " + std::to_string(vol.sampleCount()) + " samples, its lattice " +
+                             std::to_string(lat.sampleCount()),
+                         caller);
     if (!finite3(lat.origin) || !finite3(lat.spacing) || glm::any(glm::lessThanEqual(lat.spacing, glm::dvec3(0.0))))
-        return fileError(path, "cannot write: lattice origin or spacing is not finite and positive");
+        return fileError(path, "cannot write: lattice origin or spacing is not finite and positive", caller);
     if (!finite3(vol.boxMin) || !finite3(vol.boxMax) || glm::any(glm::greaterThan(vol.boxMin, vol.boxMax)))
-        return fileError(path, "cannot write: invalid rendered box");
+        return fileError(path, "cannot write: invalid rendered box", caller);
     if (gzip && !nrrdEncodingGzip->available())
-        return fileError(path, "cannot write: this Teem has no gzip support");
+        return fileError(path, "cannot write: this Teem has no gzip support", ErrorCode::unsupported);
 
     std::lock_guard lock(teemMutex());
     TeemQuiet quiet;
     NrrdWrapPtr n(nrrdNew());
     NioPtr nio(nrrdIoStateNew());
     if (!n || !nio)
-        return fileError(path, "out of memory");
+        return fileError(path, "out of memory", ErrorCode::out_of_host_memory);
     const std::size_t sizes[3] = {std::size_t(lat.dims.x), std::size_t(lat.dims.y), std::size_t(lat.dims.z)};
     // Teem only reads the samples when writing; the wrapper is nixed, never nuked.
     if (nrrdWrap_nva(n.get(), const_cast<void*>(vol.bytes()), nrrdTypeOf(vol.type()), 3, sizes))
-        return fileError(path, biffMessage());
+        return fileError(path, biffMessage(), ErrorCode::internal);
     const bool bcc = lat.grid == Grid::BCC;
     // Spacing between stored planes: a/2 in z for BCC.
     const glm::dvec3 step = bcc ? lat.spacing * glm::dvec3(1.0, 1.0, 0.5) : lat.spacing;
@@ -81,16 +87,20 @@ Result<void> writeNrrdImpl(const Volume& vol, const std::string& path, bool gzip
     bad = bad || nrrdKeyValueAdd(n.get(), kNrrdKeyBoxMin, vecText(vol.boxMin).c_str()) ||
           nrrdKeyValueAdd(n.get(), kNrrdKeyBoxMax, vecText(vol.boxMax).c_str());
     if (bad)
-        return fileError(path, biffMessage());
+        return fileError(path, biffMessage(), ErrorCode::internal);
     nrrdIoStateEncodingSet(nio.get(), gzip ? nrrdEncodingGzip : nrrdEncodingRaw);
     nrrdIoStateFormatSet(nio.get(), nrrdFormatNRRD);
 
+    // AtomicFile (engine/image.cpp) reports its failures as invalid_argument; the path is known to
+    // be non-empty here, so what is left is the file system's: io_error, the message kept.
     auto out = AtomicFile::open(path);
     if (!out)
-        return fail(out.error());
+        return ioFail(out.error());
     if (nrrdWrite(out->handle(), n.get(), nio.get()))
         return fileError(path, biffMessage());
-    return out->commit();
+    if (auto done = out->commit(); !done)
+        return ioFail(done.error());
+    return {};
 }
 
 } // namespace

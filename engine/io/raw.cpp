@@ -19,16 +19,18 @@ Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
-        return fail(fileSize.error());
+        return fileSize.failure();
+    // The layout is the caller's: what is wrong with it is an invalid_argument. A file that does
+    // not match it (shorter or longer) is an io_error.
     const FileType type = fileTypeOf(layout.type);
     auto dims = checkDims({layout.dims.x, layout.dims.y, layout.dims.z}, fileTypeBytes(type));
     if (!dims)
-        return fileError(path, dims.error());
+        return fileError(path, dims.failure());
     auto spacing = checkSpacing(layout.spacing, "spacing");
     if (!spacing)
-        return fileError(path, spacing.error());
+        return fileError(path, spacing.failure());
     if (glm::any(glm::lessThan(layout.spacing, glm::dvec3(0.0))))
-        return fileError(path, "spacing must be positive");
+        return fileError(path, "spacing must be positive", ErrorCode::invalid_argument);
     const std::size_t count = std::size_t(dims->x) * std::size_t(dims->y) * std::size_t(dims->z);
     const std::uint64_t bytes = count * fileTypeBytes(type);
     const std::uint64_t avail = *fileSize > layout.headerBytes ? *fileSize - layout.headerBytes : 0;
@@ -40,7 +42,7 @@ Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout)
                                    " needs " + std::to_string(bytes) + ": wrong dimensions or type?");
     auto file = openInput(path);
     if (!file)
-        return fail(file.error());
+        return file.failure();
     Volume vol = ccVolume(*dims, *spacing, glm::dvec3(0.0));
     vol.allocate(layout.type);
     void* dst = mutableBytes(vol.samples);

@@ -125,7 +125,7 @@ Result<VoxelArray> toSamples(const void* src, std::size_t n, FileType t, const s
         v[i] = float(y);
     });
     if (outOfRange)
-        return fail("value " + numberText(bad) + " is outside float32's range");
+        return ioFail("value " + numberText(bad) + " is outside float32's range"); // the file's value
     return samples;
 }
 

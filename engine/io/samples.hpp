@@ -44,7 +44,8 @@ void swapBytes(void* data, std::size_t n, std::size_t width);
 
 // `count` file values of type t, delivered by fill(dst) (which returns a problem, or nothing), as
 // samples: straight into them when the type is kept, else through a buffer and converted; byte
-// swapped first when the file's order is not the host's.
+// swapped first when the file's order is not the host's. A problem, and a value beyond the stored
+// type's range, is an io_error.
 template <class Fill>
 Result<VoxelArray> readSamples(std::size_t count, FileType t, bool swap, const std::optional<Scaling>& scale,
                                Fill&& fill)
@@ -61,7 +62,7 @@ Result<VoxelArray> readSamples(std::size_t count, FileType t, bool swap, const s
         dst = buffer.data();
     }
     if (std::optional<std::string> why = fill(dst))
-        return fail(*why);
+        return fail(ErrorCode::io_error, *why); // the data could not be read or decoded
     if (swap)
         swapBytes(dst, count, fileTypeBytes(t));
     if (direct)

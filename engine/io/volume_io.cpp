@@ -14,7 +14,9 @@ Result<Volume> readVolume(const std::string& path, const std::optional<RawLayout
         return readNrrd(path);
     if (endsWithNoCase(path, ".nii") || endsWithNoCase(path, ".nii.gz") || endsWithNoCase(path, ".hdr"))
         return readNifti(path);
-    return fileError(path, "unknown volume file extension (accepted: .nrrd, .nhdr, .nii, .nii.gz, .hdr with .img; or a raw layout)");
+    // The name the caller gave is none a reader takes (the file is not opened): invalid_argument.
+    return fileError(path, "unknown volume file extension (accepted: .nrrd, .nhdr, .nii, .nii.gz, .hdr with .img; or a raw layout)",
+                     ErrorCode::invalid_argument);
 }
 
 } // namespace bccray

@@ -11,6 +11,12 @@
 // could expand to them, as deflate cannot expand more than 1032:1; bzip2 has no such bound). gzip
 // data is inflated by zlib to its end (CRC-32 and length checked), so a corrupt stream is an error,
 // never silently wrong samples. Errors are one line, "<path>: <what is wrong>"; nothing throws.
+// Their codes: io_error for a file that cannot be opened, read, written or renamed, is truncated,
+// or is malformed or beyond the limits above; unsupported for a well-formed file of what bccray
+// does not read ("unsupported voxel type", "... not supported"; and a Teem without gzip for
+// writeNrrd); invalid_argument for what the caller gave (an empty path, an unknown extension, a
+// raw layout, a writeNrrd path without .nrrd or a volume it cannot write); out_of_host_memory for a
+// failed allocation.
 //
 // Voxel types: uint8, uint16, int16 and float32 are kept as they are. int8 becomes int16 (exact).
 // uint32, int32 and float64 become float32, rounded to nearest: exact for integers up to 2^24 in
