@@ -82,6 +82,16 @@ void checkFails(const R& r, std::initializer_list<const char*> parts,
     checkError(r.error(), parts);
 }
 
+// ... and with this code.
+template <class R>
+void checkFails(const R& r, ErrorCode code, std::initializer_list<const char*> parts,
+                std::source_location where = std::source_location::current())
+{
+    checkFails(r, parts, where);
+    INFO("checked at line " << where.line() << ": " << r.error());
+    CHECK_MESSAGE(r.code() == code, "code " << errorCodeName(r.code()) << ", expected " << errorCodeName(code));
+}
+
 // A volume of type t whose samples use the type's range (negative values, large ones, float
 // specials), on lattice `lat`.
 Volume patterned(const Lattice& lat, VoxelType t)
@@ -493,28 +503,29 @@ TEST_CASE("io: raw reader errors: truncated, wrong size, dimensions, spacing")
     RawLayout layout;
     layout.dims = {10, 10, 1};
     layout.type = VoxelType::UInt16;
-    checkFails(readRaw(path, layout), {"v.raw: ", "truncated data (expected 200 bytes, found 100)"});
+    checkFails(readRaw(path, layout), ErrorCode::io_error, {"v.raw: ", "truncated data (expected 200 bytes, found 100)"});
     layout.type = VoxelType::UInt8;
     layout.dims = {5, 5, 2};
-    checkFails(readRaw(path, layout), {"v.raw: ", "holds 100 bytes", "needs 50"});
+    checkFails(readRaw(path, layout), ErrorCode::io_error, {"v.raw: ", "holds 100 bytes", "needs 50"});
     layout.dims = {10, 0, 1};
-    checkFails(readRaw(path, layout), {"invalid dimensions 10x0x1"});
+    checkFails(readRaw(path, layout), ErrorCode::invalid_argument, {"invalid dimensions 10x0x1"});
     layout.dims = {10, -3, 1};
-    checkFails(readRaw(path, layout), {"invalid dimensions 10x-3x1"});
+    checkFails(readRaw(path, layout), ErrorCode::invalid_argument, {"invalid dimensions 10x-3x1"});
     layout.dims = {100000, 100000, 100000};
-    const double t = seconds([&] { checkFails(readRaw(path, layout), {"exceed the limit of 65536 samples per axis"}); });
+    const double t = seconds([&] { checkFails(readRaw(path, layout), ErrorCode::invalid_argument,
+                                              {"exceed the limit of 65536 samples per axis"}); });
     CHECK(t < 1.0);
     layout.dims = {2048, 2048, 2048};
-    checkFails(readRaw(path, layout), {"exceed the limit of 1073741824 samples"});
+    checkFails(readRaw(path, layout), ErrorCode::invalid_argument, {"exceed the limit of 1073741824 samples"});
     layout.dims = {1024, 1024, 1024};
     layout.type = VoxelType::Float32; // 2^30 samples is allowed; the file is short
-    checkFails(readRaw(path, layout), {"truncated data (expected 4294967296 bytes, found 100)"});
+    checkFails(readRaw(path, layout), ErrorCode::io_error, {"truncated data (expected 4294967296 bytes, found 100)"});
     layout.dims = {10, 10, 1};
     layout.type = VoxelType::UInt8;
     for (double bad : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
         layout.spacing = glm::dvec3(1.0, bad, 1.0);
         CAPTURE(bad);
-        checkFails(readRaw(path, layout), {"v.raw: ", "spacing"});
+        checkFails(readRaw(path, layout), ErrorCode::invalid_argument, {"v.raw: ", "spacing"});
     }
 }
 
@@ -680,27 +691,91 @@ TEST_CASE("io: mricron's ch2.nii.gz")
 TEST_CASE("io: files that are not there, not files, empty, or of unknown kind")
 {
     const std::string dir = scratchDir("io_paths");
-    checkFails(readVolume(dir + "/missing.nrrd"), {"missing.nrrd: no such file"});
-    checkFails(readVolume(dir + "/missing.nii.gz"), {"missing.nii.gz: no such file"});
-    checkFails(readRaw(dir + "/missing.raw", RawLayout{}), {"missing.raw: no such file"});
+    checkFails(readVolume(dir + "/missing.nrrd"), ErrorCode::io_error, {"missing.nrrd: no such file"});
+    checkFails(readVolume(dir + "/missing.nii.gz"), ErrorCode::io_error, {"missing.nii.gz: no such file"});
+    checkFails(readRaw(dir + "/missing.raw", RawLayout{}), ErrorCode::io_error, {"missing.raw: no such file"});
     ::mkdir((dir + "/d.nrrd").c_str(), 0755);
     ::mkdir((dir + "/d.nii").c_str(), 0755);
-    checkFails(readVolume(dir + "/d.nrrd"), {"d.nrrd: is a directory"});
-    checkFails(readVolume(dir + "/d.nii"), {"d.nii: is a directory"});
+    checkFails(readVolume(dir + "/d.nrrd"), ErrorCode::io_error, {"d.nrrd: is a directory"});
+    checkFails(readVolume(dir + "/d.nii"), ErrorCode::io_error, {"d.nii: is a directory"});
     for (const char* name : {"/e.nrrd", "/e.nhdr", "/e.nii", "/e.nii.gz"}) {
         writeBytes(dir + name, {});
-        checkFails(readVolume(dir + name), {name + 1, "empty file"});
+        checkFails(readVolume(dir + name), ErrorCode::io_error, {name + 1, "empty file"});
     }
     writeText(dir + "/v.vtk", "# vtk DataFile Version 3.0\n");
-    checkFails(readVolume(dir + "/v.vtk"), {"v.vtk: ", "unknown volume file extension", ".nrrd", ".nhdr", ".nii", ".nii.gz"});
+    checkFails(readVolume(dir + "/v.vtk"), ErrorCode::invalid_argument,
+               {"v.vtk: ", "unknown volume file extension", ".nrrd", ".nhdr", ".nii", ".nii.gz"});
     writeText(dir + "/text.nrrd", "1 2 3\n4 5 6\n");
-    checkFails(readNrrd(dir + "/text.nrrd"), {"text.nrrd: not a NRRD file"});
+    checkFails(readNrrd(dir + "/text.nrrd"), ErrorCode::io_error, {"text.nrrd: not a NRRD file"});
     writeText(dir + "/junk.nrrd", "hello world\n");
-    checkFails(readNrrd(dir + "/junk.nrrd"), {"junk.nrrd: ", "hello world"});
+    checkFails(readNrrd(dir + "/junk.nrrd"), ErrorCode::io_error, {"junk.nrrd: ", "hello world"});
     writeText(dir + "/junk.nii", std::string(400, 'x'));
-    checkFails(readNifti(dir + "/junk.nii"), {"junk.nii: not a NIfTI file"});
+    checkFails(readNifti(dir + "/junk.nii"), ErrorCode::io_error, {"junk.nii: not a NIfTI file"});
     writeText(dir + "/short.nii", "abc");
-    checkFails(readNifti(dir + "/short.nii"), {"short.nii: not a NIfTI file"});
+    checkFails(readNifti(dir + "/short.nii"), ErrorCode::io_error, {"short.nii: not a NIfTI file"});
+}
+
+TEST_CASE("io: error codes: a file's fault is io_error, the caller's invalid_argument")
+{
+    const std::string dir = scratchDir("io_codes");
+    // Files that are not there, or cannot be volumes.
+    checkFails(readVolume(dir + "/missing.nrrd"), ErrorCode::io_error, {"missing.nrrd: no such file"});
+    checkFails(readNifti(dir + "/missing.nii"), ErrorCode::io_error, {"missing.nii: no such file"});
+    RawLayout layout;
+    layout.dims = {4, 4, 4};
+    checkFails(readRaw(dir + "/missing.raw", layout), ErrorCode::io_error, {"missing.raw: no such file"});
+    // A raw file shorter, or longer, than the caller's layout.
+    writeBytes(dir + "/v.raw", std::vector<unsigned char>(60, 7));
+    checkFails(readRaw(dir + "/v.raw", layout), ErrorCode::io_error, {"v.raw: truncated data (expected 64 bytes, found 60)"});
+    layout.dims = {2, 2, 2};
+    checkFails(readRaw(dir + "/v.raw", layout), ErrorCode::io_error, {"v.raw: file holds 60 bytes of data"});
+    // A malformed NRRD header (bccray's checks, Teem's, the bccray keys), and a NRRD of what
+    // bccray does not read.
+    writeText(dir + "/h.nrrd", "NRRD0004\ntype: uchar\nsizes: 2 2 2\ndimension: 3\nencoding: raw\n\n",
+              std::vector<unsigned char>(8));
+    checkFails(readNrrd(dir + "/h.nrrd"), ErrorCode::io_error, {"h.nrrd: the field 'sizes' comes before 'dimension'"});
+    writeText(dir + "/t.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: nonsense\n\n",
+              std::vector<unsigned char>(8));
+    checkFails(readNrrd(dir + "/t.nrrd"), ErrorCode::io_error, {"t.nrrd: "});
+    writeText(dir + "/b.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: raw\nbccray_lattice:=hex\n\n", {1});
+    checkFails(readNrrd(dir + "/b.nrrd"), ErrorCode::io_error, {"b.nrrd: unknown bccray_lattice 'hex' (known: cc, bcc)"});
+    writeText(dir + "/ll.nrrd", "NRRD0004\ntype: long long\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: raw\n\n",
+              std::vector<unsigned char>(8));
+    checkFails(readNrrd(dir + "/ll.nrrd"), ErrorCode::unsupported, {"ll.nrrd: unsupported voxel type long long"});
+    // A bad NIfTI.
+    writeText(dir + "/junk.nii", std::string(400, 'x'));
+    checkFails(readNifti(dir + "/junk.nii"), ErrorCode::io_error, {"junk.nii: not a NIfTI file"});
+    // A corrupt gzip stream.
+    auto ml = synthMarschnerLobb(Grid::CC, 16);
+    REQUIRE(ml.ok());
+    REQUIRE(writeNrrd(*ml, dir + "/good.nrrd", true).ok());
+    auto bytes = readBytes(dir + "/good.nrrd");
+    const std::size_t start = nrrdHeader(dir + "/good.nrrd").size() + 2;
+    REQUIRE(bytes.size() > start + 100);
+    bytes[start + (bytes.size() - start) / 2] ^= 0xff;
+    writeBytes(dir + "/bad.nrrd", bytes);
+    checkFails(readNrrd(dir + "/bad.nrrd"), ErrorCode::io_error, {"bad.nrrd: "});
+    // What the caller gave: an empty path, a raw layout, a name no reader or the writer takes.
+    checkFails(readRaw("", layout), ErrorCode::invalid_argument, {"input path is empty"});
+    checkFails(readNrrd(""), ErrorCode::invalid_argument, {"input path is empty"});
+    checkFails(readNifti(""), ErrorCode::invalid_argument, {"input path is empty"});
+    checkFails(readVolume("", layout), ErrorCode::invalid_argument, {"input path is empty"});
+    checkFails(readVolume(""), ErrorCode::invalid_argument, {"unknown volume file extension"});
+    layout.dims = {8, 0, 8};
+    checkFails(readRaw(dir + "/v.raw", layout), ErrorCode::invalid_argument, {"v.raw: invalid dimensions 8x0x8"});
+    layout.dims = {70000, 1, 1};
+    checkFails(readRaw(dir + "/v.raw", layout), ErrorCode::invalid_argument, {"v.raw: ", "exceed the limit of 65536"});
+    layout.dims = {60, 1, 1};
+    layout.spacing = glm::dvec3(1.0, -2.0, 1.0);
+    checkFails(readRaw(dir + "/v.raw", layout), ErrorCode::invalid_argument, {"v.raw: spacing must be positive"});
+    layout.spacing = glm::dvec3(1.0, 1.0, 0.0);
+    checkFails(readRaw(dir + "/v.raw", layout), ErrorCode::invalid_argument, {"v.raw: invalid spacing 0 along z"});
+    checkFails(writeNrrd(*ml, ""), ErrorCode::invalid_argument, {"needs the extension .nrrd"});
+    checkFails(writeNrrd(*ml, dir + "/out.nii"), ErrorCode::invalid_argument, {"out.nii: ", "needs the extension .nrrd"});
+    // The writer's file system: io_error.
+    ::mkdir((dir + "/d.nrrd").c_str(), 0755);
+    checkFails(writeNrrd(*ml, dir + "/d.nrrd"), ErrorCode::io_error, {"d.nrrd", "directory"});
+    checkFails(writeNrrd(*ml, dir + "/no/such/dir/v.nrrd"), ErrorCode::io_error, {"v.nrrd"});
 }
 
 TEST_CASE("io: malformed NRRD headers and data")
@@ -711,49 +786,50 @@ TEST_CASE("io: malformed NRRD headers and data")
         return readNrrd(dir + "/" + name);
     };
     checkFails(nrrd("t.nrrd", "type: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n", {1, 2, 3}),
-               {"t.nrrd: truncated data (expected 64 bytes, found 3)"});
+               ErrorCode::io_error, {"t.nrrd: truncated data (expected 64 bytes, found 3)"});
     // Refused before Teem sees them (its parsers leak on these; found by fuzz_nrrd).
     checkFails(nrrd("k.nrrd", "type: uchar\nkinds: space space space\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n", {1}),
-               {"k.nrrd: the field 'kinds' comes before 'dimension'"});
+               ErrorCode::io_error, {"k.nrrd: the field 'kinds' comes before 'dimension'"});
     checkFails(nrrd("df.nrrd", "data file: LIST\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n", {1}),
-               {"df.nrrd: the field 'data file' comes before 'dimension'"});
+               ErrorCode::io_error, {"df.nrrd: the field 'data file' comes before 'dimension'"});
     writeText(dir + "/magic.nrrd", "NRRD0004pi\ntype: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n\n", {1});
-    checkFails(readNrrd(dir + "/magic.nrrd"), {"magic.nrrd: not a NRRD file (it starts 'NRRD0004pi'"});
+    checkFails(readNrrd(dir + "/magic.nrrd"), ErrorCode::io_error, {"magic.nrrd: not a NRRD file (it starts 'NRRD0004pi'"});
     checkFails(nrrd("d2.nrrd", "type: uchar\ndimension: 2\nsizes: 4 4\nencoding: raw\n", std::vector<unsigned char>(16)),
-               {"d2.nrrd: 2-D data"});
+               ErrorCode::unsupported, {"d2.nrrd: 2-D data"});
     checkFails(nrrd("d4.nrrd", "type: uchar\ndimension: 4\nsizes: 3 4 4 4\nencoding: raw\n", std::vector<unsigned char>(192)),
-               {"d4.nrrd: 4-D data", "vector"});
-    checkFails(nrrd("z.nrrd", "type: uchar\ndimension: 3\nsizes: 4 0 4\nencoding: raw\n", {1}), {"z.nrrd: ", "size is zero"});
+               ErrorCode::unsupported, {"d4.nrrd: 4-D data", "vector"});
+    checkFails(nrrd("z.nrrd", "type: uchar\ndimension: 3\nsizes: 4 0 4\nencoding: raw\n", {1}), ErrorCode::io_error,
+               {"z.nrrd: ", "size is zero"});
     checkFails(nrrd("cx.nrrd", "type: complex\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n", std::vector<unsigned char>(8)),
-               {"cx.nrrd: ", "type", "complex"});
+               ErrorCode::io_error, {"cx.nrrd: ", "type", "complex"});
     checkFails(nrrd("ll.nrrd", "type: long long\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: raw\n",
-                    std::vector<unsigned char>(8)),
+                    std::vector<unsigned char>(8)), ErrorCode::unsupported,
                {"ll.nrrd: unsupported voxel type", "long long"});
     checkFails(nrrd("blk.nrrd", "type: block\nblock size: 3\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: raw\n", {1, 2, 3}),
-               {"blk.nrrd: unsupported voxel type block"});
+               ErrorCode::unsupported, {"blk.nrrd: unsupported voxel type block"});
     checkFails(nrrd("noend.nrrd", "type: short\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n", {1, 2}),
-               {"noend.nrrd: ", "endian"});
+               ErrorCode::io_error, {"noend.nrrd: ", "endian"});
     checkFails(nrrd("sp.nrrd", "type: uchar\ndimension: 3\nsizes: 1 1 1\nspacings: 1 0 1\nencoding: raw\n", {1}),
-               {"sp.nrrd: ", "spacing (0) invalid"}); // Teem's own check
+               ErrorCode::io_error, {"sp.nrrd: ", "spacing (0) invalid"}); // Teem's own check
     checkFails(nrrd("sp2.nrrd", "type: uchar\ndimension: 3\nsizes: 1 1 1\nspacings: 1 1 inf\nencoding: raw\n", {1}),
-               {"sp2.nrrd: ", "spacing"});
+               ErrorCode::io_error, {"sp2.nrrd: ", "spacing"});
     checkFails(nrrd("hex.nrrd", "type: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: hex\n", {'a', 'b'}),
-               {"hex.nrrd: truncated data"});
+               ErrorCode::io_error, {"hex.nrrd: truncated data"});
     // Absurd sizes: refused from the header alone, at once.
     double t = seconds([&] {
         checkFails(nrrd("huge.nrrd", "type: uchar\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n", {1, 2, 3}),
-                   {"huge.nrrd: dimensions 100000x100000x100000 exceed the limit of 65536 samples per axis"});
+                   ErrorCode::io_error, {"huge.nrrd: dimensions 100000x100000x100000 exceed the limit of 65536 samples per axis"});
         checkFails(nrrd("huge2.nrrd", "type: uchar\ndimension: 3\nsizes: 2 2 99999999999999999999999\nencoding: raw\n", {1}),
-                   {"huge2.nrrd: ", "exceed"});
+                   ErrorCode::io_error, {"huge2.nrrd: ", "exceed"});
         checkFails(nrrd("many.nrrd", "type: uchar\ndimension: 3\nsizes: 4096 4096 4096\nencoding: raw\n", {1}),
-                   {"many.nrrd: ", "exceed the limit of 1073741824 samples"});
+                   ErrorCode::io_error, {"many.nrrd: ", "exceed the limit of 1073741824 samples"});
         checkFails(nrrd("wide.nrrd", "type: double\ndimension: 3\nsizes: 1024 1024 1024\nendian: little\nencoding: raw\n", {1}),
-                   {"wide.nrrd: ", "bytes of data) exceed the limit of 4294967296 bytes"});
+                   ErrorCode::io_error, {"wide.nrrd: ", "bytes of data) exceed the limit of 4294967296 bytes"});
         // Within the limits, but the data is not there: refused before Teem allocates 1 GiB.
         checkFails(nrrd("gig.nrrd", "type: uchar\ndimension: 3\nsizes: 1024 1024 1024\nencoding: raw\n", {1, 2, 3}),
-                   {"gig.nrrd: truncated data (expected 1073741824 bytes, found 3)"});
+                   ErrorCode::io_error, {"gig.nrrd: truncated data (expected 1073741824 bytes, found 3)"});
         checkFails(nrrd("giggz.nrrd", "type: uchar\ndimension: 3\nsizes: 1024 1024 1024\nencoding: gzip\n",
-                        std::vector<unsigned char>(1000, 0)),
+                        std::vector<unsigned char>(1000, 0)), ErrorCode::io_error,
                    {"giggz.nrrd: truncated data (expected 1073741824 bytes; a gzip stream of 1000 bytes cannot hold them)"});
     });
     CHECK(t < 1.0);
@@ -785,7 +861,7 @@ TEST_CASE("io: Teem failing after a header it has read: one error, every file cl
     const std::size_t before = openFileCount();
     for (int round = 0; round < 20; ++round)
         for (const char* name : {"raw.nrrd", "gz.nrrd", "bz.nrrd", "ascii.nrrd", "det.nhdr"})
-            checkFails(readNrrd(dir + "/" + name), {name, ": type is unsigned short (not block) but blockSize is 2"});
+            checkFails(readNrrd(dir + "/" + name), ErrorCode::io_error, {name, ": type is unsigned short (not block) but blockSize is 2"});
     CHECK(openFileCount() == before);
 
     // Data file errors after the header: a detached file shorter than its line or byte skip.
@@ -805,15 +881,18 @@ TEST_CASE("io: Teem failing after a header it has read: one error, every file cl
     writeText(dir + "/backhex.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: hex\nbyte skip: -1\n"
                                      "data file: bad.hex\n");
     for (int round = 0; round < 20; ++round) {
-        checkFails(readNrrd(dir + "/hex.nhdr"), {"hex.nhdr: ", "hex"});
-        checkFails(readNrrd(dir + "/asc.nhdr"), {"asc.nhdr: ", "element 2 of 4"});
-        checkFails(readNrrd(dir + "/back.nhdr"), {"back.nhdr: truncated data (byte skip -1 needs 64 bytes at the end of 'det.raw', which holds 8)"});
-        checkFails(readNrrd(dir + "/backhex.nhdr"), {"backhex.nhdr: a negative byte skip", "needs raw encoding, not hex"});
+        checkFails(readNrrd(dir + "/hex.nhdr"), ErrorCode::io_error, {"hex.nhdr: ", "hex"});
+        checkFails(readNrrd(dir + "/asc.nhdr"), ErrorCode::io_error, {"asc.nhdr: ", "element 2 of 4"});
+        checkFails(readNrrd(dir + "/back.nhdr"), ErrorCode::io_error,
+                   {"back.nhdr: truncated data (byte skip -1 needs 64 bytes at the end of 'det.raw', which holds 8)"});
+        checkFails(readNrrd(dir + "/backhex.nhdr"), ErrorCode::io_error,
+                   {"backhex.nhdr: a negative byte skip", "needs raw encoding, not hex"});
     }
     CHECK(openFileCount() == before);
     for (int round = 0; round < 20; ++round) {
-        checkFails(readNrrd(dir + "/ls.nhdr"), {"ls.nhdr: the data file 'det.raw' ends at line 1 of the 5 it should skip"});
-        checkFails(readNrrd(dir + "/bs.nhdr"), {"bs.nhdr: ", "truncated data"});
+        checkFails(readNrrd(dir + "/ls.nhdr"), ErrorCode::io_error,
+                   {"ls.nhdr: the data file 'det.raw' ends at line 1 of the 5 it should skip"});
+        checkFails(readNrrd(dir + "/bs.nhdr"), ErrorCode::io_error, {"bs.nhdr: ", "truncated data"});
         auto ok = readNrrd(dir + "/ok.nhdr");
         REQUIRE_MESSAGE(ok.ok(), ok.error());
         CHECK(std::get<std::vector<std::uint8_t>>(ok->samples) == eight);
@@ -839,14 +918,18 @@ TEST_CASE("io: Teem failing after a header it has read: one error, every file cl
         CHECK(std::get<std::vector<std::uint8_t>>(v->samples) == eight);
     }
     writeText(dir + "/list0.nhdr", skip1 + "data file: LIST 3\n");
-    checkFails(readNrrd(dir + "/list0.nhdr"), {"list0.nhdr: the header names 0 data files for a last axis of 2 slices"});
+    checkFails(readNrrd(dir + "/list0.nhdr"), ErrorCode::io_error,
+               {"list0.nhdr: the header names 0 data files for a last axis of 2 slices"});
     writeText(dir + "/list3.nhdr", skip1 + "data file: LIST 2\nlines1.raw\nlines2.raw\nlines1.raw\n");
-    checkFails(readNrrd(dir + "/list3.nhdr"), {"list3.nhdr: the header names 3 data files for 2 pieces of dimension 2"});
+    checkFails(readNrrd(dir + "/list3.nhdr"), ErrorCode::io_error,
+               {"list3.nhdr: the header names 3 data files for 2 pieces of dimension 2"});
     writeText(dir + "/many.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 512 512\nencoding: raw\n"
                                   "data file: row%d.raw 1 262144 1 1\n");
-    const double t = seconds([&] { checkFails(readNrrd(dir + "/many.nhdr"), {"many.nhdr: 262144 data files exceed the limit of 65536"}); });
+    const double t = seconds([&] { checkFails(readNrrd(dir + "/many.nhdr"), ErrorCode::io_error,
+                                              {"many.nhdr: 262144 data files exceed the limit of 65536"}); });
     CHECK(t < 1.0);
-    checkFails(readNrrd(dir + "/listshort.nhdr"), {"listshort.nhdr: the data file 'short2.raw' ends at line 1 of the 1 it should skip"});
+    checkFails(readNrrd(dir + "/listshort.nhdr"), ErrorCode::io_error,
+               {"listshort.nhdr: the data file 'short2.raw' ends at line 1 of the 1 it should skip"});
     CHECK(openFileCount() == before);
 }
 
@@ -862,43 +945,44 @@ TEST_CASE("io: NRRD headers Teem cannot be trusted with are refused first: one l
     const std::string geom = "type: uchar\ndimension: 3\nsizes: 2 2 1\nencoding: raw\n";
     // Fields as Teem identifies them: any case, either spelling.
     checkFails(nrrd("case.nrrd", "type: uchar\nData File: LIST\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"),
-               {"case.nrrd: the field 'Data File' comes before 'dimension'"});
+               ErrorCode::io_error, {"case.nrrd: the field 'Data File' comes before 'dimension'"});
     checkFails(nrrd("case2.nrrd", "type: uchar\nCENTERINGS: cell cell cell\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"),
-               {"case2.nrrd: the field 'CENTERINGS' comes before 'dimension'"});
+               ErrorCode::io_error, {"case2.nrrd: the field 'CENTERINGS' comes before 'dimension'"});
     // Lines are read to a bound, not to the end of whatever file it is.
     writeText(dir + "/long.nrrd", std::string(17u << 20, 'x'));
-    checkFails(readNrrd(dir + "/long.nrrd"), {"long.nrrd: not a NRRD file (its first line is longer than 16 MiB)"});
+    checkFails(readNrrd(dir + "/long.nrrd"), ErrorCode::io_error, {"long.nrrd: not a NRRD file (its first line is longer than 16 MiB)"});
     writeText(dir + "/longh.nrrd", "NRRD0004\n" + geom + "# " + std::string(17u << 20, 'x'));
-    checkFails(readNrrd(dir + "/longh.nrrd"), {"longh.nrrd: the header is longer than 16 MiB"});
+    checkFails(readNrrd(dir + "/longh.nrrd"), ErrorCode::io_error, {"longh.nrrd: the header is longer than 16 MiB"});
     // A NUL inside a header line.
     writeText(dir + "/nul.nrrd", std::string("NRRD0004\ndata \0file: LIST\n", 26) + geom + "\n", {1, 2, 3, 4});
-    checkFails(readNrrd(dir + "/nul.nrrd"), {"nul.nrrd: line 2 of the header holds a NUL byte"});
+    checkFails(readNrrd(dir + "/nul.nrrd"), ErrorCode::io_error, {"nul.nrrd: line 2 of the header holds a NUL byte"});
     // Unclosed quotes.
     checkFails(nrrd("q1.nrrd", geom + "labels: \"x\" \"y\" \"z\n"), {"q1.nrrd: a quoted string in 'labels' is not closed"});
     checkFails(nrrd("q2.nrrd", geom + "Units: \"mm\" \"m\\\"\n"), {"q2.nrrd: a quoted string in 'Units' is not closed"});
     checkFails(nrrd("q3.nrrd", "type: uchar\ndimension: 3\nspace dimension: 3\nspace units: \"a\" \"b\" \"c\" \"d\n"
-                               "sizes: 2 2 1\nencoding: raw\n"),
+                               "sizes: 2 2 1\nencoding: raw\n"), ErrorCode::io_error,
                {"q3.nrrd: a quoted string in 'space units' is not closed"});
     checkFails(nrrd("q4.nrrd", "type: uchar\ndimension: 3\nspace dimension: 2\nspace units: \"a\" \"b\" \"c\"\n"
-                               "sizes: 2 2 1\nencoding: raw\n"),
+                               "sizes: 2 2 1\nencoding: raw\n"), ErrorCode::io_error,
                {"q4.nrrd: 'space units' holds 3 strings for a space of 2 dimensions"});
     checkFails(nrrd("q5.nrrd", "type: uchar\ndimension: 3\nspace: RAS\nSpace Units: \"a\" \"b\" \"c\" \"d\"\n"
-                               "sizes: 2 2 1\nencoding: raw\n"),
+                               "sizes: 2 2 1\nencoding: raw\n"), ErrorCode::io_error,
                {"q5.nrrd: 'Space Units' holds 4 strings for a space of 3 dimensions"});
     // Closed ones (an escaped quote inside) are Teem's to read.
     writeText(dir + "/lab.nrrd", "NRRD0004\n" + geom + "labels: \"x\" \"y \\\"quoted\\\"\" \"z\"\n\n", {1, 2, 3, 4});
     auto lab = readNrrd(dir + "/lab.nrrd");
     CHECK_MESSAGE(lab.ok(), lab.error());
     // Data that is not a file: a device (endless), a directory.
-    checkFails(nrrd("dev.nhdr", geom + "line skip: 1\ndata file: /dev/zero\n"),
+    checkFails(nrrd("dev.nhdr", geom + "line skip: 1\ndata file: /dev/zero\n"), ErrorCode::io_error,
                {"dev.nhdr: the data file '/dev/zero' is not a regular file"});
-    checkFails(nrrd("dir.nhdr", geom + "data file: .\n"), {"dir.nhdr: the data file '.' is not a regular file"});
+    checkFails(nrrd("dir.nhdr", geom + "data file: .\n"), ErrorCode::io_error, {"dir.nhdr: the data file '.' is not a regular file"});
     // Standard input, and templates sprintf would misread.
-    checkFails(nrrd("stdin.nhdr", geom + "data file: -\n"), {"stdin.nhdr: data from standard input"});
-    checkFails(nrrd("list-.nhdr", geom + "data file: LIST\n-\n"), {"list-.nhdr: data from standard input"});
-    checkFails(nrrd("fmt.nhdr", geom + "data file: a%d%s 1 1 1\n"), {"fmt.nhdr: the data file template 'a%d%s' must hold one"});
-    checkFails(nrrd("fmt2.nhdr", geom + "data file: a%d%d 1 1 1\n"), {"fmt2.nhdr: the data file template"});
-    checkFails(nrrd("fmt3.nhdr", geom + "data file: a%999d 1 1 1\n"), {"fmt3.nhdr: the data file template"});
+    checkFails(nrrd("stdin.nhdr", geom + "data file: -\n"), ErrorCode::unsupported, {"stdin.nhdr: data from standard input"});
+    checkFails(nrrd("list-.nhdr", geom + "data file: LIST\n-\n"), ErrorCode::unsupported, {"list-.nhdr: data from standard input"});
+    checkFails(nrrd("fmt.nhdr", geom + "data file: a%d%s 1 1 1\n"), ErrorCode::io_error,
+               {"fmt.nhdr: the data file template 'a%d%s' must hold one"});
+    checkFails(nrrd("fmt2.nhdr", geom + "data file: a%d%d 1 1 1\n"), ErrorCode::io_error, {"fmt2.nhdr: the data file template"});
+    checkFails(nrrd("fmt3.nhdr", geom + "data file: a%999d 1 1 1\n"), ErrorCode::io_error, {"fmt3.nhdr: the data file template"});
     // A single detached file before "dimension" is valid NRRD; a template with "%%" and a
     // zero-padded width names its files as printf would.
     writeText(dir + "/one.raw", "", {1, 2, 3, 4});
@@ -945,7 +1029,7 @@ TEST_CASE("io: corrupt and truncated gzip in NRRD and NIfTI")
     for (std::size_t keep : {std::size_t(5), payload / 2, payload - 4}) {
         CAPTURE(keep);
         writeBytes(dir + "/cut.nrrd", std::vector<unsigned char>(bytes.begin(), bytes.begin() + std::ptrdiff_t(start + keep)));
-        checkFails(readNrrd(dir + "/cut.nrrd"), {"cut.nrrd: ", "truncated"});
+        checkFails(readNrrd(dir + "/cut.nrrd"), ErrorCode::io_error, {"cut.nrrd: ", "truncated"});
     }
 
     // .nii.gz: written by nifticlib, then damaged.
@@ -969,9 +1053,9 @@ TEST_CASE("io: corrupt and truncated gzip in NRRD and NIfTI")
     }
     writeBytes(dir + "/cut.nii.gz", std::vector<unsigned char>(nii.begin(), nii.begin() + std::ptrdiff_t(nii.size() / 2)));
     const std::string cut = "cut.nii.gz: truncated data (expected " + std::to_string(ml->byteSize()) + " bytes, found ";
-    checkFails(readNifti(dir + "/cut.nii.gz"), {cut.c_str()});
+    checkFails(readNifti(dir + "/cut.nii.gz"), ErrorCode::io_error, {cut.c_str()});
     writeBytes(dir + "/cut2.nii.gz", std::vector<unsigned char>(nii.begin(), nii.end() - 4));
-    checkFails(readNifti(dir + "/cut2.nii.gz"), {"cut2.nii.gz: truncated gzip stream"});
+    checkFails(readNifti(dir + "/cut2.nii.gz"), ErrorCode::io_error, {"cut2.nii.gz: truncated gzip stream"});
 }
 
 TEST_CASE("io: bzip2 NRRD data: read to the end of the stream, byte skip, corrupt and truncated streams refused")
@@ -1006,13 +1090,13 @@ TEST_CASE("io: bzip2 NRRD data: read to the end of the stream, byte skip, corrup
     auto corrupt = stream;
     corrupt[corrupt.size() / 2] ^= 0xff;
     writeText(dir + "/corrupt.nrrd", "NRRD0004\n" + fields + "\n", corrupt);
-    checkFails(readNrrd(dir + "/corrupt.nrrd"), {"corrupt.nrrd: corrupt bzip2 data"});
+    checkFails(readNrrd(dir + "/corrupt.nrrd"), ErrorCode::io_error, {"corrupt.nrrd: corrupt bzip2 data"});
     writeText(dir + "/cut.nrrd", "NRRD0004\n" + fields + "\n", {stream.begin(), stream.begin() + long(stream.size() / 2)});
-    checkFails(readNrrd(dir + "/cut.nrrd"), {"cut.nrrd: "});
+    checkFails(readNrrd(dir + "/cut.nrrd"), ErrorCode::io_error, {"cut.nrrd: "});
     // A header claiming far more than a few bytes of stream hold: refused before allocating.
     writeText(dir + "/claim.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4096 4096 16\nencoding: bzip2\n\n",
               bzip2({1, 2, 3}));
-    checkFails(readNrrd(dir + "/claim.nrrd"), {"claim.nrrd: truncated data (expected 268435456 bytes, found 3)"});
+    checkFails(readNrrd(dir + "/claim.nrrd"), ErrorCode::io_error, {"claim.nrrd: truncated data (expected 268435456 bytes, found 3)"});
 }
 
 TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absurd dimensions")
@@ -1025,32 +1109,32 @@ TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absu
     const auto v = readBytes(dir + "/v.nii");
     REQUIRE(v.size() == 352 + 16000);
     writeBytes(dir + "/t.nii", std::vector<unsigned char>(v.begin(), v.begin() + 352 + 1000));
-    checkFails(readNifti(dir + "/t.nii"), {"t.nii: truncated data (expected 16000 bytes, found 1000)"});
+    checkFails(readNifti(dir + "/t.nii"), ErrorCode::io_error, {"t.nii: truncated data (expected 16000 bytes, found 1000)"});
 
     spec.dims = {3, 2, 2, 2};
     spec.datatype = NIFTI_TYPE_RGB24;
     writeNifti(dir + "/rgb.nii", spec, std::vector<unsigned char>(24));
-    checkFails(readNifti(dir + "/rgb.nii"), {"rgb.nii: unsupported voxel type RGB24"});
+    checkFails(readNifti(dir + "/rgb.nii"), ErrorCode::unsupported, {"rgb.nii: unsupported voxel type RGB24"});
     spec.datatype = NIFTI_TYPE_COMPLEX64;
     writeNifti(dir + "/cx.nii.gz", spec, std::vector<unsigned char>(64));
-    checkFails(readNifti(dir + "/cx.nii.gz"), {"cx.nii.gz: unsupported voxel type COMPLEX64"});
+    checkFails(readNifti(dir + "/cx.nii.gz"), ErrorCode::unsupported, {"cx.nii.gz: unsupported voxel type COMPLEX64"});
     spec.datatype = NIFTI_TYPE_INT64;
     writeNifti(dir + "/i64.nii", spec, std::vector<unsigned char>(64));
-    checkFails(readNifti(dir + "/i64.nii"), {"i64.nii: unsupported voxel type INT64"});
+    checkFails(readNifti(dir + "/i64.nii"), ErrorCode::unsupported, {"i64.nii: unsupported voxel type INT64"});
     spec.datatype = NIFTI_TYPE_UINT8;
     spec.dims = {4, 2, 2, 2, 3};
     writeNifti(dir + "/ts.nii", spec, std::vector<unsigned char>(24));
-    checkFails(readNifti(dir + "/ts.nii"), {"ts.nii: 4-D data with 3 samples along axis 4"});
+    checkFails(readNifti(dir + "/ts.nii"), ErrorCode::unsupported, {"ts.nii: 4-D data with 3 samples along axis 4"});
     spec.dims = {2, 4, 4};
     writeNifti(dir + "/2d.nii", spec, std::vector<unsigned char>(16));
-    checkFails(readNifti(dir + "/2d.nii"), {"2d.nii: 2-D image"});
+    checkFails(readNifti(dir + "/2d.nii"), ErrorCode::io_error, {"2d.nii: 2-D image"});
     spec.dims = {3, 2, 2, 2};
     spec.pixdim = glm::dvec3(1.0, 0.0, 1.0);
     writeNifti(dir + "/sp.nii", spec, std::vector<unsigned char>(8));
-    checkFails(readNifti(dir + "/sp.nii"), {"sp.nii: invalid voxel spacing (pixdim) 0 along y"});
+    checkFails(readNifti(dir + "/sp.nii"), ErrorCode::io_error, {"sp.nii: invalid voxel spacing (pixdim) 0 along y"});
     spec.pixdim = glm::dvec3(1.0, 1.0, std::nan(""));
     writeNifti(dir + "/sp2.nii", spec, std::vector<unsigned char>(8));
-    checkFails(readNifti(dir + "/sp2.nii"), {"sp2.nii: invalid voxel spacing (pixdim) nan along z"});
+    checkFails(readNifti(dir + "/sp2.nii"), ErrorCode::io_error, {"sp2.nii: invalid voxel spacing (pixdim) nan along z"});
     spec.pixdim = glm::dvec3(1.0);
     spec.slope = std::nan("");
     writeNifti(dir + "/scl.nii", spec, std::vector<unsigned char>(8));
@@ -1073,9 +1157,10 @@ TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absu
         return readNifti(dir + "/" + name);
     };
     double t = seconds([&] {
-        checkFails(patch1("huge.nii", 32767, 32767, 32767), {"huge.nii: ", "exceed the limit of 1073741824 samples"});
-        checkFails(patch1("gig.nii", 1024, 1024, 1024), {"gig.nii: truncated data (expected 1073741824 bytes, found 8)"});
-        checkFails(patch1("zero.nii", 2, 0, 2), {"zero.nii: "});
+        checkFails(patch1("huge.nii", 32767, 32767, 32767), ErrorCode::io_error, {"huge.nii: ", "exceed the limit of 1073741824 samples"});
+        checkFails(patch1("gig.nii", 1024, 1024, 1024), ErrorCode::io_error,
+                   {"gig.nii: truncated data (expected 1073741824 bytes, found 8)"});
+        checkFails(patch1("zero.nii", 2, 0, 2), ErrorCode::io_error, {"zero.nii: "});
     });
     CHECK(t < 1.0);
     spec.niftiType = NIFTI_FTYPE_NIFTI2_1;
@@ -1088,7 +1173,7 @@ TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absu
             std::memcpy(&b[16 + 8 * std::size_t(a)], &big, 8); // NIfTI-2 dim[]: int64 at byte 16
         writeBytes(dir + "/huge2.nii", b);
         t = seconds([&] {
-            checkFails(readNifti(dir + "/huge2.nii"), {"huge2.nii: ", "exceed the limit of 65536 samples per axis"});
+            checkFails(readNifti(dir + "/huge2.nii"), ErrorCode::io_error, {"huge2.nii: ", "exceed the limit of 65536 samples per axis"});
         });
         CHECK(t < 1.0);
     }
@@ -1113,9 +1198,9 @@ TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absu
         return readNifti(dir + "/" + name);
     };
     t = seconds([&] {
-        checkFails(extClaim("small.nii", "ext1.nii", 108, false),
+        checkFails(extClaim("small.nii", "ext1.nii", 108, false), ErrorCode::io_error,
                    {"ext1.nii: truncated file (its data starts at vox_offset 1000000000, but it ends after 368 bytes)"});
-        checkFails(extClaim("small2.nii", "ext2.nii", 168, true),
+        checkFails(extClaim("small2.nii", "ext2.nii", 168, true), ErrorCode::io_error,
                    {"ext2.nii: truncated file (its data starts at vox_offset 1000000000, but it ends after 560 bytes)"});
     });
     CHECK(t < 1.0);
@@ -1134,7 +1219,7 @@ TEST_CASE("io: malformed NIfTI: truncated, unsupported types, 4-D, spacing, absu
         REQUIRE(znzwrite(b.data(), 1, b.size(), z) == b.size());
         znzclose(z);
         t = seconds([&] {
-            checkFails(readNifti(dir + "/giggz.nii.gz"), {"giggz.nii.gz: truncated data (expected 1073741824 bytes; "
+            checkFails(readNifti(dir + "/giggz.nii.gz"), ErrorCode::io_error, {"giggz.nii.gz: truncated data (expected 1073741824 bytes; "
                                                           "a gzip stream of "});
         });
         CHECK(t < 1.0);
@@ -1145,24 +1230,24 @@ TEST_CASE("io: writeNrrd refuses what it cannot write and never leaves a partial
 {
     const std::string dir = scratchDir("io_write");
     const Volume vol = patterned(ccLattice({3, 3, 3}, glm::dvec3(1.0), glm::dvec3(0.0)), VoxelType::UInt8);
-    checkFails(writeNrrd(vol, dir + "/v.nii"), {"v.nii: ", ".nrrd"});
-    checkFails(writeNrrd(vol, dir + "/v.nhdr"), {"v.nhdr: ", ".nrrd"});
+    checkFails(writeNrrd(vol, dir + "/v.nii"), ErrorCode::invalid_argument, {"v.nii: ", ".nrrd"});
+    checkFails(writeNrrd(vol, dir + "/v.nhdr"), ErrorCode::invalid_argument, {"v.nhdr: ", ".nrrd"});
     ::mkdir((dir + "/d.nrrd").c_str(), 0755);
-    checkFails(writeNrrd(vol, dir + "/d.nrrd"), {"d.nrrd", "directory"});
-    checkFails(writeNrrd(vol, dir + "/no/such/dir/v.nrrd"), {"v.nrrd"});
+    checkFails(writeNrrd(vol, dir + "/d.nrrd"), ErrorCode::io_error, {"d.nrrd", "directory"});
+    checkFails(writeNrrd(vol, dir + "/no/such/dir/v.nrrd"), ErrorCode::io_error, {"v.nrrd"});
     // An inconsistent volume is refused, and an existing file stays as it was.
     const std::string path = dir + "/keep.nrrd";
     REQUIRE(writeNrrd(vol, path).ok());
     const auto before = readBytes(path);
     Volume bad = vol;
     bad.lattice.dims = {4, 3, 3};
-    checkFails(writeNrrd(bad, path), {"keep.nrrd: ", "27 samples"});
+    checkFails(writeNrrd(bad, path), ErrorCode::invalid_argument, {"keep.nrrd: ", "27 samples"});
     bad = vol;
     bad.lattice.spacing = glm::dvec3(1.0, 0.0, 1.0);
-    checkFails(writeNrrd(bad, path), {"keep.nrrd: ", "spacing"});
+    checkFails(writeNrrd(bad, path), ErrorCode::invalid_argument, {"keep.nrrd: ", "spacing"});
     bad = vol;
     bad.boxMin = glm::dvec3(5.0);
-    checkFails(writeNrrd(bad, path), {"keep.nrrd: ", "box"});
+    checkFails(writeNrrd(bad, path), ErrorCode::invalid_argument, {"keep.nrrd: ", "box"});
     CHECK(readBytes(path) == before);
     // No temporary left behind.
     std::vector<std::string> names;
