@@ -13,28 +13,19 @@ namespace bccray {
 
 namespace {
 
+// The schemes in the order of BCC_SCHEME_LIST (shaders/shared/interface.h), the command's order.
 constexpr struct
 {
     Scheme scheme;
     Grid grid;
     std::string_view name;
     double planeStep; // plane-locked: lattice units between samples along the stack axis; else 0
+    bool prefilter;
 } kSchemes[] = {
-    {Scheme::CCNearest, Grid::CC, "nearest", 0.0},
-    {Scheme::CCTrilinear, Grid::CC, "trilinear", 0.0},
-    {Scheme::CCBilinear, Grid::CC, "bilinear", 1.0},
-    {Scheme::CCBilinearMid, Grid::CC, "bilinear-mid", 0.5},
-    {Scheme::CCCatmullRom, Grid::CC, "catmull-rom", 0.0},
-    {Scheme::CCBSpline, Grid::CC, "bspline", 0.0},
-    {Scheme::BCCNearest, Grid::BCC, "nearest", 0.0},
-    {Scheme::BCCBilinear, Grid::BCC, "bilinear", 1.0},
-    {Scheme::BCCBilinearMid, Grid::BCC, "bilinear-mid", 0.5},
-    {Scheme::BCCTrilinear, Grid::BCC, "trilinear", 0.0},
-    {Scheme::BCCBarycentric, Grid::BCC, "barycentric", 0.0},
-    {Scheme::BCCSheared, Grid::BCC, "sheared", 0.0},
-    {Scheme::BCCRadialBSpline, Grid::BCC, "radial-bspline", 0.0},
-    {Scheme::BCCBoxSpline, Grid::BCC, "box-spline", 0.0},
-    {Scheme::BCCBoxSplineQI, Grid::BCC, "box-spline-qi", 0.0},
+#define BCC_SCHEME_X_ENTRY(index, id, enumerator, grid, name, plane, prefilter, box) \
+    {Scheme::enumerator, grid == BCC_GRID_CC ? Grid::CC : Grid::BCC, name, plane, prefilter != 0},
+    BCC_SCHEME_LIST(BCC_SCHEME_X_ENTRY)
+#undef BCC_SCHEME_X_ENTRY
 };
 static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
 
@@ -145,7 +136,10 @@ const std::vector<Scheme>& allSchemes()
 
 bool schemeNeedsPrefilter(Scheme s)
 {
-    return s == Scheme::CCBSpline || s == Scheme::BCCBoxSpline || s == Scheme::BCCBoxSplineQI;
+    for (const auto& e : kSchemes)
+        if (e.scheme == s)
+            return e.prefilter;
+    return false;
 }
 
 double schemeWeightBound(Scheme s)

@@ -14,23 +14,13 @@
 
 namespace bccray {
 
+// The reconstruction schemes (shaders/shared/interface.h: BCC_SCHEME_LIST, their properties there);
+// the value is the pipeline number BCC_SCHEME_<ID>.
 enum class Scheme
 {
-    CCTrilinear = BCC_SCHEME_CC_TRILINEAR,
-    BCCSheared = BCC_SCHEME_BCC_SHEARED,
-    CCNearest = BCC_SCHEME_CC_NEAREST,
-    CCBilinear = BCC_SCHEME_CC_BILINEAR,
-    CCBilinearMid = BCC_SCHEME_CC_BILINEAR_MID,
-    BCCNearest = BCC_SCHEME_BCC_NEAREST,
-    BCCBilinear = BCC_SCHEME_BCC_BILINEAR,
-    BCCBilinearMid = BCC_SCHEME_BCC_BILINEAR_MID,
-    BCCTrilinear = BCC_SCHEME_BCC_TRILINEAR,
-    BCCBarycentric = BCC_SCHEME_BCC_BARYCENTRIC,
-    CCCatmullRom = BCC_SCHEME_CC_CATMULL_ROM,
-    CCBSpline = BCC_SCHEME_CC_BSPLINE,
-    BCCRadialBSpline = BCC_SCHEME_BCC_RADIAL_BSPLINE,
-    BCCBoxSpline = BCC_SCHEME_BCC_BOX_SPLINE,
-    BCCBoxSplineQI = BCC_SCHEME_BCC_BOX_SPLINE_QI,
+#define BCC_SCHEME_X_ENUMERATOR(index, id, enumerator, grid, name, plane, prefilter, box) enumerator = index,
+    BCC_SCHEME_LIST(BCC_SCHEME_X_ENUMERATOR)
+#undef BCC_SCHEME_X_ENUMERATOR
 };
 
 inline constexpr int kSchemeCount = BCC_SCHEME_COUNT;

@@ -3,17 +3,21 @@
 //
 // A texel buffer holds at most maxTexelBufferElements samples (2^27 on lavapipe), so a larger
 // volume is split by linear index into bricks of 2^kBrickShift samples each: brick b holds samples
-// [b << kBrickShift, (b + 1) << kBrickShift). Brick 0 is at binding 1, bricks 1.. at bindings
+// [b << kBrickShift, (b + 1) << kBrickShift). Brick 0 is at BCC_BINDING_VOLUME, bricks 1.. at bindings
 // BCC_BRICK_BINDING + 0.. (the descriptors of unused bricks repeat brick 0). kBricks and
 // kBrickShift are specialisation constants: a volume of one brick reads it without a branch.
 // The including side declares kVoxelType first.
 #ifndef BCCRAY_BRICKS_GLSL
 #define BCCRAY_BRICKS_GLSL
 
-layout(constant_id = 9) const int kBricks = 1;
-layout(constant_id = 10) const int kBrickShift = 30;
+#if BCC_MAX_BRICKS != 8
+#error "bricks.glsl declares 8 bricks: BCC_MAX_BRICKS (shared/interface.h) must be 8"
+#endif
 
-layout(set = 0, binding = 1) uniform usamplerBuffer brick0;
+layout(constant_id = BCC_CONSTANT_BRICKS) const int kBricks = 1;
+layout(constant_id = BCC_CONSTANT_BRICK_SHIFT) const int kBrickShift = 30;
+
+layout(set = 0, binding = BCC_BINDING_VOLUME) uniform usamplerBuffer brick0;
 layout(set = 0, binding = BCC_BRICK_BINDING + 0) uniform usamplerBuffer brick1;
 layout(set = 0, binding = BCC_BRICK_BINDING + 1) uniform usamplerBuffer brick2;
 layout(set = 0, binding = BCC_BRICK_BINDING + 2) uniform usamplerBuffer brick3;

@@ -3,15 +3,17 @@
 // per scheme with -DBCC_SCHEME=<BCC_SCHEME_*>; the same shared code as the CPU's probeCpu().
 #extension GL_GOOGLE_include_directive : require
 
-layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+#include "shared/interface.h"
 
-// The voxel type (BCC_VOXEL_*); the same constant id as in raycast.comp.
-layout(constant_id = 3) const int kVoxelType = 3;
+layout(local_size_x = BCC_PROBE_GROUP_SIZE, local_size_y = 1, local_size_z = 1) in;
+
+// The voxel type (BCC_VOXEL_*).
+layout(constant_id = BCC_CONSTANT_VOXEL_TYPE) const int kVoxelType = 3;
 
 #include "shared/prelude.h"
 #include "shared/params.h"
 #include "shared/voxel.h"
-#define BCC_BRICK_BINDING 4
+#define BCC_BRICK_BINDING BCC_PROBE_BINDING_BRICKS
 #include "bricks.glsl"
 
 #ifndef BCC_SCHEME
@@ -19,10 +21,10 @@ layout(constant_id = 3) const int kVoxelType = 3;
 #endif
 
 // P.image.x: points in the batch.
-layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-// Binding 1 and 4..: the volume's bricks (bricks.glsl).
-layout(std430, set = 0, binding = 2) readonly buffer PointBuffer { vec4 points[]; };
-layout(std430, set = 0, binding = 3) writeonly buffer ValueBuffer { float values[]; };
+layout(std430, set = 0, binding = BCC_BINDING_PARAMS) readonly buffer ParamsBuffer { RenderParams P; };
+// BCC_BINDING_VOLUME and BCC_PROBE_BINDING_BRICKS..: the volume's bricks (bricks.glsl).
+layout(std430, set = 0, binding = BCC_PROBE_BINDING_POINTS) readonly buffer PointBuffer { vec4 points[]; };
+layout(std430, set = 0, binding = BCC_PROBE_BINDING_VALUES) writeonly buffer ValueBuffer { float values[]; };
 
 float fetchVoxel(int index) { return fetchSample(index); }
 int stackAxis() { return P.shear.x; }
@@ -36,7 +38,7 @@ int stackAxis() { return P.shear.x; }
 void main()
 {
     // Batches larger than one dispatch row wrap into y (maxComputeWorkGroupCount[0] is finite).
-    uint index = gl_GlobalInvocationID.y * (gl_NumWorkGroups.x * 64u) + gl_GlobalInvocationID.x;
+    uint index = gl_GlobalInvocationID.y * (gl_NumWorkGroups.x * uint(BCC_PROBE_GROUP_SIZE)) + gl_GlobalInvocationID.x;
     if (index >= uint(P.image.x))
         return;
     vec4 p = points[index];

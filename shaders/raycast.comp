@@ -6,17 +6,19 @@
 // live in shared/ and are the same code the CPU reference runs.
 #extension GL_GOOGLE_include_directive : require
 
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+#include "shared/interface.h"
+
+layout(local_size_x = BCC_RAYCAST_GROUP_SIZE, local_size_y = BCC_RAYCAST_GROUP_SIZE, local_size_z = 1) in;
 
 // Features that change little code are specialisation constants (host/renderer.cpp: Variant),
-// those that add reconstructions are compile-time feature sets.
-layout(constant_id = 0) const bool kAdaptive = false;
-layout(constant_id = 1) const int kStackAxis = 2; // = P.shear.x
-layout(constant_id = 2) const bool kFetchOnly = false;
-layout(constant_id = 3) const int kVoxelType = 3;  // BCC_VOXEL_* = P.features.w
-layout(constant_id = 7) const bool kJitter = false;   // P.jitter.x
-layout(constant_id = 8) const bool kSkip = false;     // P.macro.w > 0
-// constant_id 9, 10: the volume's bricks (bricks.glsl).
+// those that add reconstructions are compile-time feature sets (shared/interface.h).
+layout(constant_id = BCC_CONSTANT_ADAPTIVE) const bool kAdaptive = false;
+layout(constant_id = BCC_CONSTANT_STACK_AXIS) const int kStackAxis = 2; // = P.shear.x
+layout(constant_id = BCC_CONSTANT_FETCH_ONLY) const bool kFetchOnly = false;
+layout(constant_id = BCC_CONSTANT_VOXEL_TYPE) const int kVoxelType = 3;  // BCC_VOXEL_* = P.features.w
+layout(constant_id = BCC_CONSTANT_JITTER) const bool kJitter = false;   // P.jitter.x
+layout(constant_id = BCC_CONSTANT_SKIP) const bool kSkip = false;     // P.macro.w > 0
+// BCC_CONSTANT_BRICKS, BCC_CONSTANT_BRICK_SHIFT: the volume's bricks (bricks.glsl).
 
 #if !defined(BCC_MODE) || !defined(BCC_SHADING) || !defined(BCC_PRECLASS)
 #error "BCC_MODE, BCC_SHADING and BCC_PRECLASS must be defined"
@@ -29,21 +31,21 @@ const bool kPreclass = BCC_PRECLASS != 0;   // = P.features.z
 #include "shared/prelude.h"
 #include "shared/params.h"
 #include "shared/voxel.h"
-#define BCC_BRICK_BINDING 6
+#define BCC_BRICK_BINDING BCC_RAYCAST_BINDING_BRICKS
 #include "bricks.glsl"
 
 #ifndef BCC_SCHEME
 #error "BCC_SCHEME must be defined"
 #endif
 
-layout(std430, set = 0, binding = 0) readonly buffer ParamsBuffer { RenderParams P; };
-// Binding 1 and 6..: the volume's bricks (bricks.glsl).
-layout(std430, set = 0, binding = 2) readonly buffer TransferBuffer { vec4 tfTable[]; };
-layout(std430, set = 0, binding = 3) writeonly buffer ImageBuffer { vec4 pixels[]; };
+layout(std430, set = 0, binding = BCC_BINDING_PARAMS) readonly buffer ParamsBuffer { RenderParams P; };
+// BCC_BINDING_VOLUME and BCC_RAYCAST_BINDING_BRICKS..: the volume's bricks (bricks.glsl).
+layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_TF) readonly buffer TransferBuffer { vec4 tfTable[]; };
+layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_PIXELS) writeonly buffer ImageBuffer { vec4 pixels[]; };
 // Per pixel: samples evaluated (first width*height entries), then blocks leapt over.
-layout(std430, set = 0, binding = 4) writeonly buffer CountBuffer { uint counts[]; };
+layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_COUNTS) writeonly buffer CountBuffer { uint counts[]; };
 // Per macrocell: what empty-space skipping tests (engine/macrocells.hpp).
-layout(std430, set = 0, binding = 5) readonly buffer CellBuffer { float cells[]; };
+layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_CELLS) readonly buffer CellBuffer { float cells[]; };
 
 vec4 fetchTF(int entry) { return tfTable[entry]; }
 float cellInfo(int index) { return cells[index]; }

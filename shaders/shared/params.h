@@ -1,49 +1,14 @@
 // params.h - the parameter block of one render, declared once for GLSL and C++ (std430).
 //
 // Every member is a 16-byte vector so that std430 offsets equal the packed C++ offsets; the C++
-// side static_asserts them (host/layout_checks.cpp). Scalars ride in the .w of a vector they belong to.
+// side static_asserts them (engine/render_setup.cpp, after kSchemes). Scalars ride in the .w of a
+// vector they belong to. The codes the members hold (BCC_GRID_*, BCC_MODE_*, BCC_VOXEL_*) are in
+// interface.h.
 #ifndef BCCRAY_SHARED_PARAMS_H
 #define BCCRAY_SHARED_PARAMS_H
 
 #include "prelude.h"
-
-// Grids (RenderParams.lattice.w).
-#define BCC_GRID_CC 0
-#define BCC_GRID_BCC 1
-
-// Reconstruction schemes: one compute pipeline each (the shader is compiled with -DBCC_SCHEME=n).
-// The order is that of BCCRAY_SCHEMES in CMakeLists.txt.
-#define BCC_SCHEME_CC_TRILINEAR 0
-#define BCC_SCHEME_BCC_SHEARED 1
-#define BCC_SCHEME_CC_NEAREST 2
-#define BCC_SCHEME_CC_BILINEAR 3
-#define BCC_SCHEME_CC_BILINEAR_MID 4
-#define BCC_SCHEME_BCC_NEAREST 5
-#define BCC_SCHEME_BCC_BILINEAR 6
-#define BCC_SCHEME_BCC_BILINEAR_MID 7
-#define BCC_SCHEME_BCC_TRILINEAR 8
-#define BCC_SCHEME_BCC_BARYCENTRIC 9
-#define BCC_SCHEME_CC_CATMULL_ROM 10
-#define BCC_SCHEME_CC_BSPLINE 11
-#define BCC_SCHEME_BCC_RADIAL_BSPLINE 12
-#define BCC_SCHEME_BCC_BOX_SPLINE 13
-#define BCC_SCHEME_BCC_BOX_SPLINE_QI 14
-#define BCC_SCHEME_COUNT 15
-
-// Voxel types (the volume's texel buffer is read as unsigned words and decoded, see voxel.h).
-#define BCC_VOXEL_UINT8 0
-#define BCC_VOXEL_UINT16 1
-#define BCC_VOXEL_INT16 2
-#define BCC_VOXEL_FLOAT32 3
-
-// Render modes (RenderParams.features.x).
-#define BCC_MODE_DVR 0
-#define BCC_MODE_MIP 1
-#define BCC_MODE_ISO 2
-
-// Feature sets the render shader is compiled for: (mode, shading, pre-classification) each.
-// Order = BCCRAY_FEATURE_SETS in CMakeLists.txt.
-#define BCC_FEATURE_SET_COUNT 7
+#include "interface.h"
 
 // Bisection steps that refine an isosurface crossing between two free-step samples.
 #define BCC_ISO_BISECTIONS 10
@@ -53,9 +18,6 @@
 
 // Outside this many steps a ray stops regardless, so that no ray loops forever.
 #define BCC_MAX_STEPS_DEFAULT 1000000
-
-// Most texel buffers a volume may be split into (bricks.glsl).
-#define BCC_MAX_BRICKS 8
 
 BCC_NAMESPACE_BEGIN
 

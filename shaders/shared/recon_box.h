@@ -71,7 +71,7 @@ BCC_INLINE ivec3 boxSamplePoint(BoxFrame f, ivec3 d)
 // A pipeline of another scheme never calls the box spline (its scheme is a compile-time constant),
 // so it is spared the parsing of the generated code (120 KB; it doubled every module's compile
 // time): the stubs below keep the dispatch in schemes.h compiling. The CPU has every scheme.
-#if !defined(BCC_SCHEME) || BCC_SCHEME == BCC_SCHEME_BCC_BOX_SPLINE || BCC_SCHEME == BCC_SCHEME_BCC_BOX_SPLINE_QI
+#if !defined(BCC_SCHEME) || ((BCC_SCHEME_BOX_MASK >> BCC_SCHEME) & 1) != 0
 #include "box_spline_tables.h"
 
 BCC_INLINE float reconBCCBoxSpline(vec3 q)

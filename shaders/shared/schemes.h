@@ -2,10 +2,10 @@
 // include guard (see lattice.h). In a shader the scheme is a compile-time constant, so every
 // branch here folds away and each pipeline contains its own scheme only.
 
+// Schemes that sample on the planes of a stack (interface.h: plane > 0).
 BCC_INLINE bool schemePlaneLocked(int s)
 {
-    return s == BCC_SCHEME_CC_BILINEAR || s == BCC_SCHEME_CC_BILINEAR_MID || s == BCC_SCHEME_BCC_BILINEAR ||
-           s == BCC_SCHEME_BCC_BILINEAR_MID;
+    return ((BCC_SCHEME_PLANE_MASK >> s) & 1) != 0;
 }
 
 // Reconstruction at lattice coordinates q. The stack axis of the plane schemes and the sheared
@@ -43,7 +43,7 @@ BCC_INLINE float reconstructScheme(int s, vec3 q)
 // central differences (raymarch.h: gradientAt).
 BCC_INLINE bool schemeHasGradient(int s)
 {
-    return s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI;
+    return ((BCC_SCHEME_BOX_MASK >> s) & 1) != 0;
 }
 
 // That gradient at lattice coordinates q, per lattice unit.
