@@ -5,8 +5,10 @@
 
 namespace bccray::sh {
 
-// The shared headers are included into this class body: `P`, fetchVoxel() and fetchTF() are what
-// the GLSL side gets from its buffer bindings.
+// The shared headers are included into this class body: `P` and the functions of
+// shared/raymarch_interface.h (declared there, defined after the class) are what the GLSL side gets
+// from its buffer bindings and specialisation constants (inline, as if defined in the class: the
+// shared code calls them per sample).
 class CpuKernel
 {
 public:
@@ -35,65 +37,72 @@ public:
     bool secondEntry = false;
     float firstOpacity = 0.0f;
 
-    vec4 fetchTF(int entry)
-    {
-        const vec4 v = tfTable[entry];
-        if (counts) {
-            if (secondEntry) {
-                ++counts->classified;
-                counts->transparent += !(firstOpacity > 0.0f) && !(v.w > 0.0f) ? 1 : 0;
-            }
-            firstOpacity = v.w;
-            secondEntry = !secondEntry;
-        }
-        return v;
-    }
-    float cellInfo(int index) const { return cellTable[index]; }
-
-#include "shared/classify.h"
-
-    void selectChannel(int c, int level)
-    {
-        channel = c;
-        channelLevel = level;
-    }
-    float fetchVoxel(int index)
-    {
-        const float v = rawVoxel(index);
-        return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
-    }
-
-    int activeScheme() const { return scheme; }
-    bool adaptiveEnabled() const { return P.sampling.x > 0.0f; }
-    int stackAxis() const { return P.shear.x; }
-    int renderMode() const { return P.features.x; }
-    bool shadingEnabled() const { return P.features.y != 0; }
-    bool preclassEnabled() const { return P.features.z != 0; }
-    bool jitterEnabled() const { return P.jitter.x != 0; }
-    bool skippingEnabled() const { return P.macro.w > 0; }
-
-#include "shared/lattice.h"
-#include "shared/recon_cc.h"
-#include "shared/recon_bcc.h"
-#include "shared/recon_box.h"
-#include "shared/schemes.h"
-
     float reconstruct(vec3 q) { return reconstructScheme(scheme, q); }
-    // The ground truth (analytic) shades with central differences of the function itself.
-    bool schemeGradientEnabled() { return !analytic && schemeHasGradient(scheme); }
     float sampleVolume(vec3 p) { return reconstruct(worldToLattice(p)); }
-    float sampleWorld(vec3 p) { return analytic ? float(analytic(glm::dvec3(p))) : sampleVolume(p); }
-    // Gradients of the ground truth use the same central differences, of the function itself.
-    float reconstructAt(vec3 q)
-    {
-        if (!analytic)
-            return reconstruct(q);
-        const glm::dvec3 p = glm::dvec3(P.latticeOrigin) + glm::dvec3(q) / glm::dvec3(P.latticeScale);
-        return float(analytic(p));
-    }
 
+#include "shared/raymarch_interface.h"
 #include "shared/raymarch.h"
 };
+
+inline vec4 CpuKernel::fetchTF(int entry)
+{
+    const vec4 v = tfTable[entry];
+    if (counts) {
+        if (secondEntry) {
+            ++counts->classified;
+            counts->transparent += !(firstOpacity > 0.0f) && !(v.w > 0.0f) ? 1 : 0;
+        }
+        firstOpacity = v.w;
+        secondEntry = !secondEntry;
+    }
+    return v;
+}
+
+inline float CpuKernel::cellInfo(int index)
+{
+    return cellTable[index];
+}
+
+inline void CpuKernel::selectChannel(int c, int level)
+{
+    channel = c;
+    channelLevel = level;
+}
+
+inline float CpuKernel::fetchVoxel(int index)
+{
+    const float v = rawVoxel(index);
+    return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
+}
+
+inline int CpuKernel::activeScheme() { return scheme; }
+inline bool CpuKernel::adaptiveEnabled() { return P.sampling.x > 0.0f; }
+inline int CpuKernel::stackAxis() { return P.shear.x; }
+inline int CpuKernel::renderMode() { return P.features.x; }
+inline bool CpuKernel::shadingEnabled() { return P.features.y != 0; }
+inline bool CpuKernel::preclassEnabled() { return P.features.z != 0; }
+inline bool CpuKernel::jitterEnabled() { return P.jitter.x != 0; }
+inline bool CpuKernel::skippingEnabled() { return P.macro.w > 0; }
+
+// The ground truth (analytic) shades with central differences of the function itself.
+inline bool CpuKernel::schemeGradientEnabled()
+{
+    return !analytic && schemeHasGradient(scheme);
+}
+
+inline float CpuKernel::sampleWorld(vec3 p)
+{
+    return analytic ? float(analytic(glm::dvec3(p))) : sampleVolume(p);
+}
+
+// Gradients of the ground truth use the same central differences, of the function itself.
+inline float CpuKernel::reconstructAt(vec3 q)
+{
+    if (!analytic)
+        return reconstruct(q);
+    const glm::dvec3 p = glm::dvec3(P.latticeOrigin) + glm::dvec3(q) / glm::dvec3(P.latticeScale);
+    return float(analytic(p));
+}
 
 } // namespace bccray::sh
 

@@ -14,20 +14,31 @@ namespace bccray {
 namespace {
 
 // The schemes in the order of BCC_SCHEME_LIST (shaders/shared/interface.h), the command's order.
-constexpr struct
+struct SchemeEntry
 {
     Scheme scheme;
     Grid grid;
     std::string_view name;
     double planeStep; // plane-locked: lattice units between samples along the stack axis; else 0
     bool prefilter;
-} kSchemes[] = {
+};
+constexpr SchemeEntry kSchemes[] = {
 #define BCC_SCHEME_X_ENTRY(index, id, enumerator, grid, name, plane, prefilter, box) \
     {Scheme::enumerator, grid == BCC_GRID_CC ? Grid::CC : Grid::BCC, name, plane, prefilter != 0},
     BCC_SCHEME_LIST(BCC_SCHEME_X_ENTRY)
 #undef BCC_SCHEME_X_ENTRY
 };
 static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
+
+// A scheme's entry; an unknown value (an int cast to Scheme) gets "?" on CC, no plane step.
+const SchemeEntry& entryOf(Scheme s)
+{
+    static constexpr SchemeEntry kUnknown{Scheme(-1), Grid::CC, "?", 0.0, false};
+    for (const auto& e : kSchemes)
+        if (e.scheme == s)
+            return e;
+    return kUnknown;
+}
 
 // std430 layout of the parameter block as the shaders see it: 16-byte members, no padding.
 #define BCC_CHECK_OFFSET(member, index) static_assert(offsetof(sh::RenderParams, member) == 16 * (index))
@@ -59,10 +70,7 @@ constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
 double planeStepOf(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.planeStep;
-    return 0.0;
+    return entryOf(s).planeStep;
 }
 
 glm::vec4 v4(glm::dvec3 v, double w = 0.0)
@@ -104,18 +112,12 @@ std::optional<RenderMode> modeFromName(std::string_view name)
 
 Grid schemeGrid(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.grid;
-    return Grid::CC;
+    return entryOf(s).grid;
 }
 
 std::string_view interpName(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.name;
-    return "?";
+    return entryOf(s).name;
 }
 
 bool planeLocked(Scheme s)
@@ -136,10 +138,7 @@ const std::vector<Scheme>& allSchemes()
 
 bool schemeNeedsPrefilter(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.prefilter;
-    return false;
+    return entryOf(s).prefilter;
 }
 
 double schemeWeightBound(Scheme s)

@@ -5,15 +5,23 @@
 // volume is split by linear index into bricks of 2^kBrickShift samples each: brick b holds samples
 // [b << kBrickShift, (b + 1) << kBrickShift). Brick 0 is at BCC_BINDING_VOLUME, bricks 1.. at bindings
 // BCC_BRICK_BINDING + 0.. (the descriptors of unused bricks repeat brick 0). kBricks and
-// kBrickShift are specialisation constants: a volume of one brick reads it without a branch.
-// The including side declares kVoxelType first.
+// kBrickShift are specialisation constants: a volume of one brick reads it without a branch, and
+// so is the voxel type. The including side defines BCC_BRICK_BINDING first.
 #ifndef BCCRAY_BRICKS_GLSL
 #define BCCRAY_BRICKS_GLSL
+
+#include "shared/voxel.h"
+
+#ifndef BCC_BRICK_BINDING
+#error "define BCC_BRICK_BINDING (the kernel's first binding of bricks 1..) before including bricks.glsl"
+#endif
 
 #if BCC_MAX_BRICKS != 8
 #error "bricks.glsl declares 8 bricks: BCC_MAX_BRICKS (shared/interface.h) must be 8"
 #endif
 
+// BCC_VOXEL_* (P.features.w).
+layout(constant_id = BCC_CONSTANT_VOXEL_TYPE) const int kVoxelType = BCC_VOXEL_FLOAT32;
 layout(constant_id = BCC_CONSTANT_BRICKS) const int kBricks = 1;
 layout(constant_id = BCC_CONSTANT_BRICK_SHIFT) const int kBrickShift = 30;
 

@@ -7,12 +7,7 @@
 
 layout(local_size_x = BCC_PROBE_GROUP_SIZE, local_size_y = 1, local_size_z = 1) in;
 
-// The voxel type (BCC_VOXEL_*).
-layout(constant_id = BCC_CONSTANT_VOXEL_TYPE) const int kVoxelType = 3;
-
-#include "shared/prelude.h"
 #include "shared/params.h"
-#include "shared/voxel.h"
 #define BCC_BRICK_BINDING BCC_PROBE_BINDING_BRICKS
 #include "bricks.glsl"
 
@@ -26,14 +21,12 @@ layout(std430, set = 0, binding = BCC_BINDING_PARAMS) readonly buffer ParamsBuff
 layout(std430, set = 0, binding = BCC_PROBE_BINDING_POINTS) readonly buffer PointBuffer { vec4 points[]; };
 layout(std430, set = 0, binding = BCC_PROBE_BINDING_VALUES) writeonly buffer ValueBuffer { float values[]; };
 
+// What the reconstructions need from here (prototypes), then the reconstructions.
+#include "shared/recon_interface.h"
+#include "shared/schemes.h"
+
 float fetchVoxel(int index) { return fetchSample(index); }
 int stackAxis() { return P.shear.x; }
-
-#include "shared/lattice.h"
-#include "shared/recon_cc.h"
-#include "shared/recon_bcc.h"
-#include "shared/recon_box.h"
-#include "shared/schemes.h"
 
 void main()
 {

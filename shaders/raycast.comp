@@ -15,10 +15,9 @@ layout(local_size_x = BCC_RAYCAST_GROUP_SIZE, local_size_y = BCC_RAYCAST_GROUP_S
 layout(constant_id = BCC_CONSTANT_ADAPTIVE) const bool kAdaptive = false;
 layout(constant_id = BCC_CONSTANT_STACK_AXIS) const int kStackAxis = 2; // = P.shear.x
 layout(constant_id = BCC_CONSTANT_FETCH_ONLY) const bool kFetchOnly = false;
-layout(constant_id = BCC_CONSTANT_VOXEL_TYPE) const int kVoxelType = 3;  // BCC_VOXEL_* = P.features.w
 layout(constant_id = BCC_CONSTANT_JITTER) const bool kJitter = false;   // P.jitter.x
 layout(constant_id = BCC_CONSTANT_SKIP) const bool kSkip = false;     // P.macro.w > 0
-// BCC_CONSTANT_BRICKS, BCC_CONSTANT_BRICK_SHIFT: the volume's bricks (bricks.glsl).
+// BCC_CONSTANT_VOXEL_TYPE, BCC_CONSTANT_BRICKS, BCC_CONSTANT_BRICK_SHIFT: the volume (bricks.glsl).
 
 #if !defined(BCC_MODE) || !defined(BCC_SHADING) || !defined(BCC_PRECLASS)
 #error "BCC_MODE, BCC_SHADING and BCC_PRECLASS must be defined"
@@ -28,9 +27,7 @@ const bool kShading = BCC_SHADING != 0;     // = P.features.y
 const bool kPreclass = BCC_PRECLASS != 0;   // = P.features.z
 #define BCC_FETCH_ONLY_SWITCH kFetchOnly
 
-#include "shared/prelude.h"
 #include "shared/params.h"
-#include "shared/voxel.h"
 #define BCC_BRICK_BINDING BCC_RAYCAST_BINDING_BRICKS
 #include "bricks.glsl"
 
@@ -47,10 +44,13 @@ layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_COUNTS) writeonly buffer C
 // Per macrocell: what empty-space skipping tests (engine/macrocells.hpp).
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_CELLS) readonly buffer CellBuffer { float cells[]; };
 
+// What the shared code needs from here (prototypes: a missing or mis-typed definition below fails
+// the compile), then the shared code.
+#include "shared/raymarch_interface.h"
+#include "shared/raymarch.h"
+
 vec4 fetchTF(int entry) { return tfTable[entry]; }
 float cellInfo(int index) { return cells[index]; }
-
-#include "shared/classify.h"
 
 // Pre-classification: what fetchVoxel() returns (shared/raymarch.h: reconstructChannel).
 int gChannel = -1;
@@ -77,19 +77,9 @@ bool shadingEnabled() { return kShading; }
 bool preclassEnabled() { return kPreclass; }
 bool jitterEnabled() { return kJitter; }
 bool skippingEnabled() { return kSkip; }
-
-#include "shared/lattice.h"
-#include "shared/recon_cc.h"
-#include "shared/recon_bcc.h"
-#include "shared/recon_box.h"
-#include "shared/schemes.h"
-
 bool schemeGradientEnabled() { return schemeHasGradient(BCC_SCHEME); }
-
 float reconstructAt(vec3 q) { return reconstructScheme(BCC_SCHEME, q); }
 float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }
-
-#include "shared/raymarch.h"
 
 void main()
 {

@@ -1,7 +1,11 @@
 // classify.h - transfer-function lookup, for post-classification (interpolate, then classify) and
 // for the pre-classified samples that fetchVoxel() returns under pre-classification (classify
-// the lattice samples, then interpolate colour and opacity). Shared by GLSL and C++; no include
-// guard (see lattice.h). The including side supplies `vec4 fetchTF(int)` and `P`.
+// the lattice samples, then interpolate colour and opacity). Shared by GLSL and C++. The including
+// side supplies fetchTF() (raymarch_interface.h) and `P`.
+#ifndef BCCRAY_SHARED_CLASSIFY_H
+#define BCCRAY_SHARED_CLASSIFY_H
+
+#include "raymarch_interface.h"
 
 // The transfer-function table holds rgb and the step-corrected opacity, one block of
 // P.tfDomain.z entries per refinement level; entries are linearly interpolated.
@@ -27,3 +31,5 @@ BCC_INLINE float classifiedChannel(float value, int c, int level)
     precise float r = k[c] * k.w;
     return r;
 }
+
+#endif

@@ -1,7 +1,6 @@
 // lattice.h - index <-> position mapping for CC and BCC storage, shared by GLSL and C++.
 //
-// The including side supplies `float fetchVoxel(int linearIndex)` and the parameter block `P`.
-// No include guard: the C++ side includes the function headers inside a class body.
+// The including side supplies fetchVoxel() and the parameter block `P` (recon_interface.h).
 //
 // CC: sample (i,j,k) at world origin + (i,j,k)/latticeScale; lattice units are CC voxels.
 // BCC: lattice units are half cube sides, h = a/2. The BCC points are the integer points (x,y,z)
@@ -10,6 +9,10 @@
 //   points (even k) sit at origin + a*(i, j, k/2), secondary points (odd k) at
 //   origin + a*(i + 1/2, j + 1/2, (k-1)/2 + 1/2).
 // Indices outside the stored range are clamped to it (constant extension at the border).
+#ifndef BCCRAY_SHARED_LATTICE_H
+#define BCCRAY_SHARED_LATTICE_H
+
+#include "recon_interface.h"
 
 // Coordinates are clamped to a few cells beyond the lattice (NaN to the low end), so that floor()
 // and the int conversions of the schemes stay defined for any input; every such point reads border
@@ -20,6 +23,13 @@ BCC_INLINE vec3 worldToLattice(vec3 p)
     precise vec3 q = d * vec3(P.latticeScale.x, P.latticeScale.y, P.latticeScale.z);
     float hi = 2.0f * float(max(max(P.lattice.x, P.lattice.y), P.lattice.z)) + 8.0f;
     return vec3(clampOrLow(q.x, -8.0f, hi), clampOrLow(q.y, -8.0f, hi), clampOrLow(q.z, -8.0f, hi));
+}
+
+// Lattice coordinates of the point at t on the ray.
+BCC_INLINE vec3 latticeAt(vec3 eye, vec3 dir, float t)
+{
+    precise vec3 p = eye + t * dir;
+    return worldToLattice(p);
 }
 
 BCC_INLINE float fetchCC(ivec3 c)
@@ -52,3 +62,5 @@ BCC_INLINE ivec3 unpermute(int axis, int along, int nextB, int nextC)
     h[c] = nextC;
     return h;
 }
+
+#endif

@@ -134,6 +134,11 @@ BCC_INLINE float clampOrLow(float x, float lo, float hi)
     return x > lo ? (x < hi ? x : hi) : lo;
 }
 
+BCC_INLINE vec3 xyz(vec4 v)
+{
+    return vec3(v.x, v.y, v.z);
+}
+
 BCC_INLINE float maxComponent(vec3 v)
 {
     return max(max(v.x, v.y), v.z);

@@ -1,17 +1,8 @@
 // raymarch.h - one ray per pixel: clip to the box, march the scheme's sample positions, and
 // composite front to back (dvr, with adaptive refinement, shading and pre- or post-classification),
-// take the maximum (mip), or find the first isosurface crossing (iso). Shared by GLSL and C++; no
-// include guard (see lattice.h).
+// take the maximum (mip), or find the first isosurface crossing (iso). Shared by GLSL and C++.
 //
-// The including side supplies `int activeScheme()`, `bool adaptiveEnabled()`, `int stackAxis()`,
-// `int renderMode()`, `bool shadingEnabled()`, `bool preclassEnabled()`, `bool jitterEnabled()`,
-// `bool skippingEnabled()` (constants in a shader, so unused paths compile out), `float
-// cellInfo(int)` (the macrocell table, engine/macrocells.hpp), `float sampleWorld(vec3)` (the scheme at a
-// world position; the CPU side can substitute the analytic function for ground truth),
-// `float reconstructAt(vec3)` (the same at lattice coordinates), `void selectChannel(int, int)`
-// (what fetchVoxel() returns: the value for channel -1, else channel c of the pre-classified,
-// opacity-weighted sample at a refinement level; see classify.h), `vec4 fetchTF(int)` and the
-// parameter block `P`, and includes classify.h, lattice.h, the recon_*.h headers and schemes.h first.
+// The including side supplies the functions of raymarch_interface.h and the parameter block `P`.
 //
 // Sample positions are fixed in space, independent of where a ray enters the box, so that a
 // skipped stretch can resume on the same positions:
@@ -32,6 +23,14 @@
 // evaluate that one without compositing it); the next segment ends at the first sample in the next
 // skippable run. The samples left out lie in skipped cells, where they contribute nothing: the
 // image is unchanged.
+#ifndef BCCRAY_SHARED_RAYMARCH_H
+#define BCCRAY_SHARED_RAYMARCH_H
+
+#include "raymarch_interface.h"
+#include "classify.h"
+#include "lattice.h"
+#include "schemes.h"
+#include "skipping.h"
 
 struct RayResult
 {
@@ -47,18 +46,6 @@ struct March
     float alpha;
     uint samples;
 };
-
-BCC_INLINE vec3 xyz(vec4 v)
-{
-    return vec3(v.x, v.y, v.z);
-}
-
-// Lattice coordinates of the point at t on the ray.
-BCC_INLINE vec3 latticeAt(vec3 eye, vec3 dir, float t)
-{
-    precise vec3 p = eye + t * dir;
-    return worldToLattice(p);
-}
 
 // Gradient of the reconstruction at lattice coordinates q, in world units: the scheme's own where
 // it has one (schemeGradientEnabled(), supplied by the including side: the box spline), else
@@ -269,272 +256,293 @@ BCC_INLINE vec2 refineIso(vec3 eye, vec3 dir, float ta, float sa, float tb, floa
     return vec2(clamp(t, a, b), float(BCC_ISO_BISECTIONS));
 }
 
-// The macrocell holding lattice coordinates q (the outer cells of an axis extend beyond it).
-BCC_INLINE ivec3 cellOf(vec3 q)
-{
-    float b = float(P.macro.w);
-    return ivec3(clamp(int(floor(q.x / b)), 0, P.macro.x - 1), clamp(int(floor(q.y / b)), 0, P.macro.y - 1),
-                 clamp(int(floor(q.z / b)), 0, P.macro.z - 1));
-}
+// ---- castRay in parts: the ray, its sample positions, the march of one sample, the skipping
+// segments (skipping.h: the walk), the result. Each part keeps its arithmetic together with the
+// `precise` values computed from it: glslang marks NoContraction within a function only.
 
-BCC_INLINE float cellAt(ivec3 c)
+// A pixel's ray: where it starts, its normalised direction, and the interval [tNear, tFar] of t
+// where start + t*dir is inside the rendered box (empty where tNear > tFar).
+struct Ray
 {
-    return cellInfo((c.z * P.macro.y + c.y) * P.macro.x + c.x);
-}
-
-// Where the ray, at lattice coordinates qe + t*dq, leaves cell c (of 0..last) along one axis
-// (3e38: never).
-BCC_INLINE float cellExit(int c, int last, float qe, float dq)
-{
-    float b = float(P.macro.w);
-    if (dq > 0.0f && c < last) {
-        precise float t = (float(c + 1) * b - qe) / dq;
-        return t;
-    }
-    if (dq < 0.0f && c > 0) {
-        precise float t = (float(c) * b - qe) / dq;
-        return t;
-    }
-    return 3.0e38f;
-}
-
-// The ray's walk through the macrocells (a 3D DDA): the current cell and, per axis, the t where
-// the ray enters the next cell along that axis (3e38: never).
-struct Dda
-{
-    ivec3 cell;
-    vec3 tNext;
+    vec3 eye;
+    vec3 dir;
+    float tNear;
+    float tFar;
 };
 
-BCC_INLINE Dda ddaStart(vec3 q, vec3 qe, vec3 dq)
-{
-    Dda d;
-    d.cell = cellOf(q);
-    d.tNext = vec3(cellExit(d.cell.x, P.macro.x - 1, qe.x, dq.x), cellExit(d.cell.y, P.macro.y - 1, qe.y, dq.y),
-                   cellExit(d.cell.z, P.macro.z - 1, qe.z, dq.z));
-    return d;
-}
-
-// Into the next cell along the ray.
-BCC_INLINE Dda ddaStep(Dda d, vec3 qe, vec3 dq)
-{
-    float tx = minComponent(d.tNext);
-    if (d.tNext.x == tx) {
-        d.cell.x += dq.x > 0.0f ? 1 : -1;
-        d.tNext.x = cellExit(d.cell.x, P.macro.x - 1, qe.x, dq.x);
-    } else if (d.tNext.y == tx) {
-        d.cell.y += dq.y > 0.0f ? 1 : -1;
-        d.tNext.y = cellExit(d.cell.y, P.macro.y - 1, qe.y, dq.y);
-    } else {
-        d.cell.z += dq.z > 0.0f ? 1 : -1;
-        d.tNext.z = cellExit(d.cell.z, P.macro.z - 1, qe.z, dq.z);
-    }
-    return d;
-}
-
-// The index k of the first sample at or after t on the ray's sample positions (see castRay):
-// free-step t = (nFirst + k + jit)*step; plane-locked where q_A = qEye + t*dq crosses n*h,
-// n = nFirst + k*sign(dq).
-BCC_INLINE float sampleIndexAt(float t, bool planes, float qEye, float dq, float h, float nFirst, float jit)
-{
-    if (planes) {
-        precise float qa = qEye + t * dq;
-        return dq > 0.0f ? ceil(qa / h) - nFirst : nFirst - floor(qa / h);
-    }
-    precise float n = t / P.boxMin.w - jit;
-    return ceil(n) - nFirst;
-}
-
-BCC_INLINE RayResult castRay(int px, int py)
+BCC_INLINE Ray rayOfPixel(int px, int py)
 {
     precise vec3 eye = xyz(P.eye) + (float(px) + 0.5f) * xyz(P.startDx) + (float(py) + 0.5f) * xyz(P.startDy);
     vec3 dir = pixelRay(px, py);
     vec2 sx = slab(eye.x, dir.x, P.boxMin.x, P.boxMax.x);
     vec2 sy = slab(eye.y, dir.y, P.boxMin.y, P.boxMax.y);
     vec2 sz = slab(eye.z, dir.z, P.boxMin.z, P.boxMax.z);
-    float tNear = max(max(max(sx.x, sy.x), sz.x), 0.0f);
-    float tFar = min(min(sx.y, sy.y), sz.y);
-    float ert = P.boxMax.w;
-    int mode = renderMode();
-    bool adaptive = adaptiveEnabled() && mode == BCC_MODE_DVR;
-    bool planes = schemePlaneLocked(activeScheme());
-    bool needQ = shadingEnabled() || preclassEnabled();
-    March m;
-    m.rgb = vec3(0.0f, 0.0f, 0.0f);
-    m.alpha = 0.0f;
-    m.samples = 0u;
+    Ray r;
+    r.eye = eye;
+    r.dir = dir;
+    r.tNear = max(max(max(sx.x, sy.x), sz.x), 0.0f);
+    r.tFar = min(min(sx.y, sy.y), sz.y);
+    return r;
+}
 
-    // Sample k of the ray is n = nFirst + k*nDir on the scheme's position lattice.
+// The stepping rule: sample k of the ray (k = 0..steps-1) is n = nFirst + k*nDir on the scheme's
+// position lattice (see the top of this file): free-step at t = (n + jit)*step; plane-locked where
+// the lattice coordinate along the stack axis, q_A(t) = qEye + t*dq, crosses n*h.
+struct Positions
+{
+    bool planes;
+    int axis;
+    float h;
+    float qEye;
+    float dq;
+    float nFirst;
+    float nDir;
+    float jit;
+    int steps; // at most P.image.z
+};
+
+BCC_INLINE Positions samplePositions(Ray r, float jit)
+{
+    bool planes = schemePlaneLocked(activeScheme());
     float nFirst = 0.0f;
     float nDir = 1.0f;
-    float count = 0.0f;
+    // count, lo and hi are precise like the sample positions computed from them (no multiply-add
+    // among them: that keeps the shader's NoContraction decorations, not a result).
+    precise float count = 0.0f;
     int axis = stackAxis();
     float h = P.sampling.z;
     float qEye = 0.0f;
     float dq = 0.0f;
-    float jit = jitterEnabled() ? jitterFraction(px, py) : 0.0f;
-    if (tNear <= tFar) {
+    if (r.tNear <= r.tFar) {
         if (planes) {
-            // Lattice coordinate along the stack axis: q_A(t) = qEye + t*dq.
-            qEye = (eye[axis] - P.latticeOrigin[axis]) * P.latticeScale[axis];
-            dq = dir[axis] * P.latticeScale[axis];
+            qEye = (r.eye[axis] - P.latticeOrigin[axis]) * P.latticeScale[axis];
+            dq = r.dir[axis] * P.latticeScale[axis];
             if (dq != 0.0f) {
-                precise float qa = qEye + tNear * dq;
-                precise float qb = qEye + tFar * dq;
+                precise float qa = qEye + r.tNear * dq;
+                precise float qb = qEye + r.tFar * dq;
                 nDir = dq > 0.0f ? 1.0f : -1.0f;
-                float lo = ceil(min(qa, qb) / h);
-                float hi = floor(max(qa, qb) / h);
+                precise float lo = ceil(min(qa, qb) / h);
+                precise float hi = floor(max(qa, qb) / h);
                 nFirst = dq > 0.0f ? lo : hi;
                 count = hi - lo + 1.0f;
             }
         } else {
             float dt = P.boxMin.w;
-            precise float n0 = tNear / dt - jit;
-            precise float n1 = tFar / dt - jit;
+            precise float n0 = r.tNear / dt - jit;
+            precise float n1 = r.tFar / dt - jit;
             nFirst = ceil(n0);
             count = floor(n1) - nFirst + 1.0f;
         }
     }
-    int steps = int(clamp(count, 0.0f, float(P.image.z)));
-    float tPrev = 0.0f;
-    float vPrev = 0.0f;
-    float vMax = -3.0e38f;
-    bool hit = false;
-    float tHit = 0.0f;
-    // Skipping: the ray in lattice coordinates, qe + t*dq, and its walk through the cells. The
-    // samples are marched in segments [k, kStop) exactly as without skipping; between segments,
-    // the walk leaps over the run of skippable cells that holds the last sample, if any, and finds
-    // where the next run begins, which ends the next segment. (Testing cells per sample instead
-    // costs lavapipe's SIMD lanes more than it saves: a rare branch there is taken by all lanes.)
-    bool skip = skippingEnabled();
-    precise vec3 qe = (eye - xyz(P.latticeOrigin)) * xyz(P.latticeScale);
-    precise vec3 dqs = dir * xyz(P.latticeScale);
-    Dda dda;
-    dda.cell = ivec3(0, 0, 0);
-    dda.tNext = vec3(0.0f, 0.0f, 0.0f);
-    // Each step of the walk enters a new cell, so a ray crosses at most the sum of the cell counts.
-    int guard = P.macro.x + P.macro.y + P.macro.z;
-    uint leapt = 0u;
-    // After a leap that resumes with an interval (refinement, iso), the first sample only opens it.
-    int back = (adaptive || mode == BCC_MODE_ISO) ? 2 : 1;
-    bool opening = false;
-    bool havePrev = false;
-    bool walking = false;
-    bool done = false;
-    int k = 0;
-    while (k < steps && !done) {
-        int kStop = steps;
-        if (skip && k == 0) {
-            kStop = 1; // the first sample starts the walk
-        } else if (skip) {
-            if (!walking)
-                dda = ddaStart(latticeAt(eye, dir, tPrev), qe, dqs);
-            walking = true;
-            for (int g = 0; g < guard && minComponent(dda.tNext) <= tPrev; ++g)
-                dda = ddaStep(dda, qe, dqs);
-            float thr = mode == BCC_MODE_MIP ? vMax : 0.5f;
-            if (cellAt(dda.cell) < thr) {
-                // The last sample is in a skippable run: leap to its end (or out of the box).
-                float tEnd = tPrev;
-                leapt += 1u;
-                for (int g = 0; g < guard; ++g) {
-                    float tx = minComponent(dda.tNext);
-                    tEnd = max(tEnd, tx);
-                    if (tx >= tFar)
-                        break;
-                    dda = ddaStep(dda, qe, dqs);
-                    if (!(cellAt(dda.cell) < thr))
-                        break;
-                    leapt += 1u;
-                }
-                if (tEnd >= tFar)
-                    break;
-                int kNext = int(min(sampleIndexAt(tEnd, planes, qEye, dq, h, nFirst, jit), float(steps))) - back;
-                if (kNext >= k) {
-                    k = kNext;
-                    opening = back == 2;
-                }
-            }
-            // The run of cells the ray marches ends where it enters the next skippable cell; the
-            // segment takes the samples up to the first one there, whose cell the walk then tests.
-            // mip ends every segment at the next cell: its threshold rises as the ray goes.
-            float tRun = tFar;
-            for (int g = 0; g < guard; ++g) {
-                float tx = minComponent(dda.tNext);
-                if (tx >= tFar)
-                    break;
-                dda = ddaStep(dda, qe, dqs);
-                if (mode == BCC_MODE_MIP || cellAt(dda.cell) < thr) {
-                    tRun = tx;
-                    break;
-                }
-            }
-            if (tRun < tFar) {
-                int kRun = int(min(sampleIndexAt(tRun, planes, qEye, dq, h, nFirst, jit), float(steps)));
-                kStop = min(steps, max(k + 1, kRun + 1));
-            }
+    Positions s;
+    s.planes = planes;
+    s.axis = axis;
+    s.h = h;
+    s.qEye = qEye;
+    s.dq = dq;
+    s.nFirst = nFirst;
+    s.nDir = nDir;
+    s.jit = jit;
+    s.steps = int(clamp(count, 0.0f, float(P.image.z)));
+    return s;
+}
+
+// The index of the first sample at or after t (free-step: t = (nFirst + k + jit)*step;
+// plane-locked: q_A(t) crosses n*h, n = nFirst + k*sign(dq)), at most steps.
+BCC_INLINE int sampleIndexAt(Positions s, float t)
+{
+    float k;
+    if (s.planes) {
+        precise float qa = s.qEye + t * s.dq;
+        k = s.dq > 0.0f ? ceil(qa / s.h) - s.nFirst : s.nFirst - floor(qa / s.h);
+    } else {
+        precise float n = t / P.boxMin.w - s.jit;
+        k = ceil(n) - s.nFirst;
+    }
+    return int(min(k, float(s.steps)));
+}
+
+// Sample k of the ray: its t, its value, and its lattice coordinates (plane-locked: always, with
+// q_A set exactly; free-step: where shading or pre-classification needs them, needQ).
+struct Sample
+{
+    float t;
+    float value;
+    vec3 q;
+};
+
+BCC_INLINE Sample sampleOf(Ray r, Positions s, int k, bool needQ)
+{
+    precise float n = s.nFirst + float(k) * s.nDir;
+    Sample x;
+    x.q = vec3(0.0f, 0.0f, 0.0f);
+    if (s.planes) {
+        precise float qa = n * s.h;
+        float t = (qa - s.qEye) / s.dq;
+        precise vec3 p = r.eye + t * r.dir;
+        vec3 q = worldToLattice(p);
+        q[s.axis] = qa;
+        x.t = t;
+        x.q = q;
+        x.value = reconstructScheme(activeScheme(), q);
+    } else {
+        precise float tj = (n + s.jit) * P.boxMin.w;
+        x.t = tj;
+        x.value = sampleAt(r.eye, r.dir, x.t);
+        if (needQ)
+            x.q = latticeAt(r.eye, r.dir, x.t);
+    }
+    return x;
+}
+
+// What the march has gathered, and the sample before the current one.
+struct Trace
+{
+    March m;
+    float tPrev;
+    float vPrev;
+    bool havePrev;
+    float vMax;   // mip: the largest value so far
+    bool hit;     // iso: the crossing was found, at tHit
+    float tHit;
+    bool opening; // the next sample only opens an interval (after a leap; skipping)
+    bool done;    // early ray termination, or the crossing found
+};
+
+BCC_INLINE Trace traceStart()
+{
+    Trace tr;
+    tr.m.rgb = vec3(0.0f, 0.0f, 0.0f);
+    tr.m.alpha = 0.0f;
+    tr.m.samples = 0u;
+    tr.tPrev = 0.0f;
+    tr.vPrev = 0.0f;
+    tr.havePrev = false;
+    tr.vMax = -3.0e38f;
+    tr.hit = false;
+    tr.tHit = 0.0f;
+    tr.opening = false;
+    tr.done = false;
+    return tr;
+}
+
+// mip: the running maximum.
+BCC_INLINE Trace mipSample(Trace tr, Sample x)
+{
+    if (x.value > tr.vMax)
+        tr.vMax = x.value;
+    return tr;
+}
+
+// iso: where value - isovalue changes sign since the previous sample, the crossing is refined
+// between the two and the march ends.
+BCC_INLINE Trace isoSample(Trace tr, Ray r, Sample x)
+{
+    precise float s = x.value - P.surface.x;
+    precise float sPrev = tr.vPrev - P.surface.x;
+    if (tr.havePrev && ((s < 0.0f) != (sPrev < 0.0f))) {
+        vec2 c = refineIso(r.eye, r.dir, tr.tPrev, sPrev, x.t, s);
+        tr.tHit = c.x;
+        tr.m.samples += uint(c.y);
+        tr.hit = true;
+        tr.done = true;
+    }
+    return tr;
+}
+
+// dvr: the sample composited, or with adaptive refinement the interval it closes; the march ends
+// at the early-termination opacity ert. (Without refinement the sample is composited directly:
+// refine()'s stack arrays would live in scratch memory on a GPU, 3.5x slower on lavapipe, measured.)
+BCC_INLINE Trace dvrSample(Trace tr, Ray r, Sample x, bool adaptive, float ert)
+{
+    if (adaptive && tr.havePrev)
+        tr.m = refine(tr.m, r.eye, r.dir, tr.tPrev, tr.vPrev, x.t, x.value, x.q, int(P.sampling.y));
+    else
+        tr.m = composite(tr.m, x.value, x.q, r.dir, 0);
+    if (tr.m.alpha >= ert)
+        tr.done = true;
+    return tr;
+}
+
+// One sample of the march: counted, taken by the render mode unless it only opens an interval,
+// and then the previous sample.
+BCC_INLINE Trace takeSample(Trace tr, Ray r, Sample x, int mode, bool adaptive, float ert)
+{
+    tr.m.samples += 1u;
+    if (tr.opening) {
+        tr.opening = false;
+    } else if (mode == BCC_MODE_MIP) {
+        tr = mipSample(tr, x);
+    } else if (mode == BCC_MODE_ISO) {
+        tr = isoSample(tr, r, x);
+    } else {
+        tr = dvrSample(tr, r, x, adaptive, ert);
+    }
+    if (!tr.done) {
+        tr.tPrev = x.t;
+        tr.vPrev = x.value;
+        tr.havePrev = true;
+    }
+    return tr;
+}
+
+// The segment of samples [k, kStop) marched next (see the top of this file), and the walk.
+struct Segment
+{
+    Skip walk;
+    int k;
+    int kStop;
+    bool opening; // its first sample only opens an interval
+    bool leave;   // the ray leapt out of the box: nothing is left to march
+};
+
+// The segment after sample k - 1 (at tr.tPrev): if that sample's cell is skippable, the leap over
+// its run resumes `back` samples before the first one past it; the segment ends at the first
+// sample in the next skippable run, whose cell the next segment tests. mip skips cells below its
+// running maximum. (Testing cells per sample instead costs lavapipe's SIMD lanes more than it
+// saves: a rare branch there is taken by all lanes.)
+BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int back, int mode)
+{
+    Segment seg;
+    seg.k = k;
+    seg.kStop = s.steps;
+    seg.opening = tr.opening;
+    seg.leave = false;
+    w = walkTo(w, r.eye, r.dir, tr.tPrev);
+    float thr = mode == BCC_MODE_MIP ? tr.vMax : 0.5f;
+    if (cellAt(w.dda.cell) < thr) {
+        w = leapRun(w, tr.tPrev, r.tFar, thr);
+        if (w.t >= r.tFar) {
+            seg.walk = w;
+            seg.leave = true;
+            return seg;
         }
-        for (; k < kStop; ++k) {
-            precise float n = nFirst + float(k) * nDir;
-            float t;
-            float value;
-            vec3 q = vec3(0.0f, 0.0f, 0.0f);
-            if (planes) {
-                precise float qa = n * h;
-                t = (qa - qEye) / dq;
-                precise vec3 p = eye + t * dir;
-                q = worldToLattice(p);
-                q[axis] = qa;
-                value = reconstructScheme(activeScheme(), q);
-            } else {
-                precise float tj = (n + jit) * P.boxMin.w;
-                t = tj;
-                value = sampleAt(eye, dir, t);
-                if (needQ)
-                    q = latticeAt(eye, dir, t);
-            }
-            m.samples += 1u;
-            if (opening) {
-                opening = false;
-            } else if (mode == BCC_MODE_MIP) {
-                if (value > vMax)
-                    vMax = value;
-            } else if (mode == BCC_MODE_ISO) {
-                precise float s = value - P.surface.x;
-                precise float sPrev = vPrev - P.surface.x;
-                if (havePrev && ((s < 0.0f) != (sPrev < 0.0f))) {
-                    vec2 r = refineIso(eye, dir, tPrev, sPrev, t, s);
-                    tHit = r.x;
-                    m.samples += uint(r.y);
-                    hit = true;
-                    done = true;
-                    break;
-                }
-            } else {
-                // Without refinement the sample is composited directly: refine()'s stack arrays
-                // would live in scratch memory on a GPU (3.5x slower on lavapipe, measured).
-                if (adaptive && havePrev)
-                    m = refine(m, eye, dir, tPrev, vPrev, t, value, q, int(P.sampling.y));
-                else
-                    m = composite(m, value, q, dir, 0);
-                if (m.alpha >= ert) {
-                    done = true;
-                    break;
-                }
-            }
-            tPrev = t;
-            vPrev = value;
-            havePrev = true;
+        int kNext = sampleIndexAt(s, w.t) - back;
+        if (kNext >= k) {
+            seg.k = kNext;
+            seg.opening = back == 2;
         }
     }
+    w = runEnd(w, r.tFar, thr, mode == BCC_MODE_MIP);
+    if (w.t < r.tFar)
+        seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
+    seg.walk = w;
+    return seg;
+}
+
+// The pixel: mip classifies its maximum, iso shades its crossing, dvr has composited; then over
+// the background.
+BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
+{
+    March m = tr.m;
     if (mode == BCC_MODE_MIP && m.samples > 0u) {
-        vec4 c = classify(vMax, 0);
+        vec4 c = classify(tr.vMax, 0);
         m.rgb = xyz(c) * c.w;
         m.alpha = c.w;
     }
-    if (mode == BCC_MODE_ISO && hit) {
+    if (mode == BCC_MODE_ISO && tr.hit) {
         vec3 base = vec3(P.surface.y, P.surface.z, P.surface.w);
-        m.rgb = shadingEnabled() ? shade(base, 1.0f, gradientAt(latticeAt(eye, dir, tHit)), dir) : base;
+        m.rgb = shadingEnabled() ? shade(base, 1.0f, gradientAt(latticeAt(r.eye, r.dir, tr.tHit)), r.dir) : base;
         m.alpha = 1.0f;
     }
     precise vec3 rgb = m.rgb + (1.0f - m.alpha) * xyz(P.background);
@@ -544,3 +552,42 @@ BCC_INLINE RayResult castRay(int px, int py)
     res.leapt = leapt;
     return res;
 }
+
+// The ray of pixel (px, py), marched in segments: one segment of all its samples, or with
+// skipping, segments between the skippable runs (the first sample alone starts the walk).
+BCC_INLINE RayResult castRay(int px, int py)
+{
+    Ray r = rayOfPixel(px, py);
+    float ert = P.boxMax.w;
+    int mode = renderMode();
+    bool adaptive = adaptiveEnabled() && mode == BCC_MODE_DVR;
+    bool needQ = shadingEnabled() || preclassEnabled();
+    Positions s = samplePositions(r, jitterEnabled() ? jitterFraction(px, py) : 0.0f);
+    Trace tr = traceStart();
+    bool skip = skippingEnabled();
+    Skip w = skipStart(r.eye, r.dir);
+    // After a leap that resumes with an interval (refinement, iso), the first sample only opens it.
+    int back = (adaptive || mode == BCC_MODE_ISO) ? 2 : 1;
+    int k = 0;
+    while (k < s.steps && !tr.done) {
+        int kStop = s.steps;
+        if (skip && k == 0) {
+            kStop = 1; // the first sample starts the walk
+        } else if (skip) {
+            Segment seg = nextSegment(w, r, s, k, tr, back, mode);
+            w = seg.walk;
+            if (seg.leave)
+                break;
+            k = seg.k;
+            kStop = seg.kStop;
+            tr.opening = seg.opening;
+        }
+        for (; k < kStop; ++k) {
+            tr = takeSample(tr, r, sampleOf(r, s, k, needQ), mode, adaptive, ert);
+            if (tr.done)
+                break;
+        }
+    }
+    return finishRay(tr, r, mode, w.leapt);
+}
+#endif

@@ -1,6 +1,10 @@
 // recon_bcc.h - reconstruction on the body-centred cubic grid. Input: lattice coordinates q in
 // half cube sides, where the lattice is the integer points with x = y = z (mod 2) (see
-// lattice.h). Shared by GLSL and C++; no include guard (see lattice.h).
+// lattice.h). Shared by GLSL and C++.
+#ifndef BCCRAY_SHARED_RECON_BCC_H
+#define BCCRAY_SHARED_RECON_BCC_H
+
+#include "lattice.h"
 
 // Nearest neighbour: the closer of the nearest primary point (even coordinates) and the nearest
 // secondary point (odd coordinates), i.e. the lattice point whose Voronoi cell (a truncated
@@ -226,3 +230,5 @@ BCC_INLINE float reconBCCRadialBSpline(vec3 q)
     precise float r = sv / sw;
     return r;
 }
+
+#endif

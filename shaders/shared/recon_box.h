@@ -3,7 +3,7 @@
 // box spline on the four nearest-neighbour directions, each twice (engine/box_spline.hpp: C^2,
 // degree 5, support the rhombic dodecahedron |x_i| + |x_j| < 4 half units), c_k the coefficients
 // of the samples (engine/prefilter.hpp: interpolation for box-spline, quasi-interpolation for
-// box-spline-qi). Shared by GLSL and C++; no include guard (see lattice.h).
+// box-spline-qi). Shared by GLSL and C++.
 //
 // Evaluation, in piecewise-polynomial form (no recurrence at run time): phi is symmetric under the
 // 48 signed permutations of the axes and the lattice too, so q is reflected about its nearest
@@ -12,8 +12,19 @@
 // support, and each term phi(r - d) is a single polynomial of degree 5 in r (one piece of phi, one
 // signed permutation throughout): box_spline_tables.h, generated and checked against the
 // recurrence by tools/box_spline_tables.cpp, holds the 32 polynomials and their gradients as
-// straight-line Horner code. The sample of d is p + S d. Every term is evaluated (none is zero
-// over the wedge), so no lane idles; the weights are non-negative and sum to one.
+// straight-line Horner code, and the offsets d (data only; the sums are below). The sample of d is
+// p + S d. Every term is evaluated (none is zero over the wedge), so no lane idles; the weights are
+// non-negative and sum to one.
+#ifndef BCCRAY_SHARED_RECON_BOX_H
+#define BCCRAY_SHARED_RECON_BOX_H
+
+#include "lattice.h"
+
+// A pipeline of another scheme never calls the box spline (its scheme is a compile-time constant),
+// so it is spared the parsing of the generated tables (120 KB; they doubled every module's compile
+// time): the stubs at the end keep the dispatch in schemes.h compiling. The CPU has every scheme.
+#if !defined(BCC_SCHEME) || ((BCC_SCHEME_BOX_MASK >> BCC_SCHEME) & 1) != 0
+#include "box_spline_tables.h"
 
 // q's frame: its nearest lattice point p, and q - p = S r with r sorted and non-negative (S: the
 // axis order o, largest first, and the signs sg).
@@ -68,11 +79,36 @@ BCC_INLINE ivec3 boxSamplePoint(BoxFrame f, ivec3 d)
     return k;
 }
 
-// A pipeline of another scheme never calls the box spline (its scheme is a compile-time constant),
-// so it is spared the parsing of the generated code (120 KB; it doubled every module's compile
-// time): the stubs below keep the dispatch in schemes.h compiling. The CPU has every scheme.
-#if !defined(BCC_SCHEME) || ((BCC_SCHEME_BOX_MASK >> BCC_SCHEME) & 1) != 0
-#include "box_spline_tables.h"
+// The polynomials' variable of r.
+BCC_INLINE vec3 boxLocal(vec3 r)
+{
+    precise vec3 u = r - BCC_BOX_ORIGIN;
+    return u;
+}
+
+// sum_t c_t phi(r - d_t), c_t the coefficient at p + S d_t, in the order of t (the fetch-bound
+// variant: the mean of the 32).
+#define BCC_BOX_X_VALUE(t, dx, dy, dz) \
+    s = s + iweight(boxValue##t(u), 0.03125f) * fetchBCC(boxSamplePoint(f, ivec3(dx, dy, dz)));
+BCC_INLINE float boxSum(BoxFrame f)
+{
+    vec3 u = boxLocal(f.r);
+    precise float s = 0.0f;
+    BCC_BOX_TERMS(BCC_BOX_X_VALUE)
+    return s;
+}
+#undef BCC_BOX_X_VALUE
+
+// sum_t c_t grad phi(r - d_t), in the wedge frame of r.
+#define BCC_BOX_X_GRADIENT(t, dx, dy, dz) g = g + fetchBCC(boxSamplePoint(f, ivec3(dx, dy, dz))) * boxGradient##t(u);
+BCC_INLINE vec3 boxGradientSum(BoxFrame f)
+{
+    vec3 u = boxLocal(f.r);
+    precise vec3 g = vec3(0.0f, 0.0f, 0.0f);
+    BCC_BOX_TERMS(BCC_BOX_X_GRADIENT)
+    return g;
+}
+#undef BCC_BOX_X_GRADIENT
 
 BCC_INLINE float reconBCCBoxSpline(vec3 q)
 {
@@ -102,4 +138,6 @@ BCC_INLINE vec3 gradBCCBoxSpline(vec3 q)
 {
     return q * 0.0f;
 }
+#endif
+
 #endif

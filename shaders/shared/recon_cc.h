@@ -1,5 +1,9 @@
 // recon_cc.h - reconstruction on the Cartesian cubic grid. Input: lattice coordinates q
-// (CC voxels, see lattice.h). Shared by GLSL and C++; no include guard (see lattice.h).
+// (CC voxels, see lattice.h). Shared by GLSL and C++.
+#ifndef BCCRAY_SHARED_RECON_CC_H
+#define BCCRAY_SHARED_RECON_CC_H
+
+#include "lattice.h"
 
 // Nearest neighbour: the sample whose Voronoi cell (a cube) holds q; ties round up.
 BCC_INLINE float reconCCNearest(vec3 q)
@@ -147,3 +151,5 @@ BCC_INLINE float reconCCBSpline(vec3 q)
     precise vec3 t = q - f;
     return ccTensorCubic(ivec3(f), bsplineWeights(t.x), bsplineWeights(t.y), bsplineWeights(t.z), true);
 }
+
+#endif

@@ -1,6 +1,12 @@
-// schemes.h - the scheme of a pipeline by number (BCC_SCHEME_*). Shared by GLSL and C++; no
-// include guard (see lattice.h). In a shader the scheme is a compile-time constant, so every
-// branch here folds away and each pipeline contains its own scheme only.
+// schemes.h - the scheme of a pipeline by number (BCC_SCHEME_*, interface.h). Shared by GLSL and
+// C++. In a shader the scheme is a compile-time constant, so every branch here folds away and each
+// pipeline contains its own scheme only.
+#ifndef BCCRAY_SHARED_SCHEMES_H
+#define BCCRAY_SHARED_SCHEMES_H
+
+#include "recon_cc.h"
+#include "recon_bcc.h"
+#include "recon_box.h"
 
 // Schemes that sample on the planes of a stack (interface.h: plane > 0).
 BCC_INLINE bool schemePlaneLocked(int s)
@@ -9,8 +15,7 @@ BCC_INLINE bool schemePlaneLocked(int s)
 }
 
 // Reconstruction at lattice coordinates q. The stack axis of the plane schemes and the sheared
-// scheme is stackAxis() (supplied by the including side: a specialisation constant in the render
-// shader, so that component indexing by it is static), the shear signs come from P.shear.yz; both
+// scheme is stackAxis() (recon_interface.h), the shear signs come from P.shear.yz; both
 // are chosen per view on the host.
 BCC_INLINE float reconstructScheme(int s, vec3 q)
 {
@@ -53,3 +58,5 @@ BCC_INLINE vec3 gradientScheme(int s, vec3 q)
         return gradBCCBoxSpline(q);
     return vec3(0.0f, 0.0f, 0.0f);
 }
+
+#endif

@@ -1,0 +1,153 @@
+// skipping.h - empty-space skipping's walk through the macrocells (engine/macrocells.hpp; how a ray
+// uses it: raymarch.h, at the top and nextSegment): a 3D DDA over the cell grid, the leap along a
+// run of skippable cells and the search for the next run. Shared by GLSL and C++; the including
+// side supplies cellInfo() (raymarch_interface.h) and `P`.
+#ifndef BCCRAY_SHARED_SKIPPING_H
+#define BCCRAY_SHARED_SKIPPING_H
+
+#include "raymarch_interface.h"
+#include "lattice.h"
+
+// The macrocell holding lattice coordinates q (the outer cells of an axis extend beyond it).
+BCC_INLINE ivec3 cellOf(vec3 q)
+{
+    float b = float(P.macro.w);
+    return ivec3(clamp(int(floor(q.x / b)), 0, P.macro.x - 1), clamp(int(floor(q.y / b)), 0, P.macro.y - 1),
+                 clamp(int(floor(q.z / b)), 0, P.macro.z - 1));
+}
+
+BCC_INLINE float cellAt(ivec3 c)
+{
+    return cellInfo((c.z * P.macro.y + c.y) * P.macro.x + c.x);
+}
+
+// Where the ray, at lattice coordinates qe + t*dq, leaves cell c (of 0..last) along one axis
+// (3e38: never).
+BCC_INLINE float cellExit(int c, int last, float qe, float dq)
+{
+    float b = float(P.macro.w);
+    if (dq > 0.0f && c < last) {
+        precise float t = (float(c + 1) * b - qe) / dq;
+        return t;
+    }
+    if (dq < 0.0f && c > 0) {
+        precise float t = (float(c) * b - qe) / dq;
+        return t;
+    }
+    return 3.0e38f;
+}
+
+// The ray's walk through the macrocells (a 3D DDA): the current cell and, per axis, the t where
+// the ray enters the next cell along that axis (3e38: never).
+struct Dda
+{
+    ivec3 cell;
+    vec3 tNext;
+};
+
+BCC_INLINE Dda ddaStart(vec3 q, vec3 qe, vec3 dq)
+{
+    Dda d;
+    d.cell = cellOf(q);
+    d.tNext = vec3(cellExit(d.cell.x, P.macro.x - 1, qe.x, dq.x), cellExit(d.cell.y, P.macro.y - 1, qe.y, dq.y),
+                   cellExit(d.cell.z, P.macro.z - 1, qe.z, dq.z));
+    return d;
+}
+
+// Into the next cell along the ray.
+BCC_INLINE Dda ddaStep(Dda d, vec3 qe, vec3 dq)
+{
+    float tx = minComponent(d.tNext);
+    if (d.tNext.x == tx) {
+        d.cell.x += dq.x > 0.0f ? 1 : -1;
+        d.tNext.x = cellExit(d.cell.x, P.macro.x - 1, qe.x, dq.x);
+    } else if (d.tNext.y == tx) {
+        d.cell.y += dq.y > 0.0f ? 1 : -1;
+        d.tNext.y = cellExit(d.cell.y, P.macro.y - 1, qe.y, dq.y);
+    } else {
+        d.cell.z += dq.z > 0.0f ? 1 : -1;
+        d.tNext.z = cellExit(d.cell.z, P.macro.z - 1, qe.z, dq.z);
+    }
+    return d;
+}
+
+// Empty-space skipping: the ray in lattice coordinates, qe + t*dq, its walk through the macrocells,
+// and the cells it leapt over. `t` is what the last leapRun or runEnd found.
+struct Skip
+{
+    Dda dda;
+    vec3 qe;
+    vec3 dq;
+    int guard; // each step of the walk enters a new cell: at most the sum of the cell counts
+    uint leapt;
+    bool walking;
+    float t;
+};
+
+BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
+{
+    precise vec3 qe = (eye - xyz(P.latticeOrigin)) * xyz(P.latticeScale);
+    precise vec3 dqs = dir * xyz(P.latticeScale);
+    Skip w;
+    w.dda.cell = ivec3(0, 0, 0);
+    w.dda.tNext = vec3(0.0f, 0.0f, 0.0f);
+    w.qe = qe;
+    w.dq = dqs;
+    w.guard = P.macro.x + P.macro.y + P.macro.z;
+    w.leapt = 0u;
+    w.walking = false;
+    w.t = 0.0f;
+    return w;
+}
+
+// The walk into the cell that holds t (the first time, it starts there).
+BCC_INLINE Skip walkTo(Skip w, vec3 eye, vec3 dir, float t)
+{
+    if (!w.walking)
+        w.dda = ddaStart(latticeAt(eye, dir, t), w.qe, w.dq);
+    w.walking = true;
+    for (int g = 0; g < w.guard && minComponent(w.dda.tNext) <= t; ++g)
+        w.dda = ddaStep(w.dda, w.qe, w.dq);
+    return w;
+}
+
+// From t in a skippable cell (below thr): the leap along the run of skippable cells; w.t = where
+// the run ends (>= tFar: the ray leaves the box in it).
+BCC_INLINE Skip leapRun(Skip w, float t, float tFar, float thr)
+{
+    float tEnd = t;
+    w.leapt += 1u;
+    for (int g = 0; g < w.guard; ++g) {
+        float tx = minComponent(w.dda.tNext);
+        tEnd = max(tEnd, tx);
+        if (tx >= tFar)
+            break;
+        w.dda = ddaStep(w.dda, w.qe, w.dq);
+        if (!(cellAt(w.dda.cell) < thr))
+            break;
+        w.leapt += 1u;
+    }
+    w.t = tEnd;
+    return w;
+}
+
+// The run of cells the ray marches ends where it enters the next skippable cell (mip: the next
+// cell, everyCell, as its threshold rises along the ray); w.t = there, or tFar.
+BCC_INLINE Skip runEnd(Skip w, float tFar, float thr, bool everyCell)
+{
+    float tRun = tFar;
+    for (int g = 0; g < w.guard; ++g) {
+        float tx = minComponent(w.dda.tNext);
+        if (tx >= tFar)
+            break;
+        w.dda = ddaStep(w.dda, w.qe, w.dq);
+        if (everyCell || cellAt(w.dda.cell) < thr) {
+            tRun = tx;
+            break;
+        }
+    }
+    w.t = tRun;
+    return w;
+}
+
+#endif
