@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(bccray VERSION 0.1.0 LANGUAGES CXX)
+project(bccray VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -27,9 +27,10 @@ find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 if(NOT BCCRAY_SPIRV_FROM)
   find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+  find_program(SPIRV_OPT spirv-opt REQUIRED)
 endif()
 
-# Bit-comparable CPU reference: no FMA contraction, no fast-math (REFERENCE.md section 3).
+# Bit-comparable CPU reference: no FMA contraction, no fast-math (docs/reference.md#floating-point).
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
   # `VkFooInfo info{VK_STRUCTURE_TYPE_FOO}` value-initialises the rest: the Vulkan idiom.
   -Wno-missing-field-initializers)
@@ -61,7 +62,7 @@ endif()
 set(BCCRAY_SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 file(GLOB BCCRAY_SHARED_HEADERS CONFIGURE_DEPENDS ${BCCRAY_SHADER_DIR}/shared/*.h)
 set(BCCRAY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
-file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR})
+file(MAKE_DIRECTORY ${BCCRAY_GEN_DIR} ${BCCRAY_GEN_DIR}/spv)
 # The schemes and the render shader's feature sets, from their one declaration in
 # shaders/shared/interface.h (BCC_SCHEME_LIST, BCC_FEATURE_SET_LIST).
 set(BCCRAY_INTERFACE_H ${BCCRAY_SHADER_DIR}/shared/interface.h)
@@ -109,8 +110,31 @@ set(BCCRAY_SPIRV_HEADERS)
 set(BCCRAY_SPIRV_INCLUDES "")
 set(BCCRAY_SPIRV_RAYCAST_CASES "")
 set(BCCRAY_SPIRV_PROBE_CASES "")
-# -Os: glslang's optimiser inlines and removes the unused code; lavapipe then compiles a pipeline
-# several times faster, and the code runs faster.
+# Each module: glslang without optimisation (a fraction of a second), then spirv-opt with
+# BCCRAY_SPIRV_OPT_PASSES, then spirv_embed writes the header. Optimised SPIR-V matters: lavapipe
+# builds a pipeline several times faster from it, and the code runs faster. The passes are those
+# of `glslangValidator -Os` (= `spirv-opt -Os`, SPIRV-Tools 2023.1), preceded by six that work on
+# each function before anything is inlined: they remove the branches that are already constant (the
+# scheme, the feature set: shaders/shared/schemes.h, BCC_PIPELINE_SCHEME) and the functions that
+# nothing calls then, and bring the locals into SSA form. -Os alone inlines first, so every call
+# site carried every scheme's code (a 117 KB module grew to 5.5 MB, 8.8 MB for the box splines),
+# and it took 10-25 s a module; these take 0.6-9 s (docs/building.md).
+set(BCCRAY_SPIRV_OPT_PASSES
+  --eliminate-dead-branches --eliminate-dead-functions --eliminate-local-single-block
+  --eliminate-local-single-store --ssa-rewrite --eliminate-dead-code-aggressive
+  # spirv-opt -Os:
+  --wrap-opkill --eliminate-dead-branches --merge-return --inline-entry-points-exhaustive
+  --eliminate-dead-functions --private-to-local --scalar-replacement=0 --ssa-rewrite --ccp --loop-unroll
+  --eliminate-dead-branches --simplify-instructions --scalar-replacement=0 --eliminate-local-single-store
+  --if-conversion --simplify-instructions --eliminate-dead-code-aggressive --eliminate-dead-branches
+  --merge-blocks --convert-local-access-chains --eliminate-local-single-block --eliminate-dead-code-aggressive
+  --copy-propagate-arrays --vector-dce --eliminate-dead-inserts --eliminate-dead-members
+  --eliminate-local-single-store --merge-blocks --ssa-rewrite --redundancy-elimination --simplify-instructions
+  --eliminate-dead-code-aggressive --cfg-cleanup)
+if(NOT BCCRAY_SPIRV_FROM)
+  # The host tool that embeds a module (built for the build machine, before the shaders).
+  add_executable(bccray_spirv_embed tools/gen/spirv_embed.cpp)
+endif()
 function(bccray_spirv shader variant defines)
   set(out ${BCCRAY_GEN_DIR}/${shader}_${variant}.spv.h)
   if(BCCRAY_SPIRV_FROM)
@@ -122,12 +146,23 @@ function(bccray_spirv shader variant defines)
       COMMENT "SPIR-V: ${shader}_${variant}.spv.h from ${BCCRAY_SPIRV_FROM}"
       VERBATIM)
   else()
+    set(spv ${BCCRAY_GEN_DIR}/spv/${shader}_${variant})
+    # glslang's depfile names the includes this module really has: a change to one shared header
+    # rebuilds the modules that include it, and nothing else.
+    add_custom_command(
+      OUTPUT ${spv}.unopt.spv
+      COMMAND ${GLSLANG_VALIDATOR} -V --quiet --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
+              --depfile ${spv}.d -o ${spv}.unopt.spv ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPFILE ${spv}.d
+      COMMENT "glslang: ${shader}.comp (${variant})"
+      VERBATIM)
     add_custom_command(
       OUTPUT ${out}
-      COMMAND ${GLSLANG_VALIDATOR} -V -Os --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
-              --vn bccray_spirv_${shader}_${variant} -o ${out} ${BCCRAY_SHADER_DIR}/${shader}.comp
-      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp ${BCCRAY_SHADER_DIR}/bricks.glsl ${BCCRAY_SHARED_HEADERS}
-      COMMENT "glslang: ${shader}.comp (${variant})"
+      COMMAND ${SPIRV_OPT} ${BCCRAY_SPIRV_OPT_PASSES} ${spv}.unopt.spv -o ${spv}.spv
+      COMMAND bccray_spirv_embed ${spv}.spv bccray_spirv_${shader}_${variant} ${out}
+      DEPENDS ${spv}.unopt.spv bccray_spirv_embed
+      COMMENT "spirv-opt: ${shader}_${variant}"
       VERBATIM)
   endif()
   set(BCCRAY_SPIRV_HEADERS ${BCCRAY_SPIRV_HEADERS} ${out} PARENT_SCOPE)
@@ -183,8 +218,21 @@ add_library(bccray_engine STATIC
   engine/prefilter.cpp
   engine/box_spline.cpp
   engine/macrocells.cpp)
+# Include roots. An application (installed package or add_subdirectory) sees include/ alone:
+# <bccray/...>, the public API. The shared GLSL/C++ headers that a public header needs
+# (<bccray/shared/params.h>) are copied into the build tree's include/ (and installed beside the
+# public headers). Inside the project, "volume.hpp" and friends resolve in include/bccray/ too,
+# and engine/, shaders/ and host/ are private (bccray_internal, for the command and the tests).
+set(BCCRAY_BUILD_INCLUDE_DIR ${CMAKE_CURRENT_BINARY_DIR}/include)
+foreach(header IN LISTS BCCRAY_SHARED_HEADERS)
+  get_filename_component(name ${header} NAME)
+  configure_file(${header} ${BCCRAY_BUILD_INCLUDE_DIR}/bccray/shared/${name} COPYONLY)
+endforeach()
+set(BCCRAY_PRIVATE_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/include/bccray ${CMAKE_CURRENT_SOURCE_DIR}/engine
+  ${BCCRAY_SHADER_DIR})
 target_include_directories(bccray_engine PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/engine> $<BUILD_INTERFACE:${BCCRAY_SHADER_DIR}>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${BCCRAY_BUILD_INCLUDE_DIR}>
+  PRIVATE ${BCCRAY_PRIVATE_INCLUDE_DIRS})
 target_link_libraries(bccray_engine PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json)
 # The public headers are C++20 (std::span, designated initialisers in the examples): consumers too.
 target_compile_features(bccray_engine PUBLIC cxx_std_20)
@@ -192,13 +240,23 @@ find_package(Threads REQUIRED)
 target_link_libraries(bccray_engine PUBLIC Threads::Threads)
 
 # --- the library an application embeds: <bccray/bccray.hpp>, bccray::bccray ---
+# host/: one responsibility per file (host/renderer_impl.hpp lists them).
 add_library(bccray_renderer STATIC
   host/vk_util.cpp
+  host/registry.cpp
+  host/memory.cpp
+  host/pipeline_cache.cpp
+  host/pipelines.cpp
+  host/submit_wait.cpp
+  host/upload.cpp
+  host/frame.cpp
+  host/target_pass.cpp
+  host/probe.cpp
   host/renderer.cpp
   ${BCCRAY_GEN_DIR}/spirv.cpp
   ${BCCRAY_SPIRV_HEADERS})
-target_include_directories(bccray_renderer PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
-  PRIVATE ${BCCRAY_GEN_DIR})
+target_include_directories(bccray_renderer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${BCCRAY_PRIVATE_INCLUDE_DIRS}
+  ${BCCRAY_GEN_DIR})
 target_link_libraries(bccray_renderer PUBLIC bccray_engine Vulkan::Vulkan)
 set_target_properties(bccray_renderer PROPERTIES OUTPUT_NAME bccray EXPORT_NAME bccray)
 add_library(bccray::bccray ALIAS bccray_renderer)
@@ -210,6 +268,10 @@ if(BCCRAY_BUILD_TESTS AND NOT BCCRAY_BUILD_TOOLS)
 endif()
 if(BCCRAY_BUILD_TOOLS)
 find_package(CLI11 CONFIG REQUIRED)
+
+# The project's own code (the command, its Vulkan layer, the tests) reaches the internal headers.
+add_library(bccray_internal INTERFACE)
+target_include_directories(bccray_internal INTERFACE ${BCCRAY_PRIVATE_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/host)
 
 # --- volume files: the readers and writers of the command and the tests (not in the library) ---
 # Teem's NRRD, nifticlib (its NIfTI-2 library, which reads NIfTI-1 too), zlib, libbz2. Found
@@ -224,17 +286,29 @@ find_library(TEEM_LIBRARY teem REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
-add_library(bccray_io STATIC engine/volume_io.cpp)
+add_library(bccray_io STATIC
+  engine/io/common.cpp
+  engine/io/compression.cpp
+  engine/io/nifti.cpp
+  engine/io/nrrd_header.cpp
+  engine/io/nrrd_read.cpp
+  engine/io/nrrd_write.cpp
+  engine/io/raw.cpp
+  engine/io/samples.cpp
+  engine/io/teem.cpp
+  engine/io/volume_io.cpp)
 target_include_directories(bccray_io SYSTEM PRIVATE ${TEEM_INCLUDE_DIR} PUBLIC ${NIFTI_INCLUDE_DIR})
-target_link_libraries(bccray_io PUBLIC bccray_engine ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
+target_link_libraries(bccray_io PUBLIC bccray_engine bccray_internal ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
   PRIVATE ${TEEM_LIBRARY} ZLIB::ZLIB BZip2::BZip2 nlohmann_json::nlohmann_json)
 
-# --- bccray's own instance, device and submit-and-wait layer (the command and the tests) ---
+# --- bccray's own instance, device and submit-and-wait layer (the command and the tests; not the
+# library: tools/vulkan/) ---
 add_library(bccray_host STATIC
-  host/context.cpp
-  host/submit.cpp
-  host/vulkan_backend.cpp)
-target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io)
+  tools/vulkan/context.cpp
+  tools/vulkan/submit.cpp
+  tools/vulkan/vulkan_backend.cpp)
+target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/vulkan)
+target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io bccray_internal)
 
 # --- the bccray command ---
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
@@ -244,6 +318,8 @@ add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_comm
   tools/args.cpp)
 target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+# `bccray --version`: the project's version, written only in project() above.
+target_compile_definitions(bccray PRIVATE BCCRAY_VERSION="${PROJECT_VERSION}")
 if(BCCRAY_SANITIZE)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
@@ -253,7 +329,7 @@ endif()
 # Writes shaders/shared/box_spline_tables.h (run by hand; tools/box_spline_tables.cpp says how; the
 # test box_spline_tables_current checks that the committed file is its output).
 add_executable(box_spline_tables tools/box_spline_tables.cpp)
-target_link_libraries(box_spline_tables PRIVATE bccray_engine)
+target_link_libraries(box_spline_tables PRIVATE bccray_engine bccray_internal)
 endif() # BCCRAY_BUILD_TOOLS
 
 if(BCCRAY_BUILD_TESTS)
@@ -264,10 +340,10 @@ if(BCCRAY_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# --- installation: the CMake package bccray (find_package(bccray CONFIG); README.md, "Embedding") ---
-# libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers in
-# include/bccray/ (<bccray/bccray.hpp>; their quoted includes resolve beside them, shaders/shared/
-# in include/bccray/shared/), and the bccray command. The volume file readers (bccray_io) and the
+# --- installation: the CMake package bccray (find_package(bccray CONFIG); docs/embedding.md) ---
+# libbccray.a (bccray::bccray) and libbccray_engine.a (bccray::engine), the public headers of
+# include/bccray/ (<bccray/bccray.hpp>; the shared headers they need in include/bccray/shared/),
+# and the bccray command. The volume file readers (bccray_io) and the
 # command's Vulkan layer (bccray_host) are not part of the package. Off by default in a subproject,
 # whose application installs what it needs.
 option(BCCRAY_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
@@ -284,10 +360,8 @@ if(BCCRAY_INSTALL)
   if(BCCRAY_BUILD_TOOLS)
     install(TARGETS bccray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
-  file(GLOB BCCRAY_ENGINE_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.hpp)
-  list(REMOVE_ITEM BCCRAY_ENGINE_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/engine/volume_io.hpp)
-  install(FILES host/bccray/bccray.hpp host/renderer.hpp host/vk_functions.hpp ${BCCRAY_ENGINE_HEADERS}
-    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray)
+  file(GLOB BCCRAY_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/bccray/*.hpp)
+  install(FILES ${BCCRAY_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray)
   install(FILES ${BCCRAY_SHARED_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bccray/shared)
   install(EXPORT bccrayTargets NAMESPACE bccray:: DESTINATION ${BCCRAY_CMAKE_DIR})
   configure_package_config_file(cmake/bccrayConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/bccrayConfig.cmake

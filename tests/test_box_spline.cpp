@@ -1,6 +1,6 @@
 // test_box_spline.cpp - the BCC quintic 8-direction box spline (schemes box-spline and
 // box-spline-qi, one reconstruction on interpolation or quasi-interpolation coefficients:
-// shaders/shared/recon_box.h, engine/prefilter.hpp), CPU side. The oracle is its definition (engine/box_spline.hpp: de
+// shaders/shared/recon_box.h, <bccray/prefilter.hpp>), CPU side. The oracle is its definition (engine/box_spline.hpp: de
 // Boor's recurrence), itself checked here against the convolution definition, the partition of
 // unity, its symmetry and the linear box spline that BCC barycentric interpolation is. Then:
 // the piecewise-polynomial form against the definition at random points and on knot planes, the
@@ -108,7 +108,7 @@ TEST_CASE("box spline: the recurrence matches the convolution definition, sums t
     MESSAGE("M(2,1,1,1) against the integral of M(1,1,1,1) along xi0: within " << worstConv);
 
     // The linear spline 4 M(1,1,1,1)(x + (1,1,1)) is the hat function of BCC barycentric
-    // interpolation (REFERENCE.md section 1): the barycentric scheme on a delta volume.
+    // interpolation (docs/reference.md#scheme-identities): the barycentric scheme on a delta volume.
     const glm::ivec3 k0(8, 8, 8);
     const Volume delta = deltaVolume(glm::ivec3(8, 8, 16), k0);
     double worstHat = 0.0;

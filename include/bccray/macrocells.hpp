@@ -1,0 +1,67 @@
+// macrocells.hpp - empty-space skipping: a coarse grid of blocks over the lattice, each holding the
+// range of the samples that a reconstruction anywhere in the block can read, and from it, per
+// frame, which blocks a ray may leap over without changing the image.
+//
+// Blocks are cubes of cellSize lattice units (CC voxels, or BCC half cube sides) in lattice
+// coordinates q: block c covers c*cellSize <= q < (c+1)*cellSize on each axis; the first and the
+// last block of an axis extend to infinity (points outside the lattice read its border samples).
+// A block's range is the minimum and maximum of every stored sample whose lattice position lies
+// within the margins of the block: the largest support among the grid's schemes plus one unit,
+// so that a sample position computed with float rounding, or a ray leaving a block a little late,
+// is still covered. CC schemes read samples from floor(q) - 1 (catmull-rom, bspline) to
+// floor(q) + 2 (the same; trilinear: floor(q) + 1, nearest: round(q)), so 2 below and 3 above; BCC
+// schemes up to 4 half cube sides either way (the box spline reads |p_i - q_i| + |p_j - q_j| < 4;
+// the sheared and barycentric footprints reach 3, the radial B-spline |p - q| < 2), so 5 and 5. The margins are the grid's widest scheme's, so one
+// grid serves every scheme of the volume.
+// The range is widened by a relative 1e-5 so that interpolation rounding stays inside it too.
+// A scheme with negative weights (catmull-rom) can leave its samples' range: macrocellRange()
+// widens a block's range about its centre by the scheme's weight bound (schemeWeightBound).
+#pragma once
+
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include <bccray/volume.hpp>
+
+namespace bccray {
+
+struct Frame;
+enum class Scheme;
+
+struct MacrocellGrid
+{
+    glm::ivec3 cells{0}; // blocks along x, y, z
+    int cellSize = 0;    // lattice units per block edge
+    int marginBelow = 0, marginAbove = 0; // lattice units a block's range reaches beyond the block
+    std::vector<float> lo, hi; // widened range per block, index (z*cells.y + y)*cells.x + x
+                               // (-inf/+inf for a block that reads a NaN or an infinity)
+
+    std::size_t count() const { return lo.size(); }
+};
+
+// Block edge and margins for a grid (lattice units).
+int macrocellSize(Grid g);
+glm::ivec2 macrocellMargins(Grid g); // below, above
+// Blocks along each axis for a lattice (at least one).
+glm::ivec3 macrocellCount(const Lattice& l);
+
+// One pass over the samples.
+MacrocellGrid buildMacrocells(const Volume& vol);
+
+// What the render shader tests per block for the frame's mode (RenderParams.macro):
+//   dvr: 1 where some point of the block can get a non-zero opacity at any refinement level of the
+//        frame's table (post-classified: an interpolated value in the range; pre-classified: a
+//        sample in the range), else 0;
+//   iso: 1 where the isovalue lies in the block's range, else 0 (a ray crossing no surface there);
+//   mip: the block's maximum (a ray skips blocks that cannot raise its maximum).
+// A block is skipped where its entry is below the ray's threshold (0.5 for dvr and iso, the running
+// maximum for mip).
+std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame, Scheme scheme);
+
+// The range of the values that `scheme` can reconstruct anywhere in block `cell`: the block's
+// sample range [c - h, c + h], widened to [c - L h, c + L h] for L = schemeWeightBound(scheme) > 1
+// (and by a further relative 1e-5 for the rounding of such a sum). x: low, y: high.
+glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme scheme);
+
+} // namespace bccray
