@@ -13,30 +13,32 @@ namespace bccray {
 
 namespace {
 
-constexpr struct
+// The schemes in the order of BCC_SCHEME_LIST (shaders/shared/interface.h), the command's order.
+struct SchemeEntry
 {
     Scheme scheme;
     Grid grid;
     std::string_view name;
     double planeStep; // plane-locked: lattice units between samples along the stack axis; else 0
-} kSchemes[] = {
-    {Scheme::CCNearest, Grid::CC, "nearest", 0.0},
-    {Scheme::CCTrilinear, Grid::CC, "trilinear", 0.0},
-    {Scheme::CCBilinear, Grid::CC, "bilinear", 1.0},
-    {Scheme::CCBilinearMid, Grid::CC, "bilinear-mid", 0.5},
-    {Scheme::CCCatmullRom, Grid::CC, "catmull-rom", 0.0},
-    {Scheme::CCBSpline, Grid::CC, "bspline", 0.0},
-    {Scheme::BCCNearest, Grid::BCC, "nearest", 0.0},
-    {Scheme::BCCBilinear, Grid::BCC, "bilinear", 1.0},
-    {Scheme::BCCBilinearMid, Grid::BCC, "bilinear-mid", 0.5},
-    {Scheme::BCCTrilinear, Grid::BCC, "trilinear", 0.0},
-    {Scheme::BCCBarycentric, Grid::BCC, "barycentric", 0.0},
-    {Scheme::BCCSheared, Grid::BCC, "sheared", 0.0},
-    {Scheme::BCCRadialBSpline, Grid::BCC, "radial-bspline", 0.0},
-    {Scheme::BCCBoxSpline, Grid::BCC, "box-spline", 0.0},
-    {Scheme::BCCBoxSplineQI, Grid::BCC, "box-spline-qi", 0.0},
+    bool prefilter;
+};
+constexpr SchemeEntry kSchemes[] = {
+#define BCC_SCHEME_X_ENTRY(index, id, enumerator, grid, name, plane, prefilter, box) \
+    {Scheme::enumerator, grid == BCC_GRID_CC ? Grid::CC : Grid::BCC, name, plane, prefilter != 0},
+    BCC_SCHEME_LIST(BCC_SCHEME_X_ENTRY)
+#undef BCC_SCHEME_X_ENTRY
 };
 static_assert(std::size(kSchemes) == BCC_SCHEME_COUNT);
+
+// A scheme's entry; an unknown value (an int cast to Scheme) gets "?" on CC, no plane step.
+const SchemeEntry& entryOf(Scheme s)
+{
+    static constexpr SchemeEntry kUnknown{Scheme(-1), Grid::CC, "?", 0.0, false};
+    for (const auto& e : kSchemes)
+        if (e.scheme == s)
+            return e;
+    return kUnknown;
+}
 
 // std430 layout of the parameter block as the shaders see it: 16-byte members, no padding.
 #define BCC_CHECK_OFFSET(member, index) static_assert(offsetof(sh::RenderParams, member) == 16 * (index))
@@ -68,10 +70,7 @@ constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
 double planeStepOf(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.planeStep;
-    return 0.0;
+    return entryOf(s).planeStep;
 }
 
 glm::vec4 v4(glm::dvec3 v, double w = 0.0)
@@ -113,18 +112,12 @@ std::optional<RenderMode> modeFromName(std::string_view name)
 
 Grid schemeGrid(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.grid;
-    return Grid::CC;
+    return entryOf(s).grid;
 }
 
 std::string_view interpName(Scheme s)
 {
-    for (const auto& e : kSchemes)
-        if (e.scheme == s)
-            return e.name;
-    return "?";
+    return entryOf(s).name;
 }
 
 bool planeLocked(Scheme s)
@@ -145,7 +138,7 @@ const std::vector<Scheme>& allSchemes()
 
 bool schemeNeedsPrefilter(Scheme s)
 {
-    return s == Scheme::CCBSpline || s == Scheme::BCCBoxSpline || s == Scheme::BCCBoxSplineQI;
+    return entryOf(s).prefilter;
 }
 
 double schemeWeightBound(Scheme s)

@@ -1,6 +1,6 @@
-// schemes.h - the scheme of a pipeline by number (BCC_SCHEME_*). Shared by GLSL and C++; no
-// include guard (see lattice.h). In a shader the scheme is a compile-time constant, so every
-// branch here folds away and each pipeline contains its own scheme only.
+// schemes.h - the scheme of a pipeline by number (BCC_SCHEME_*, interface.h). Shared by GLSL and
+// C++. In a shader the scheme is a compile-time constant, so every branch here folds away and each
+// pipeline contains its own scheme only.
 //
 // BCC_PIPELINE_SCHEME(s) is the scheme the functions below branch on: s itself in C++, and in a
 // pipeline (GLSL, compiled with -DBCC_SCHEME) the constant BCC_SCHEME, whatever the argument. The
@@ -8,22 +8,28 @@
 // spirv-opt removes the other schemes' code first and inlines only this one's (CMakeLists.txt:
 // BCCRAY_SPIRV_OPT_PASSES). Inlined first, every call site would carry every scheme, and the
 // optimiser took 10-25 s per module instead of under one.
+#ifndef BCCRAY_SHARED_SCHEMES_H
+#define BCCRAY_SHARED_SCHEMES_H
+
+#include "recon_cc.h"
+#include "recon_bcc.h"
+#include "recon_box.h"
+
 #ifdef __cplusplus
 #define BCC_PIPELINE_SCHEME(s) (s)
 #else
 #define BCC_PIPELINE_SCHEME(s) BCC_SCHEME
 #endif
 
+// Schemes that sample on the planes of a stack (interface.h: plane > 0).
 BCC_INLINE bool schemePlaneLocked(int s_)
 {
     const int s = BCC_PIPELINE_SCHEME(s_);
-    return s == BCC_SCHEME_CC_BILINEAR || s == BCC_SCHEME_CC_BILINEAR_MID || s == BCC_SCHEME_BCC_BILINEAR ||
-           s == BCC_SCHEME_BCC_BILINEAR_MID;
+    return ((BCC_SCHEME_PLANE_MASK >> s) & 1) != 0;
 }
 
 // Reconstruction at lattice coordinates q. The stack axis of the plane schemes and the sheared
-// scheme is stackAxis() (supplied by the including side: a specialisation constant in the render
-// shader, so that component indexing by it is static), the shear signs come from P.shear.yz; both
+// scheme is stackAxis() (recon_interface.h), the shear signs come from P.shear.yz; both
 // are chosen per view on the host.
 BCC_INLINE float reconstructScheme(int s_, vec3 q)
 {
@@ -58,7 +64,7 @@ BCC_INLINE float reconstructScheme(int s_, vec3 q)
 BCC_INLINE bool schemeHasGradient(int s_)
 {
     const int s = BCC_PIPELINE_SCHEME(s_);
-    return s == BCC_SCHEME_BCC_BOX_SPLINE || s == BCC_SCHEME_BCC_BOX_SPLINE_QI;
+    return ((BCC_SCHEME_BOX_MASK >> s) & 1) != 0;
 }
 
 // That gradient at lattice coordinates q, per lattice unit.
@@ -69,3 +75,5 @@ BCC_INLINE vec3 gradientScheme(int s_, vec3 q)
         return gradBCCBoxSpline(q);
     return vec3(0.0f, 0.0f, 0.0f);
 }
+
+#endif
