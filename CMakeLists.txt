@@ -197,7 +197,7 @@ foreach(scheme IN LISTS BCCRAY_SPIRV_ONLY)
     message(FATAL_ERROR "BCCRAY_SPIRV_ONLY: no scheme '${scheme}' (schemes: ${BCCRAY_SCHEMES})")
   endif()
 endforeach()
-# The target pass (host/renderer.hpp: RenderTarget), one module per storage-image format.
+# The target pass (<bccray/renderer.hpp>: RenderTarget), one module per storage-image format.
 set(index 0)
 foreach(format IN LISTS BCCRAY_TARGET_FORMATS)
   bccray_spirv(target ${format} "-DBCC_TARGET_FORMAT=${index}")

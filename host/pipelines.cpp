@@ -24,9 +24,9 @@ bool isBrickBinding(std::uint32_t binding, std::uint32_t bricksFrom)
 int targetFormatIndex(VkFormat f)
 {
     switch (f) {
-    case VK_FORMAT_R8G8B8A8_UNORM: return 0;
-    case VK_FORMAT_R16G16B16A16_SFLOAT: return 1;
-    case VK_FORMAT_R32G32B32A32_SFLOAT: return 2;
+    case VK_FORMAT_R8G8B8A8_UNORM: return BCC_TARGET_FORMAT_RGBA8;
+    case VK_FORMAT_R16G16B16A16_SFLOAT: return BCC_TARGET_FORMAT_RGBA16F;
+    case VK_FORMAT_R32G32B32A32_SFLOAT: return BCC_TARGET_FORMAT_RGBA32F;
     default: return -1;
     }
 }
@@ -41,13 +41,7 @@ std::uint32_t Variant::key() const
 
 int Variant::featureSet() const
 {
-    if (mode == BCC_MODE_DVR)
-        return (shading ? 1 : 0) + (preclass ? 2 : 0);
-    if (preclass)
-        return -1;
-    if (mode == BCC_MODE_MIP)
-        return shading ? -1 : 4;
-    return shading ? 6 : 5;
+    return sh::featureSetOf(mode, shading, preclass);
 }
 
 Variant Variant::of(const Frame& frame, int bricks, int brickShift)

@@ -19,39 +19,44 @@ struct Device;
 class Registry;
 
 // The shaders' interface as the host sees it: binding numbers, workgroup sizes and
-// specialisation-constant ids (shaders/raycast.comp, probe.comp, target.comp). Kept here alone so
-// that they can come from the shared interface header.
+// specialisation-constant ids, from the header the shaders include (shaders/shared/interface.h,
+// through params.h).
 namespace iface {
 // params, volume brick 0, transfer function, pixels, counts, macrocells (then bricks 1..)
-constexpr std::uint32_t kRaycastBindings = 6;
-constexpr std::uint32_t kRaycastParams = 0, kRaycastTransfer = 2, kRaycastPixels = 3, kRaycastCounts = 4,
-                        kRaycastCells = 5;
-constexpr std::uint32_t kProbeBindings = 4; // params, volume brick 0, points, values (then bricks 1..)
-constexpr std::uint32_t kProbeParams = 0, kProbePoints = 2, kProbeValues = 3;
+constexpr std::uint32_t kRaycastBindings = BCC_RAYCAST_BINDING_BRICKS;
+constexpr std::uint32_t kRaycastParams = BCC_BINDING_PARAMS, kRaycastTransfer = BCC_RAYCAST_BINDING_TF,
+                        kRaycastPixels = BCC_RAYCAST_BINDING_PIXELS, kRaycastCounts = BCC_RAYCAST_BINDING_COUNTS,
+                        kRaycastCells = BCC_RAYCAST_BINDING_CELLS;
+// params, volume brick 0, points, values (then bricks 1..)
+constexpr std::uint32_t kProbeBindings = BCC_PROBE_BINDING_BRICKS;
+constexpr std::uint32_t kProbeParams = BCC_BINDING_PARAMS, kProbePoints = BCC_PROBE_BINDING_POINTS,
+                        kProbeValues = BCC_PROBE_BINDING_VALUES;
 constexpr std::uint32_t kMaxBindings = kRaycastBindings + BCC_MAX_BRICKS - 1;
 // The volume is uniform texel buffers (R8/R16/R32_UINT) in both kernels: texelFetch is faster than
 // a storage-buffer load on lavapipe, and maxTexelBufferElements (2^27 there) exceeds
 // maxStorageBufferRange (128 MiB).
-constexpr std::uint32_t kVolumeBinding = 1;
-constexpr std::uint32_t kTargetPixels = 0, kTargetImage = 1; // the target pass
-constexpr std::uint32_t kGroupSize = 8;                      // local_size_x/y of raycast.comp and target.comp
-constexpr std::uint32_t kProbeGroupSize = 64;                // local_size_x of probe.comp
+constexpr std::uint32_t kVolumeBinding = BCC_BINDING_VOLUME;
+constexpr std::uint32_t kTargetPixels = BCC_TARGET_BINDING_PIXELS, kTargetImage = BCC_TARGET_BINDING_IMAGE;
+constexpr std::uint32_t kGroupSize = BCC_RAYCAST_GROUP_SIZE;     // local_size_x/y of raycast.comp and target.comp
+constexpr std::uint32_t kProbeGroupSize = BCC_PROBE_GROUP_SIZE;  // local_size_x of probe.comp
 // constant_id i is the i-th of these (ids 4..6 are compile-time feature sets now; ignored).
 enum Constant : std::uint32_t
 {
-    kAdaptive,
-    kStackAxis,
-    kFetchBound,
-    kVoxelType,
-    kMode,
+    kAdaptive = BCC_CONSTANT_ADAPTIVE,
+    kStackAxis = BCC_CONSTANT_STACK_AXIS,
+    kFetchBound = BCC_CONSTANT_FETCH_ONLY,
+    kVoxelType = BCC_CONSTANT_VOXEL_TYPE,
+    kMode, // 4..6: retired ids, still filled
     kShading,
     kPreclass,
-    kJitter,
-    kSkip,
-    kBricks,
-    kBrickShift,
-    kConstantCount
+    kJitter = BCC_CONSTANT_JITTER,
+    kSkip = BCC_CONSTANT_SKIP,
+    kBricks = BCC_CONSTANT_BRICKS,
+    kBrickShift = BCC_CONSTANT_BRICK_SHIFT,
+    kConstantCount = BCC_CONSTANT_COUNT
 };
+static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 == kConstantCount,
+              "the constant ids are dense: the specialisation data is indexed by id");
 } // namespace iface
 
 // A pipeline variant: the values of the specialisation constants, one field of bits each.

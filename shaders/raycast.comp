@@ -10,7 +10,7 @@
 
 layout(local_size_x = BCC_RAYCAST_GROUP_SIZE, local_size_y = BCC_RAYCAST_GROUP_SIZE, local_size_z = 1) in;
 
-// Features that change little code are specialisation constants (host/renderer.cpp: Variant),
+// Features that change little code are specialisation constants (host/pipelines.hpp: Variant),
 // those that add reconstructions are compile-time feature sets (shared/interface.h).
 layout(constant_id = BCC_CONSTANT_ADAPTIVE) const bool kAdaptive = false;
 layout(constant_id = BCC_CONSTANT_STACK_AXIS) const int kStackAxis = 2; // = P.shear.x

@@ -1,5 +1,5 @@
 #version 450
-// target.comp - the target pass of a render (host/renderer.hpp: RenderTarget): the frame's rgba32f
+// target.comp - the target pass of a render (<bccray/renderer.hpp>: RenderTarget): the frame's rgba32f
 // pixels into the application's storage image. Compiled once per image format with
 // -DBCC_TARGET_FORMAT=BCC_TARGET_FORMAT_RGBA8 (the bytes `bccray render` writes to its PNG,
 // engine/image.cpp toRgba8), _RGBA16F or _RGBA32F (the pixels as they are), shared/interface.h.

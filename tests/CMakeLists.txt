@@ -5,7 +5,13 @@ include(${doctest_DIR}/doctest.cmake)
 # Every Vulkan test runs on lavapipe, resolved here once, so results do not depend on which GPUs a
 # machine has. (Without the manifest the loader's default search applies.)
 file(GLOB BCCRAY_LVP_ICD /usr/share/vulkan/icd.d/lvp_icd*.json /usr/local/share/vulkan/icd.d/lvp_icd*.json)
-set(BCCRAY_TEST_ENV "MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/test-output/mesa-cache"
+# Mesa's shader cache: lavapipe's LLVM compiles each pipeline at its first dispatch, and the cache
+# keeps the result. The sanitizer build runs the same SPIR-V (BCCRAY_SPIRV_FROM), so tools/sanitize.sh
+# points it at the release build's cache: what the release suite compiled is not compiled again
+# under ASan's allocator (test_features: 175 s cold, 64 s warm). The tests are the same either way.
+set(BCCRAY_TEST_MESA_CACHE "${CMAKE_BINARY_DIR}/test-output/mesa-cache" CACHE PATH
+  "Mesa shader cache directory of the Vulkan tests")
+set(BCCRAY_TEST_ENV "MESA_SHADER_CACHE_DIR=${BCCRAY_TEST_MESA_CACHE}"
   "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-output/cache")
 if(BCCRAY_LVP_ICD)
   list(GET BCCRAY_LVP_ICD 0 BCCRAY_LVP_ICD_FIRST)

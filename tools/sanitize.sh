@@ -9,8 +9,12 @@ spirv=()
 if [ -f build/CMakeCache.txt ]; then
   cmake --build build -j2 --target bccray_host
   spirv=(-DBCCRAY_SPIRV_FROM="$PWD/build/generated")
+  # The same SPIR-V: lavapipe's compiled shaders from the release suite's run are reused.
+  spirv+=(-DBCCRAY_TEST_MESA_CACHE="$PWD/build/test-output/mesa-cache")
 fi
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBCCRAY_WERROR=ON -DBCCRAY_SANITIZE=ON "${spirv[@]}"
+# Line tables only (-g1): the reports keep file and line, and the build is faster than with -g.
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DBCCRAY_WERROR=ON -DBCCRAY_SANITIZE=ON "${spirv[@]}"
 cmake --build build-asan -j2
 BCCRAY_REQUIRE_VULKAN=1 ctest --test-dir build-asan --output-on-failure -j2
 tools/fuzz.sh "${FUZZ_SECONDS:-20}"
