@@ -100,7 +100,7 @@ add_test(NAME box_spline_tables_current COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<T
 set_tests_properties(box_spline_tables_current PROPERTIES LABELS unit)
 endif()
 bccray_engine_test(test_resample unit test_resample.cpp)
-bccray_engine_test(test_io unit test_io.cpp)
+bccray_engine_test(test_io unit test_io.cpp test_io_malformed.cpp)
 # Adversarial numerics (issue 7): points on and one ulp beside every cell boundary, extreme rays
 # and settings; BCCRAY_STRESS_LONG=1 (or --long) runs 10^6+ cases.
 bccray_test(test_stress stress test_stress_probe.cpp test_stress_rays.cpp)
