@@ -217,7 +217,8 @@ add_library(bccray_engine STATIC
   engine/resample.cpp
   engine/prefilter.cpp
   engine/box_spline.cpp
-  engine/macrocells.cpp)
+  engine/macrocells.cpp
+  engine/gradients.cpp)
 # Include roots. An application (installed package or add_subdirectory) sees include/ alone:
 # <bccray/...>, the public API. The shared GLSL/C++ headers that a public header needs
 # (<bccray/shared/params.h>) are copied into the build tree's include/ (and installed beside the

@@ -1,5 +1,7 @@
 #include "cpu_raycaster.hpp"
 
+#include <bccray/gradients.hpp>
+
 #include <algorithm>
 #include <thread>
 
@@ -19,8 +21,9 @@ public:
     const float* cellTable = nullptr; // the frame's macrocell table (skipping)
     int scheme = 0;
     double (*analytic)(glm::dvec3) = nullptr; // ground truth instead of the scheme (free-step only)
-    int channel = -1; // pre-classification: see selectChannel()
+    int channel = -1; // pre-classification and lattice gradients: see selectChannel()
     int channelLevel = 0;
+    const std::uint16_t* gradients = nullptr; // the lattice gradients (<bccray/gradients.hpp>), 4 per sample
 
     float rawVoxel(int index) const
     {
@@ -71,6 +74,8 @@ inline void CpuKernel::selectChannel(int c, int level)
 
 inline float CpuKernel::fetchVoxel(int index)
 {
+    if (channel >= BCC_CHANNEL_GRADIENT)
+        return halfToFloat(gradients[4 * std::size_t(index) + std::size_t(channel - BCC_CHANNEL_GRADIENT)]);
     const float v = rawVoxel(index);
     return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
 }
@@ -83,6 +88,7 @@ inline bool CpuKernel::shadingEnabled() { return P.features.y != 0; }
 inline bool CpuKernel::preclassEnabled() { return P.features.z != 0; }
 inline bool CpuKernel::jitterEnabled() { return P.jitter.x != 0; }
 inline bool CpuKernel::skippingEnabled() { return P.macro.w > 0; }
+inline bool CpuKernel::latticeGradientsEnabled() { return P.features.y == BCC_SHADING_LATTICE; }
 
 // The ground truth (analytic) shades with central differences of the function itself.
 inline bool CpuKernel::schemeGradientEnabled()
@@ -110,9 +116,11 @@ namespace bccray {
 
 namespace {
 
-sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme)
+sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme,
+                         const LatticeGradients* gradients = nullptr)
 {
     sh::CpuKernel k;
+    k.gradients = gradients ? gradients->halves.data() : nullptr;
     k.P = frame.params;
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());
@@ -165,13 +173,19 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
     out.samples.resize(out.pixels.size());
     out.leapt.resize(out.pixels.size());
     const int nt = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    // Shading from the lattice gradients: built here, once per render (the Vulkan backend keeps
+    // them with the volume); the ground truth shades with differences of the function itself.
+    const bool lattice = !analytic && frame.params.features.y == BCC_SHADING_LATTICE;
+    const LatticeGradients gradients = lattice ? latticeGradients(vol, threads) : LatticeGradients{};
     std::vector<std::thread> pool;
     // Interleaved rows balance the load: the volume's projection is rarely uniform.
     for (int t = 0; t < nt; ++t) {
         pool.emplace_back([&, t] {
-            sh::CpuKernel k = makeKernel(vol, frame, scheme);
+            sh::CpuKernel k = makeKernel(vol, frame, scheme, lattice ? &gradients : nullptr);
             k.analytic = analytic;
             if (analytic) {
+                if (k.P.features.y == BCC_SHADING_LATTICE)
+                    k.P.features.y = BCC_SHADING_RECONSTRUCTION;
                 k.P.features.z = 0; // the function has no lattice samples to pre-classify
                 k.P.macro.w = 0;    // nor macrocells: the volume's emptiness says nothing about it
             }
@@ -229,6 +243,7 @@ TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame,
         return total;
     sh::CpuKernel k = makeKernel(vol, frame, scheme);
     k.P.macro.w = 0; // every sample, as without skipping
+    k.P.features.y = BCC_SHADING_NONE; // shading classifies nothing
     k.counts = &total;
     for (int y = 0; y < frame.params.image.y; ++y)
         for (int x = 0; x < frame.params.image.x; ++x)
@@ -247,13 +262,19 @@ float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearF
     return k.reconstruct(q);
 }
 
-glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear)
+glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear,
+                      const LatticeGradients* lattice)
 {
     sh::CpuKernel k;
     k.P = probeParams(vol, shear);
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());
     k.scheme = int(scheme);
+    if (lattice) {
+        k.P.features.y = BCC_SHADING_LATTICE;
+        k.gradients = lattice->halves.data();
+        return k.gradientAt(k.worldToLattice(worldPoint)) * float(lattice->scale);
+    }
     return k.gradientAt(k.worldToLattice(worldPoint));
 }
 

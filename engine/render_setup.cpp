@@ -110,6 +110,20 @@ std::optional<RenderMode> modeFromName(std::string_view name)
     return std::nullopt;
 }
 
+std::string_view gradientsName(Gradients g)
+{
+    return g == Gradients::Lattice ? "lattice" : "reconstruction";
+}
+
+std::optional<Gradients> gradientsFromName(std::string_view name)
+{
+    if (name == "reconstruction")
+        return Gradients::Reconstruction;
+    if (name == "lattice")
+        return Gradients::Lattice;
+    return std::nullopt;
+}
+
 Grid schemeGrid(Scheme s)
 {
     return entryOf(s).grid;
@@ -374,7 +388,10 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     P.shading = glm::vec4(float(sh.ambient), float(sh.diffuse), float(sh.specular), float(sh.shininess));
     P.surface = glm::vec4(float(s.isoValue), glm::vec3(s.isoColor));
     // mip shows one value per ray: there is no surface to shade.
-    P.features = glm::ivec4(int(s.mode), sh.enabled && s.mode != RenderMode::MIP ? 1 : 0, s.preclassify ? 1 : 0, voxelCode(vol.type()));
+    const int shading = !sh.enabled || s.mode == RenderMode::MIP ? BCC_SHADING_NONE
+                        : sh.gradients == Gradients::Lattice ? BCC_SHADING_LATTICE
+                                                             : BCC_SHADING_RECONSTRUCTION;
+    P.features = glm::ivec4(int(s.mode), shading, s.preclassify ? 1 : 0, voxelCode(vol.type()));
     P.jitter = glm::ivec4(s.jitterSeed ? 1 : 0, s.jitterSeed ? int(*s.jitterSeed) : 0, 0, 0);
     if (s.skipEmpty) {
         MacrocellGrid built;

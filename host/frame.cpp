@@ -118,6 +118,9 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
                     ", the GpuFrame " + std::to_string(f.width) + "x" + std::to_string(f.height) +
                     ": create a new frame for a new image size");
     const Variant variant = Variant::of(frame, vol.brickCount, vol.brickShift);
+    if (variant.latticeGradients && !vol.gradientView)
+        return fail("the frame shades with lattice gradients, and the volume was created without them "
+                    "(VolumeUpload::latticeGradients)");
     auto p = pipes.kernelPipeline(pipes.raycast, frame.scheme, variant);
     if (!p)
         return p.failure();
@@ -148,8 +151,10 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         const Input& in = inputs[i];
         const VkDeviceSize need = in.size < 16 ? 16 : in.size;
         if (!in.buffer->buffer || in.buffer->size < need) {
-            const VkBufferUsageFlags usage =
-                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | (staged ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0);
+            const VkBufferUsageFlags usage = (in.buffer == &f.tf       ? VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT
+                                              : in.buffer == &f.params ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT
+                                                                       : VK_BUFFER_USAGE_STORAGE_BUFFER_BIT) |
+                                             (staged ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0);
             auto made = mem.createBuffer(reg, f.id, need, in.name, usage, Memory::Device);
             if (!made)
                 return discard(made.failure());
@@ -165,7 +170,31 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
             fresh[3 + i] = *made;
         }
     }
+    // The table's texel view, made before anything is replaced (a failure leaves the frame as it was).
+    VkBufferView tfView = VK_NULL_HANDLE;
+    if (targets[1] || !f.tfView) {
+        const VkDeviceSize bytes = targets[1] ? fresh[1].size : f.tf.size;
+        if (bytes / sizeof(glm::vec4) > dev.props.limits.maxTexelBufferElements)
+            return discard(fail(ErrorCode::unsupported, "a transfer-function table of " +
+                                                            std::to_string(bytes / sizeof(glm::vec4)) +
+                                                            " entries exceeds this device's maxTexelBufferElements"));
+        VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+        vci.buffer = targets[1] ? fresh[1].buffer : f.tf.buffer;
+        vci.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+        vci.offset = 0;
+        vci.range = VK_WHOLE_SIZE;
+        if (VkResult e = dev.vk.CreateBufferView(dev.device(), &vci, dev.alloc, &tfView); e != VK_SUCCESS)
+            return discard(vk::error("vkCreateBufferView", e));
+        reg.own(f.id, VK_OBJECT_TYPE_BUFFER_VIEW, tfView);
+        dev.name(VK_OBJECT_TYPE_BUFFER_VIEW, tfView, "bccray.frame.transfer.view");
+    }
     bool rebind = f.volume != vol.id;
+    if (tfView) {
+        if (reg.disown(f.id, VK_OBJECT_TYPE_BUFFER_VIEW, f.tfView))
+            dev.vk.DestroyBufferView(dev.device(), f.tfView, dev.alloc);
+        f.tfView = tfView;
+        rebind = true;
+    }
     for (int i = 0; i < 6; ++i) {
         if (!targets[i])
             continue;
@@ -191,7 +220,12 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         bufs[kRaycastPixels] = f.pixels.buffer;
         bufs[kRaycastCounts] = f.counts.buffer;
         bufs[kRaycastCells] = f.cells.buffer;
-        pipes.writeKernelSet(pipes.raycast, f.set.set, bufs,
+        VkBufferView views[kRaycastBindings] = {};
+        views[kRaycastTransfer] = f.tfView;
+        // A volume without lattice gradients binds the table's view there (a float texel buffer
+        // too): only pipelines that shade with them read the binding.
+        views[kRaycastGradients] = vol.gradientView ? vol.gradientView : f.tfView;
+        pipes.writeKernelSet(pipes.raycast, f.set.set, bufs, views,
                              std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)));
         f.volume = vol.id;
     }
@@ -202,6 +236,8 @@ void Renderer::Impl::destroyFrame(FrameData& f)
 {
     if (reg.disown(f.id, VK_OBJECT_TYPE_QUERY_POOL, f.timestamps))
         dev.vk.DestroyQueryPool(dev.device(), f.timestamps, dev.alloc);
+    if (reg.disown(f.id, VK_OBJECT_TYPE_BUFFER_VIEW, f.tfView))
+        dev.vk.DestroyBufferView(dev.device(), f.tfView, dev.alloc);
     if (reg.disown(f.id, VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.set.pool))
         dev.vk.DestroyDescriptorPool(dev.device(), f.set.pool, dev.alloc);
     if (reg.disown(f.id, VK_OBJECT_TYPE_DESCRIPTOR_POOL, f.targetSet.pool))

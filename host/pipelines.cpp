@@ -1,5 +1,6 @@
 #include "pipelines.hpp"
 
+#include <bit>
 #include <string>
 
 #include "device.hpp"
@@ -36,7 +37,7 @@ std::uint32_t Variant::key() const
     return std::uint32_t(adaptive) | std::uint32_t(stackAxis) << 1 | std::uint32_t(fetchBound) << 3 |
            std::uint32_t(voxelType) << 4 | std::uint32_t(mode) << 6 | std::uint32_t(shading) << 8 |
            std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10 | std::uint32_t(skip) << 11 |
-           std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15;
+           std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15 | std::uint32_t(latticeGradients) << 20;
 }
 
 int Variant::featureSet() const
@@ -53,7 +54,8 @@ Variant Variant::of(const Frame& frame, int bricks, int brickShift)
     v.fetchBound = frame.fetchBound;
     v.voxelType = P.features.w;
     v.mode = P.features.x;
-    v.shading = P.features.y != 0;
+    v.shading = P.features.y != BCC_SHADING_NONE;
+    v.latticeGradients = P.features.y == BCC_SHADING_LATTICE;
     v.preclass = P.features.z != 0;
     v.jitter = P.jitter.x != 0;
     v.skip = P.macro.w > 0;
@@ -67,9 +69,12 @@ Result<void> Pipelines::init(const Device& d, const std::string& cacheDir)
     d_ = &d;
     raycast.name = "raycast";
     raycast.bindings = kRaycastBindings;
+    raycast.texelBindings = 1u << kRaycastTransfer | 1u << kRaycastGradients;
+    raycast.uniformBindings = 1u << kRaycastParams;
     raycast.spirv = &raycastSpirv;
     probe.name = "probe";
     probe.bindings = kProbeBindings;
+    probe.uniformBindings = 1u << kProbeParams;
     probe.spirv = [](int scheme, int) { return probeSpirv(scheme); };
     if (auto e = createKernel(raycast); !e)
         return e;
@@ -136,14 +141,20 @@ std::size_t Pipelines::count() const
     return raycast.pipelines.size() + probe.pipelines.size() + targetPipelines_.size();
 }
 
+VkDescriptorType Kernel::typeOf(std::uint32_t i) const
+{
+    if (isBrickBinding(i, bindings) || isTexel(i))
+        return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    return isUniform(i) ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}
+
 Result<void> Pipelines::createKernel(Kernel& k)
 {
     const Device& d = *d_;
     VkDescriptorSetLayoutBinding b[kMaxBindings]{};
     for (std::uint32_t i = 0; i < k.totalBindings(); ++i) {
         b[i].binding = i;
-        b[i].descriptorType = isBrickBinding(i, k.bindings) ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
-                                                             : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        b[i].descriptorType = k.typeOf(i);
         b[i].descriptorCount = 1;
         b[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     }
@@ -198,7 +209,8 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                                                     variant.fetchBound ? 1 : 0, variant.voxelType, variant.mode,
                                                     variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
                                                     variant.jitter ? 1 : 0, variant.skip ? 1 : 0,
-                                                    variant.bricks, variant.brickShift};
+                                                    variant.bricks, variant.brickShift,
+                                                    variant.latticeGradients ? 1 : 0};
     VkSpecializationMapEntry entries[kConstantCount];
     for (std::uint32_t i = 0; i < kConstantCount; ++i)
         entries[i] = {i, std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
@@ -218,7 +230,8 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                           std::string(interpName(scheme)) + "." + kVoxelNames[variant.voxelType] + "." +
                           kModeNames[variant.mode] + ".axis" + std::to_string(variant.stackAxis) +
                           (variant.adaptive ? ".adaptive" : "") + (variant.fetchBound ? ".fetchbound" : "") +
-                          (variant.shading ? ".shaded" : "") + (variant.preclass ? ".preclass" : "") +
+                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") +
+                          (variant.preclass ? ".preclass" : "") +
                           (variant.jitter ? ".jitter" : "") + (variant.skip ? ".skip" : "") +
                           (variant.bricks > 1 ? ".bricks" + std::to_string(variant.bricks) : "");
     d_->name(VK_OBJECT_TYPE_PIPELINE, pipe, n.c_str());
@@ -294,13 +307,16 @@ Result<DescriptorSet> Pipelines::allocateSet(Registry& reg, std::uint64_t owner,
 Result<DescriptorSet> Pipelines::allocateKernelSet(Registry& reg, std::uint64_t owner, const Kernel& k,
                                                    const char* n) const
 {
-    const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1},
-                                        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS}};
-    return allocateSet(reg, owner, k.setLayout, ps, n);
+    const std::uint32_t texels = std::uint32_t(std::popcount(k.texelBindings));
+    const std::uint32_t uniforms = std::uint32_t(std::popcount(k.uniformBindings));
+    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS + texels},
+                                  {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1 - texels - uniforms},
+                                  {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, uniforms}};
+    return allocateSet(reg, owner, k.setLayout, std::span(ps, uniforms > 0 ? 3 : 2), n);
 }
 
 void Pipelines::writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuffer* buffers,
-                               std::span<const VkBufferView> bricks) const
+                               const VkBufferView* views, std::span<const VkBufferView> bricks) const
 {
     VkDescriptorBufferInfo infos[kMaxBindings];
     VkWriteDescriptorSet writes[kMaxBindings];
@@ -314,9 +330,12 @@ void Pipelines::writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuf
             const std::uint32_t brick = i == kVolumeBinding ? 0 : i - k.bindings + 1;
             writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
             writes[i].pTexelBufferView = &bricks[brick < bricks.size() ? brick : 0];
+        } else if (k.isTexel(i)) {
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+            writes[i].pTexelBufferView = &views[i];
         } else {
             infos[i] = {buffers[i], 0, VK_WHOLE_SIZE};
-            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+            writes[i].descriptorType = k.typeOf(i);
             writes[i].pBufferInfo = &infos[i];
         }
     }

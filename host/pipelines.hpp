@@ -26,7 +26,7 @@ namespace iface {
 constexpr std::uint32_t kRaycastBindings = BCC_RAYCAST_BINDING_BRICKS;
 constexpr std::uint32_t kRaycastParams = BCC_BINDING_PARAMS, kRaycastTransfer = BCC_RAYCAST_BINDING_TF,
                         kRaycastPixels = BCC_RAYCAST_BINDING_PIXELS, kRaycastCounts = BCC_RAYCAST_BINDING_COUNTS,
-                        kRaycastCells = BCC_RAYCAST_BINDING_CELLS;
+                        kRaycastCells = BCC_RAYCAST_BINDING_CELLS, kRaycastGradients = BCC_RAYCAST_BINDING_GRADIENTS;
 // params, volume brick 0, points, values (then bricks 1..)
 constexpr std::uint32_t kProbeBindings = BCC_PROBE_BINDING_BRICKS;
 constexpr std::uint32_t kProbeParams = BCC_BINDING_PARAMS, kProbePoints = BCC_PROBE_BINDING_POINTS,
@@ -53,9 +53,11 @@ enum Constant : std::uint32_t
     kSkip = BCC_CONSTANT_SKIP,
     kBricks = BCC_CONSTANT_BRICKS,
     kBrickShift = BCC_CONSTANT_BRICK_SHIFT,
+    kLatticeGradients = BCC_CONSTANT_LATTICE_GRADIENTS,
     kConstantCount = BCC_CONSTANT_COUNT
 };
-static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 == kConstantCount,
+static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 == kLatticeGradients &&
+                  kLatticeGradients + 1 == kConstantCount,
               "the constant ids are dense: the specialisation data is indexed by id");
 } // namespace iface
 
@@ -73,6 +75,7 @@ struct Variant
     bool skip = false;
     int bricks = 1;
     int brickShift = 30;
+    bool latticeGradients = false; // shading from the lattice gradients
 
     std::uint32_t key() const;
     int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it
@@ -87,6 +90,16 @@ struct Kernel
 {
     const char* name = "";
     std::uint32_t bindings = 0; // n
+    // Bindings below n that are uniform texel buffers (bit i: binding i; raycast: the transfer
+    // function, so that a lookup is a texel fetch: lavapipe reads a storage buffer at a per-lane
+    // index lane by lane, bounds-checked, docs/design.md#speed); the others are storage buffers.
+    std::uint32_t texelBindings = 0;
+    // Bindings below n that are uniform buffers (raycast: the parameter block, which lavapipe then
+    // reads once per SIMD row instead of lane by lane).
+    std::uint32_t uniformBindings = 0;
+    bool isTexel(std::uint32_t i) const { return i < bindings && ((texelBindings >> i) & 1u) != 0; }
+    bool isUniform(std::uint32_t i) const { return i < bindings && ((uniformBindings >> i) & 1u) != 0; }
+    VkDescriptorType typeOf(std::uint32_t i) const;
     std::uint32_t totalBindings() const { return bindings + BCC_MAX_BRICKS - 1; }
     std::span<const std::uint32_t> (*spirv)(int scheme, int featureSet) = nullptr;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
@@ -123,8 +136,8 @@ public:
                                       std::span<const VkDescriptorPoolSize> sizes, const char* name) const;
     Result<DescriptorSet> allocateKernelSet(Registry& reg, std::uint64_t owner, const Kernel& k, const char* name) const;
     // Binding 1 and n.. are the volume's bricks (views; bricks it does not have repeat brick 0);
-    // the other bindings below n are buffers[i].
-    void writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuffer* buffers,
+    // the other bindings below n are views[i] where k.isTexel(i), else buffers[i].
+    void writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuffer* buffers, const VkBufferView* views,
                         std::span<const VkBufferView> bricks) const;
 
 private:

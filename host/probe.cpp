@@ -52,7 +52,9 @@ Result<std::uint64_t> Renderer::Impl::createProbe(const VolumeData& vol, const s
                 {&p.points, capacity * sizeof(glm::vec4), "bccray.probe.points"},
                 {&p.values, capacity * sizeof(float), "bccray.probe.values"}};
     for (auto& b : bufs) {
-        auto made = mem.createBuffer(reg, p.id, b.size, b.n, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, Memory::Readback);
+        const VkBufferUsageFlags usage =
+            b.dst == &p.params ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+        auto made = mem.createBuffer(reg, p.id, b.size, b.n, usage, Memory::Readback);
         if (!made)
             return fails(made.failure());
         *b.dst = *made;
@@ -66,7 +68,7 @@ Result<std::uint64_t> Renderer::Impl::createProbe(const VolumeData& vol, const s
     buffers[kProbeParams] = p.params.buffer;
     buffers[kProbePoints] = p.points.buffer;
     buffers[kProbeValues] = p.values.buffer;
-    pipes.writeKernelSet(pipes.probe, p.set.set, buffers,
+    pipes.writeKernelSet(pipes.probe, p.set.set, buffers, nullptr,
                          std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)));
     return p.id;
 }

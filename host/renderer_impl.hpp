@@ -32,6 +32,9 @@ struct VolumeData
     std::array<GpuBuffer, BCC_MAX_BRICKS> staging{};
     int brickCount = 0;
     int brickShift = 30;
+    // The lattice gradients (VolumeUpload::latticeGradients): RGBA16F texels, one per sample.
+    GpuBuffer gradients, gradientStaging;
+    VkBufferView gradientView = VK_NULL_HANDLE;
     Lattice lattice;
     VoxelType type = VoxelType::Float32;
 };
@@ -42,6 +45,7 @@ struct FrameData
 {
     std::uint64_t id = 0;
     GpuBuffer params, tf, pixels, counts, cells;
+    VkBufferView tfView = VK_NULL_HANDLE; // tf as RGBA32F texels (the shader's samplerBuffer)
     // Where volumes are staged: the host's copies of params, tf and cells, which recordRender
     // copies into them, and the bytes each holds.
     std::array<GpuBuffer, 3> staging{};

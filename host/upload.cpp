@@ -4,6 +4,8 @@
 #include <cstring>
 #include <string>
 
+#include <bccray/gradients.hpp>
+
 #include "renderer_impl.hpp"
 #include "submit_wait.hpp"
 #include "vk_util.hpp"
@@ -81,6 +83,16 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
                     "volume has " + std::to_string(count) + " samples, more than " + std::to_string(BCC_MAX_BRICKS) +
                         " texel buffers of " + std::to_string(per) + " (this device's maxTexelBufferElements is " +
                         std::to_string(dev.props.limits.maxTexelBufferElements) + ") hold");
+    if (upload.latticeGradients) {
+        if (count > dev.props.limits.maxTexelBufferElements)
+            return fail(ErrorCode::unsupported,
+                        "lattice gradients of " + std::to_string(count) + " samples exceed one texel buffer (this device's "
+                        "maxTexelBufferElements is " + std::to_string(dev.props.limits.maxTexelBufferElements) + ")");
+        VkFormatProperties gp{};
+        dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, VK_FORMAT_R16G16B16A16_SFLOAT, &gp);
+        if (!(gp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+            return fail(ErrorCode::unsupported, "the device cannot read RGBA16F texel buffers (lattice gradients)");
+    }
     // From here on destroyVolume() releases whatever was made.
     VolumeData& v = volumes[++nextId];
     v.id = nextId;
@@ -92,39 +104,55 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
         destroyVolume(v);
         return why;
     };
-    const auto* src = static_cast<const unsigned char*>(vol.bytes());
-    for (std::uint64_t b = 0; b < brickCount; ++b) {
-        const std::uint64_t first = b * per;
-        const std::uint64_t n = std::min(per, count - first);
-        const std::string label = "bccray.volume.brick" + std::to_string(b);
-        auto buf = mem.createBuffer(reg, v.id, n * width, label.c_str(),
+    // One texel buffer of `size` bytes from src (through a staging copy where volumes are staged),
+    // and its view.
+    auto texels = [&](const std::string& label, const void* src, VkDeviceSize size, VkFormat fmt, GpuBuffer& buffer,
+                      GpuBuffer& staging, VkBufferView& view) -> Result<void> {
+        auto buf = mem.createBuffer(reg, v.id, size, label.c_str(),
                                     VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                         (mem.staged() ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
                                     Memory::Device);
         if (!buf)
-            return fails(buf.failure());
-        v.bricks[b] = *buf;
+            return buf.failure();
+        buffer = *buf;
         void* dst = buf->mapped;
         if (mem.staged()) {
-            auto st = mem.createBuffer(reg, v.id, n * width, (label + ".staging").c_str(),
-                                       VK_BUFFER_USAGE_TRANSFER_SRC_BIT, Memory::Upload);
+            auto st = mem.createBuffer(reg, v.id, size, (label + ".staging").c_str(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                       Memory::Upload);
             if (!st)
-                return fails(st.failure());
-            v.staging[b] = *st;
+                return st.failure();
+            staging = *st;
             dst = st->mapped;
         }
-        std::memcpy(dst, src + first * width, n * width);
+        std::memcpy(dst, src, size);
         VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
         vci.buffer = buf->buffer;
-        vci.format = format;
+        vci.format = fmt;
         vci.offset = 0;
         vci.range = VK_WHOLE_SIZE;
-        if (VkResult e = dev.vk.CreateBufferView(dev.device(), &vci, dev.alloc, &v.views[b]); e != VK_SUCCESS) {
-            v.views[b] = VK_NULL_HANDLE;
-            return fails(vk::error("vkCreateBufferView", e));
+        if (VkResult e = dev.vk.CreateBufferView(dev.device(), &vci, dev.alloc, &view); e != VK_SUCCESS) {
+            view = VK_NULL_HANDLE;
+            return vk::error("vkCreateBufferView", e);
         }
-        reg.own(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b]);
-        dev.name(VK_OBJECT_TYPE_BUFFER_VIEW, v.views[b], (label + ".view").c_str());
+        reg.own(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, view);
+        dev.name(VK_OBJECT_TYPE_BUFFER_VIEW, view, (label + ".view").c_str());
+        return {};
+    };
+    const auto* src = static_cast<const unsigned char*>(vol.bytes());
+    for (std::uint64_t b = 0; b < brickCount; ++b) {
+        const std::uint64_t first = b * per;
+        const std::uint64_t n = std::min(per, count - first);
+        if (auto e = texels("bccray.volume.brick" + std::to_string(b), src + first * width, n * width, format,
+                            v.bricks[b], v.staging[b], v.views[b]);
+            !e)
+            return fails(e.failure());
+    }
+    if (upload.latticeGradients) {
+        const LatticeGradients g = latticeGradients(vol);
+        if (auto e = texels("bccray.volume.gradients", g.halves.data(), g.halves.size() * sizeof(std::uint16_t),
+                            VK_FORMAT_R16G16B16A16_SFLOAT, v.gradients, v.gradientStaging, v.gradientView);
+            !e)
+            return fails(e.failure());
     }
     if (!mem.staged())
         return v.id;
@@ -133,6 +161,10 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
         for (int b = 0; b < v.brickCount; ++b) {
             const VkBufferCopy region{0, 0, v.staging[b].size};
             dev.vk.CmdCopyBuffer(cmd, v.staging[b].buffer, v.bricks[b].buffer, 1, &region);
+        }
+        if (v.gradientStaging.buffer) {
+            const VkBufferCopy region{0, 0, v.gradientStaging.size};
+            dev.vk.CmdCopyBuffer(cmd, v.gradientStaging.buffer, v.gradients.buffer, 1, &region);
         }
         VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -154,6 +186,7 @@ void Renderer::Impl::finishUpload(VolumeData& v)
 {
     for (auto& b : v.staging)
         mem.destroyBuffer(reg, v.id, b);
+    mem.destroyBuffer(reg, v.id, v.gradientStaging);
 }
 
 void Renderer::Impl::destroyVolume(VolumeData& v)
@@ -164,6 +197,10 @@ void Renderer::Impl::destroyVolume(VolumeData& v)
         mem.destroyBuffer(reg, v.id, v.bricks[b]);
         mem.destroyBuffer(reg, v.id, v.staging[b]);
     }
+    if (reg.disown(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.gradientView))
+        dev.vk.DestroyBufferView(dev.device(), v.gradientView, dev.alloc);
+    mem.destroyBuffer(reg, v.id, v.gradients);
+    mem.destroyBuffer(reg, v.id, v.gradientStaging);
     volumes.erase(v.id); // v is gone
 }
 
@@ -172,6 +209,7 @@ VkDeviceSize Renderer::Impl::bytesOf(const VolumeData& v) const
     VkDeviceSize n = 0;
     for (int b = 0; b < v.brickCount; ++b)
         n += v.bricks[b].allocated + v.staging[b].allocated;
+    n += v.gradients.allocated + v.gradientStaging.allocated;
     return n;
 }
 

@@ -16,7 +16,9 @@ layout(local_size_x = BCC_PROBE_GROUP_SIZE, local_size_y = 1, local_size_z = 1) 
 #endif
 
 // P.image.x: points in the batch.
-layout(std430, set = 0, binding = BCC_BINDING_PARAMS) readonly buffer ParamsBuffer { RenderParams P; };
+// The parameter block, a uniform buffer copied into a private variable (raycast.comp says why).
+layout(std140, set = 0, binding = BCC_BINDING_PARAMS) uniform ParamsBuffer { RenderParams Pin; };
+RenderParams P;
 // BCC_BINDING_VOLUME and BCC_PROBE_BINDING_BRICKS..: the volume's bricks (bricks.glsl).
 layout(std430, set = 0, binding = BCC_PROBE_BINDING_POINTS) readonly buffer PointBuffer { vec4 points[]; };
 layout(std430, set = 0, binding = BCC_PROBE_BINDING_VALUES) writeonly buffer ValueBuffer { float values[]; };
@@ -30,6 +32,7 @@ int stackAxis() { return P.shear.x; }
 
 void main()
 {
+    P = Pin;
     // Batches larger than one dispatch row wrap into y (maxComputeWorkGroupCount[0] is finite).
     uint index = gl_GlobalInvocationID.y * (gl_NumWorkGroups.x * uint(BCC_PROBE_GROUP_SIZE)) + gl_GlobalInvocationID.x;
     if (index >= uint(P.image.x))

@@ -17,6 +17,7 @@ layout(constant_id = BCC_CONSTANT_STACK_AXIS) const int kStackAxis = 2; // = P.s
 layout(constant_id = BCC_CONSTANT_FETCH_ONLY) const bool kFetchOnly = false;
 layout(constant_id = BCC_CONSTANT_JITTER) const bool kJitter = false;   // P.jitter.x
 layout(constant_id = BCC_CONSTANT_SKIP) const bool kSkip = false;     // P.macro.w > 0
+layout(constant_id = BCC_CONSTANT_LATTICE_GRADIENTS) const bool kLatticeGradients = false; // P.features.y == 2
 // BCC_CONSTANT_VOXEL_TYPE, BCC_CONSTANT_BRICKS, BCC_CONSTANT_BRICK_SHIFT: the volume (bricks.glsl).
 
 #if !defined(BCC_MODE) || !defined(BCC_SHADING) || !defined(BCC_PRECLASS)
@@ -35,21 +36,31 @@ const bool kPreclass = BCC_PRECLASS != 0;   // = P.features.z
 #error "BCC_SCHEME must be defined"
 #endif
 
-layout(std430, set = 0, binding = BCC_BINDING_PARAMS) readonly buffer ParamsBuffer { RenderParams P; };
+// The parameter block: a uniform buffer (every member is a 16-byte vector, so std140 offsets equal
+// std430's), copied into a private variable once per invocation. Read in place, lavapipe loads a
+// storage-buffer member lane by lane with a bounds check at every use in the ray loop, and a
+// uniform-buffer member at every use too; the private copy stays in registers (measured:
+// docs/design.md#speed).
+layout(std140, set = 0, binding = BCC_BINDING_PARAMS) uniform ParamsBuffer { RenderParams Pin; };
+RenderParams P;
 // BCC_BINDING_VOLUME and BCC_RAYCAST_BINDING_BRICKS..: the volume's bricks (bricks.glsl).
-layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_TF) readonly buffer TransferBuffer { vec4 tfTable[]; };
+// The transfer-function table: RGBA32F texels (a texel fetch; lavapipe reads a storage buffer at a
+// per-lane index lane by lane).
+layout(set = 0, binding = BCC_RAYCAST_BINDING_TF) uniform samplerBuffer tfTable;
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_PIXELS) writeonly buffer ImageBuffer { vec4 pixels[]; };
 // Per pixel: samples evaluated (first width*height entries), then blocks leapt over.
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_COUNTS) writeonly buffer CountBuffer { uint counts[]; };
 // Per macrocell: what empty-space skipping tests (engine/macrocells.hpp).
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_CELLS) readonly buffer CellBuffer { float cells[]; };
+// Per lattice sample: its gradient, xyz (engine/gradients.hpp), as RGBA16F texels.
+layout(set = 0, binding = BCC_RAYCAST_BINDING_GRADIENTS) uniform samplerBuffer gradients;
 
 // What the shared code needs from here (prototypes: a missing or mis-typed definition below fails
 // the compile), then the shared code.
 #include "shared/raymarch_interface.h"
 #include "shared/raymarch.h"
 
-vec4 fetchTF(int entry) { return tfTable[entry]; }
+vec4 fetchTF(int entry) { return texelFetch(tfTable, entry); }
 float cellInfo(int index) { return cells[index]; }
 
 // Pre-classification: what fetchVoxel() returns (shared/raymarch.h: reconstructChannel).
@@ -63,6 +74,8 @@ void selectChannel(int c, int level)
 
 float fetchVoxel(int index)
 {
+    if (kLatticeGradients && gChannel >= BCC_CHANNEL_GRADIENT)
+        return texelFetch(gradients, index)[gChannel - BCC_CHANNEL_GRADIENT];
     float v = fetchSample(index);
     if (kPreclass && gChannel >= 0)
         return classifiedChannel(v, gChannel, gChannelLevel);
@@ -77,12 +90,14 @@ bool shadingEnabled() { return kShading; }
 bool preclassEnabled() { return kPreclass; }
 bool jitterEnabled() { return kJitter; }
 bool skippingEnabled() { return kSkip; }
+bool latticeGradientsEnabled() { return kShading && kLatticeGradients; }
 bool schemeGradientEnabled() { return schemeHasGradient(BCC_SCHEME); }
 float reconstructAt(vec3 q) { return reconstructScheme(BCC_SCHEME, q); }
 float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }
 
 void main()
 {
+    P = Pin;
     ivec2 pix = ivec2(gl_GlobalInvocationID.xy);
     if (pix.x >= P.image.x || pix.y >= P.image.y)
         return;

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <numbers>
 #include <mutex>
 
 #include <doctest/doctest.h>
@@ -176,5 +177,18 @@ std::string writeDiffImage(const std::string& name, const RenderOutput& a, const
     return path;
 }
 
+
+// d/dp of marschnerLobb (volume.cpp): f = (1 - sin(pi z/2) + alpha (1 + rho(r))) / (2 (1 + alpha)),
+// rho(r) = cos(2 pi fM cos(pi r/2)), r = |(x, y)|.
+glm::dvec3 mlGradient(glm::dvec3 p)
+{
+    constexpr double alpha = 0.25, fM = 6.0;
+    const double norm = 1.0 / (2.0 * (1.0 + alpha));
+    const double r = std::sqrt(p.x * p.x + p.y * p.y);
+    // drho/dr = sin(2 pi fM cos(pi r/2)) * 2 pi fM * sin(pi r/2) * pi/2
+    const double drho = std::sin(2.0 * std::numbers::pi * fM * std::cos(std::numbers::pi * r / 2.0)) * std::numbers::pi * std::numbers::pi * fM * std::sin(std::numbers::pi * r / 2.0);
+    const double gr = r > 0.0 ? alpha * drho * norm / r : 0.0;
+    return glm::dvec3(gr * p.x, gr * p.y, -(std::numbers::pi / 2.0) * std::cos(std::numbers::pi * p.z / 2.0) * norm);
+}
 
 } // namespace bccray::test

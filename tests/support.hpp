@@ -35,6 +35,9 @@ struct ImageDiff
 
 ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b);
 
+// d/dp of marschnerLobb (<bccray/volume.hpp>), analytic.
+glm::dvec3 mlGradient(glm::dvec3 p);
+
 // Writes a | b | 16*|a-b| side by side to the test output directory; returns the path.
 std::string writeDiffImage(const std::string& name, const RenderOutput& a, const RenderOutput& b);
 

@@ -262,19 +262,6 @@ TEST_CASE("features: uint8, uint16 and int16 volumes render as the same integers
 
 namespace {
 
-// d/dp of marschnerLobb (volume.cpp): f = (1 - sin(pi z/2) + alpha (1 + rho(r))) / (2 (1 + alpha)),
-// rho(r) = cos(2 pi fM cos(pi r/2)), r = |(x, y)|.
-glm::dvec3 mlGradient(glm::dvec3 p)
-{
-    constexpr double alpha = 0.25, fM = 6.0;
-    const double norm = 1.0 / (2.0 * (1.0 + alpha));
-    const double r = std::sqrt(p.x * p.x + p.y * p.y);
-    // drho/dr = sin(2 pi fM cos(pi r/2)) * 2 pi fM * sin(pi r/2) * pi/2
-    const double drho = std::sin(2.0 * kPi * fM * std::cos(kPi * r / 2.0)) * kPi * kPi * fM * std::sin(kPi * r / 2.0);
-    const double gr = r > 0.0 ? alpha * drho * norm / r : 0.0;
-    return glm::dvec3(gr * p.x, gr * p.y, -(kPi / 2.0) * std::cos(kPi * p.z / 2.0) * norm);
-}
-
 struct AngleStats
 {
     double mean = 0.0, p95 = 0.0;
@@ -290,7 +277,7 @@ AngleStats normalAngles(Scheme scheme, int N, const std::vector<glm::dvec3>& pts
     deg.reserve(pts.size());
     for (const glm::dvec3& p : pts) {
         const glm::dvec3 g(gradientCpu(*vol, scheme, glm::vec3(p)));
-        const glm::dvec3 a = mlGradient(glm::dvec3(glm::vec3(p))); // at the float point probed
+        const glm::dvec3 a = test::mlGradient(glm::dvec3(glm::vec3(p))); // at the float point probed
         REQUIRE(glm::length(g) > 0.0);
         const double c = glm::dot(g, a) / (glm::length(g) * glm::length(a));
         deg.push_back(std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi);
@@ -316,7 +303,7 @@ TEST_CASE("features: shading normals follow ML's analytic gradient, better with 
         const glm::dvec3 fd((marschnerLobb(p + glm::dvec3(hd, 0, 0)) - marschnerLobb(p - glm::dvec3(hd, 0, 0))) / (2 * hd),
                             (marschnerLobb(p + glm::dvec3(0, hd, 0)) - marschnerLobb(p - glm::dvec3(0, hd, 0))) / (2 * hd),
                             (marschnerLobb(p + glm::dvec3(0, 0, hd)) - marschnerLobb(p - glm::dvec3(0, 0, hd))) / (2 * hd));
-        CHECK(glm::length(fd - mlGradient(p)) < 1e-6 * std::max(1.0, glm::length(fd)));
+        CHECK(glm::length(fd - test::mlGradient(p)) < 1e-6 * std::max(1.0, glm::length(fd)));
     }
 
     // 4000 random points in [-0.8, 0.8]^3; keep the 2000 of larger |grad f| (flat regions have no
@@ -327,7 +314,7 @@ TEST_CASE("features: shading normals follow ML's analytic gradient, better with 
         cand.emplace_back(uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8);
     std::vector<double> mags;
     for (const auto& p : cand)
-        mags.push_back(glm::length(mlGradient(p)));
+        mags.push_back(glm::length(test::mlGradient(p)));
     std::vector<double> sorted = mags;
     std::nth_element(sorted.begin(), sorted.begin() + 2000, sorted.end());
     const double median = sorted[2000];

@@ -189,19 +189,6 @@ void renderIntoImage(VulkanSession& s, const GpuFrame& f, AppImage& img)
     REQUIRE_MESSAGE(run.ok(), run.error());
 }
 
-// IEEE half to float (the rgba16f target's texels).
-float halfToFloat(std::uint16_t h)
-{
-    const int e = (h >> 10) & 31;
-    const int m = h & 1023;
-    const float sign = (h & 0x8000) ? -1.0f : 1.0f;
-    if (e == 0)
-        return sign * std::ldexp(float(m), -24);
-    if (e == 31)
-        return m ? NAN : sign * INFINITY;
-    return sign * std::ldexp(float(m + 1024), e - 25);
-}
-
 } // namespace
 
 TEST_CASE("renders into the application's rgba8, rgba16f and rgba32f storage images and buffer")

@@ -64,6 +64,7 @@ const Field kFields[] = {
     BCC_FIELD("--up", "camera.up", Vec3, up),
     BCC_FIELD("--tf", "transfer_function", Tf, tf),
     BCC_FIELD("--shading", "shading.model", Text, shading),
+    BCC_FIELD("--gradients", "shading.gradients", Text, gradients),
     BCC_FIELD("--ambient", "shading.ambient", Number, light.ambient),
     BCC_FIELD("--diffuse", "shading.diffuse", Number, light.diffuse),
     BCC_FIELD("--specular", "shading.specular", Number, light.specular),
@@ -266,6 +267,10 @@ Result<Shading> shadingOf(const RenderOptions& o)
         s.enabled = true;
     else
         return fail("shading must be none or phong, got '" + o.shading + "'");
+    const auto g = gradientsFromName(o.gradients);
+    if (!g)
+        return fail("gradients must be reconstruction or lattice, got '" + o.gradients + "'");
+    s.gradients = *g;
     return s;
 }
 
@@ -313,6 +318,11 @@ void addRenderFlags(CLI::App& cmd, RenderOptions& o)
     cmd.add_option("--tf", o.tf, "Transfer function JSON file [[value,r,g,b,a],...] (default: ML preset)");
     cmd.add_option("--shading", o.shading, "Shading: phong (Blinn-Phong, headlight) or none")
         ->check(CLI::IsMember({"none", "phong"}))
+        ->capture_default_str();
+    cmd.add_option("--gradients", o.gradients,
+                   "Shading normals: reconstruction (central differences of the scheme) or lattice (a gradient "
+                   "per sample, reconstructed by the scheme: faster, 8 bytes per sample)")
+        ->check(CLI::IsMember({"reconstruction", "lattice"}))
         ->capture_default_str();
     cmd.add_option("--ambient", o.light.ambient, "Phong ambient coefficient")->capture_default_str();
     cmd.add_option("--diffuse", o.light.diffuse, "Phong diffuse coefficient")->capture_default_str();

@@ -44,6 +44,7 @@ struct RenderOptions
     double adaptive = 0.0;
     int adaptiveDepth = 3;
     std::string shading = "phong";
+    std::string gradients = "reconstruction"; // shading normals: reconstruction or lattice
     Shading light;
     std::string classification = "post";
     std::string mode = "dvr";

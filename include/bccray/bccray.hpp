@@ -7,6 +7,7 @@
 #pragma once
 
 #include <bccray/cpu_raycaster.hpp>
+#include <bccray/gradients.hpp>
 #include <bccray/lattice.hpp>
 #include <bccray/macrocells.hpp>
 #include <bccray/prefilter.hpp>

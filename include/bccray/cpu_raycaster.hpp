@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <bccray/gradients.hpp>
 #include <bccray/render_setup.hpp>
 
 namespace bccray {
@@ -52,6 +53,9 @@ float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearF
 
 // The gradient the shading uses (the box spline's analytic one; for the other schemes central
 // differences one lattice unit apart; in world units) at a world position, with the lattice and shear frame of probeParams(vol, shear).
-glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear = {});
+// With `lattice` (latticeGradients(vol)): the lattice gradients reconstructed by the scheme, as
+// Gradients::Lattice shades (their scale divided out).
+glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear = {},
+                      const LatticeGradients* lattice = nullptr);
 
 } // namespace bccray

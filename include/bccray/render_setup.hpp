@@ -62,9 +62,22 @@ std::optional<RenderMode> modeFromName(std::string_view name);
 // Blinn-Phong under a headlight (the light at the eye); the normal is the gradient of the scheme's
 // reconstruction: analytic for the box splines, else by central differences (one lattice unit
 // apart on each axis).
+// Where shading takes its normals from: the gradient of the reconstruction (central differences, six
+// more reconstructions per shaded sample; the box splines' analytic gradient), or the lattice
+// gradients (<bccray/gradients.hpp>: one gradient per sample, reconstructed by the scheme at the
+// value's weights; faster, and within a tested bound of the default's image).
+enum class Gradients
+{
+    Reconstruction,
+    Lattice,
+};
+std::string_view gradientsName(Gradients g); // "reconstruction", "lattice"
+std::optional<Gradients> gradientsFromName(std::string_view name);
+
 struct Shading
 {
     bool enabled = true;
+    Gradients gradients = Gradients::Reconstruction;
     double ambient = 0.25;
     double diffuse = 0.65;
     double specular = 0.3;

@@ -130,6 +130,10 @@ struct VolumeUpload
     VkQueue queue = VK_NULL_HANDLE;
     // Bricks of at most this many samples (0: as many as one texel buffer holds; tests use small).
     std::uint64_t maxBrickSamples = 0;
+    // Also build the lattice gradients (<bccray/gradients.hpp>, on the CPU) and keep them with the
+    // volume (8 bytes per sample, one texel buffer): frames that shade with Gradients::Lattice need
+    // them.
+    bool latticeGradients = false;
 };
 
 // Where recordRender leaves the image, besides the frame's own rgba32f buffer that readback()

@@ -20,6 +20,17 @@
 #define BCC_VOXEL_INT16 2
 #define BCC_VOXEL_FLOAT32 3
 
+// Shading (RenderParams.features.y): off, Blinn-Phong with the gradient of the reconstruction
+// (raymarch.h: gradientAt), or with the gradient volume (the lattice gradients, engine/gradients.hpp)
+// reconstructed by the scheme.
+#define BCC_SHADING_NONE 0
+#define BCC_SHADING_RECONSTRUCTION 1
+#define BCC_SHADING_LATTICE 2
+
+// selectChannel(c, level) channels (raymarch_interface.h): 0..3 the pre-classified colour and
+// opacity, BCC_CHANNEL_GRADIENT + 0..2 the gradient volume's x, y, z.
+#define BCC_CHANNEL_GRADIENT 4
+
 // Render modes (RenderParams.features.x).
 #define BCC_MODE_DVR 0
 #define BCC_MODE_MIP 1
@@ -109,7 +120,8 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_RAYCAST_BINDING_PIXELS 3  // vec4 per pixel
 #define BCC_RAYCAST_BINDING_COUNTS 4  // uint per pixel: samples, then (after all pixels) cells leapt
 #define BCC_RAYCAST_BINDING_CELLS 5   // float per macrocell (engine/macrocells.hpp)
-#define BCC_RAYCAST_BINDING_BRICKS 6  // bricks 1..BCC_MAX_BRICKS-1
+#define BCC_RAYCAST_BINDING_GRADIENTS 6 // the lattice gradients, RGBA16F texels (engine/gradients.hpp)
+#define BCC_RAYCAST_BINDING_BRICKS 7  // bricks 1..BCC_MAX_BRICKS-1
 // shaders/probe.comp
 #define BCC_PROBE_BINDING_POINTS 2  // vec4 per point (world xyz)
 #define BCC_PROBE_BINDING_VALUES 3  // float per point
@@ -132,7 +144,8 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_CONSTANT_SKIP 8         // bool: empty-space skipping (P.macro.w > 0), raycast
 #define BCC_CONSTANT_BRICKS 9       // int 1..BCC_MAX_BRICKS: the volume's bricks, raycast and probe
 #define BCC_CONSTANT_BRICK_SHIFT 10 // int: log2 of the samples per brick, raycast and probe
-#define BCC_CONSTANT_COUNT 11       // ids 0..BCC_CONSTANT_COUNT-1
+#define BCC_CONSTANT_LATTICE_GRADIENTS 11 // bool: shading from the lattice gradients (features.y == 2), raycast
+#define BCC_CONSTANT_COUNT 12       // ids 0..BCC_CONSTANT_COUNT-1
 
 // Workgroup sizes (local_size_x/y; the host divides the dispatch by them).
 #define BCC_RAYCAST_GROUP_SIZE 8  // raycast.comp and target.comp: 8x8 pixels

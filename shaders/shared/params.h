@@ -47,7 +47,7 @@ struct RenderParams
     vec4 shading;      // Blinn-Phong with a headlight: x: ambient, y: diffuse, z: specular,
                        // w: shininess (an integer, 1..1024)
     vec4 surface;      // x: isovalue (iso mode), yzw: surface colour (iso mode)
-    ivec4 features;    // x: mode (BCC_MODE_*), y: shading (0/1), z: pre-classification (0/1),
+    ivec4 features;    // x: mode (BCC_MODE_*), y: shading (BCC_SHADING_*), z: pre-classification (0/1),
                        // w: voxel type (BCC_VOXEL_*)
     ivec4 jitter;      // x: jittered ray starts (0/1), y: seed (bits), zw: unused (0)
     ivec4 macro;       // empty-space skipping (engine/macrocells.hpp): xyz: blocks along x, y, z;

@@ -15,7 +15,8 @@
 // threshold, the interval between them is bisected, recursively to P.sampling.y levels; a sample at
 // level L stands for a step of step/2^L and classifies with the table for that step.
 // Shading (Blinn-Phong, headlight): the normal is the gradient of the same reconstruction by
-// central differences one lattice unit apart on each axis; lighting is two-sided.
+// central differences one lattice unit apart on each axis, or the lattice gradients (a gradient per
+// sample, engine/gradients.hpp) reconstructed by the scheme; lighting is two-sided.
 // Empty-space skipping (P.macro.w > 0): samples are marched in segments; after a segment, if the
 // macrocell of its last sample is one the ray may skip, the ray leaps along the run of such cells
 // (a DDA over the cell grid) and resumes on the same sample positions, one sample before the first
@@ -53,6 +54,20 @@ struct March
 // its planes). One loop over the six neighbours, so that a shader inlines the scheme once here.
 BCC_INLINE vec3 gradientAt(vec3 q)
 {
+    if (latticeGradientsEnabled()) {
+        // The gradient volume's components reconstructed like the value: the same positions and
+        // weights, so that a shader's common-subexpression elimination fetches each texel once.
+        vec3 g = vec3(0.0f, 0.0f, 0.0f);
+        for (int c = 0; c < 3; ++c) {
+            selectChannel(BCC_CHANNEL_GRADIENT + c, 0);
+            g[c] = reconstructAt(q);
+        }
+        selectChannel(-1, 0);
+        precise float lx = g.x * P.latticeScale.x;
+        precise float ly = g.y * P.latticeScale.y;
+        precise float lz = g.z * P.latticeScale.z;
+        return vec3(lx, ly, lz);
+    }
     if (schemeGradientEnabled()) {
         vec3 g = gradientScheme(activeScheme(), q);
         precise float sx = g.x * P.latticeScale.x;

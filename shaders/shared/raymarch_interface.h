@@ -14,7 +14,7 @@ vec4 fetchTF(int entry);
 
 // What fetchVoxel() returns from now on: the value for c = -1, else channel c (0..2 colour
 // weighted by opacity, 3 opacity) of the pre-classified sample at refinement level `level`
-// (classify.h: classifiedChannel).
+// (classify.h: classifiedChannel), or component c - BCC_CHANNEL_GRADIENT of the lattice gradient.
 void selectChannel(int c, int level);
 
 // Macrocell `index` of the empty-space skipping table (engine/macrocells.hpp: macrocellOccupancy).
@@ -32,6 +32,10 @@ bool shadingEnabled();
 bool preclassEnabled();
 bool jitterEnabled();
 bool skippingEnabled();
+
+// Whether shading takes its gradients from the lattice gradients (P.features.y ==
+// BCC_SHADING_LATTICE), reconstructed by the scheme, instead of from the reconstruction.
+bool latticeGradientsEnabled();
 
 // Whether gradients come from the scheme's own (schemes.h: schemeHasGradient, gradientScheme)
 // instead of central differences of reconstructAt().

@@ -11,20 +11,32 @@ BCC_INLINE float reconCCNearest(vec3 q)
     return fetchCC(ivec3(floor(q + vec3(0.5f, 0.5f, 0.5f))));
 }
 
-// Trilinear: the tensor product of three linear interpolations, x first, then y, then z.
+// Trilinear: the tensor product of three linear interpolations, x first, then y, then z. The
+// corners' clamped coordinates and row offsets are computed once per axis (what fetchCC computes
+// per corner: the same indices, 6 clamps instead of 24).
 BCC_INLINE float reconCCTrilinear(vec3 q)
 {
     vec3 f = floor(q);
     ivec3 c = ivec3(f);
     precise vec3 t = q - f;
-    float v000 = fetchCC(c);
-    float v100 = fetchCC(c + ivec3(1, 0, 0));
-    float v010 = fetchCC(c + ivec3(0, 1, 0));
-    float v110 = fetchCC(c + ivec3(1, 1, 0));
-    float v001 = fetchCC(c + ivec3(0, 0, 1));
-    float v101 = fetchCC(c + ivec3(1, 0, 1));
-    float v011 = fetchCC(c + ivec3(0, 1, 1));
-    float v111 = fetchCC(c + ivec3(1, 1, 1));
+    int x0 = clamp(c.x, 0, P.lattice.x - 1);
+    int x1 = clamp(c.x + 1, 0, P.lattice.x - 1);
+    int y0 = clamp(c.y, 0, P.lattice.y - 1);
+    int y1 = clamp(c.y + 1, 0, P.lattice.y - 1);
+    int z0 = clamp(c.z, 0, P.lattice.z - 1);
+    int z1 = clamp(c.z + 1, 0, P.lattice.z - 1);
+    int r00 = (z0 * P.lattice.y + y0) * P.lattice.x;
+    int r10 = (z0 * P.lattice.y + y1) * P.lattice.x;
+    int r01 = (z1 * P.lattice.y + y0) * P.lattice.x;
+    int r11 = (z1 * P.lattice.y + y1) * P.lattice.x;
+    float v000 = fetchVoxel(r00 + x0);
+    float v100 = fetchVoxel(r00 + x1);
+    float v010 = fetchVoxel(r10 + x0);
+    float v110 = fetchVoxel(r10 + x1);
+    float v001 = fetchVoxel(r01 + x0);
+    float v101 = fetchVoxel(r01 + x1);
+    float v011 = fetchVoxel(r11 + x0);
+    float v111 = fetchVoxel(r11 + x1);
     return itrilerp(v000, v100, v010, v110, v001, v101, v011, v111, t);
 }
 

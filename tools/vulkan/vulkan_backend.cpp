@@ -52,7 +52,9 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     VulkanRender out;
     Renderer& r = *s.renderer;
     auto t0 = std::chrono::steady_clock::now();
-    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(), .maxBrickSamples = s.maxBrickSamples});
+    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(),
+                                               .maxBrickSamples = s.maxBrickSamples,
+                                               .latticeGradients = frame.params.features.y == BCC_SHADING_LATTICE});
     if (!gv)
         return gv.failure();
     const double volumeMs = msSince(t0);

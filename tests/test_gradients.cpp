@@ -1,0 +1,306 @@
+// Lattice gradients (<bccray/gradients.hpp>, --gradients lattice): the estimators against linear
+// functions (exact), their normals against ML's analytic gradient, Vulkan == CPU bit for bit with
+// them, their image against the default shading's (PSNR and largest 8-bit difference bounded),
+// and the renderer's refusal of a frame whose volume was uploaded without them.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "gradients.hpp"
+#include "prefilter.hpp"
+#include "renderer.hpp"
+#include "support.hpp"
+
+using namespace bccray;
+
+namespace {
+
+// f(p) = a . p + 7 sampled on `grid` with n samples along each axis, spacing h (float samples).
+Volume linearVolume(Grid grid, glm::dvec3 a, double h)
+{
+    Volume vol;
+    vol.lattice.grid = grid;
+    vol.lattice.dims = grid == Grid::CC ? glm::ivec3(9, 8, 7) : glm::ivec3(6, 7, 12);
+    vol.lattice.spacing = glm::dvec3(h, 1.5 * h, h);
+    vol.lattice.origin = glm::dvec3(-0.3, 0.2, 0.1);
+    vol.boxMin = vol.lattice.boundsMin();
+    vol.boxMax = vol.lattice.boundsMax();
+    vol.allocate(VoxelType::Float32);
+    for (std::size_t i = 0; i < vol.lattice.sampleCount(); ++i)
+        vol.floats()[i] = float(glm::dot(a, vol.lattice.position(vol.lattice.indexOf(i))) + 7.0);
+    vol.updateRange();
+    return vol;
+}
+
+bool interior(const Lattice& lat, glm::ivec3 idx)
+{
+    // Where no neighbour of the estimators is clamped: CC two samples from every face; BCC one
+    // storage index in x and y, two planes in z.
+    const int m = lat.grid == Grid::CC ? 2 : 1;
+    return idx.x >= m && idx.y >= m && idx.z >= 2 && idx.x < lat.dims.x - m && idx.y < lat.dims.y - m &&
+           idx.z < lat.dims.z - 2;
+}
+
+struct AngleStats
+{
+    double mean = 0.0, p95 = 0.0;
+};
+
+AngleStats anglesOf(std::vector<double> deg)
+{
+    std::sort(deg.begin(), deg.end());
+    AngleStats s;
+    for (double d : deg)
+        s.mean += d;
+    s.mean /= double(deg.size());
+    s.p95 = deg[std::size_t(0.95 * double(deg.size() - 1))];
+    return s;
+}
+
+std::uint32_t g_lcg = 0;
+double uniform01()
+{
+    g_lcg = g_lcg * 1664525u + 1013904223u;
+    return double(g_lcg >> 8) / double(1u << 24);
+}
+
+double psnr8(const RenderOutput& a, const RenderOutput& b, int& max8)
+{
+    double se = 0.0;
+    max8 = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            auto q = [](float v) { return int(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); };
+            const int d = q(a.pixels[i][c]) - q(b.pixels[i][c]);
+            se += double(d) * double(d);
+            max8 = std::max(max8, std::abs(d));
+        }
+    const double mse = se / double(3 * a.pixels.size());
+    return mse > 0.0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : 1e9;
+}
+
+} // namespace
+
+TEST_CASE("gradients: halfToFloat decodes every half exactly")
+{
+    // An independent decoder: sign * m * 2^(e - 25) with the implicit bit, subnormals m * 2^-24.
+    for (std::uint32_t h = 0; h < 65536; ++h) {
+        const int e = int(h >> 10) & 31;
+        const int m = int(h & 1023);
+        const float sign = (h & 0x8000) ? -1.0f : 1.0f;
+        const float got = halfToFloat(std::uint16_t(h));
+        if (e == 31) {
+            CHECK((m ? std::isnan(got) : got == sign * INFINITY));
+            continue;
+        }
+        const float want = e == 0 ? sign * std::ldexp(float(m), -24) : sign * std::ldexp(float(m + 1024), e - 25);
+        if (got != want || std::signbit(got) != std::signbit(want))
+            FAIL_CHECK("half " << h << " decodes to " << got << ", expected " << want);
+    }
+}
+
+TEST_CASE("gradients: the lattice estimators are exact for linear functions, in lattice units")
+{
+    const glm::dvec3 a(0.7, -1.3, 2.1);
+    for (Grid grid : {Grid::CC, Grid::BCC}) {
+        CAPTURE(std::string(gridName(grid)));
+        const Volume vol = linearVolume(grid, a, 0.25);
+        const LatticeGradients g = latticeGradients(vol);
+        REQUIRE(g.halves.size() == 4 * vol.sampleCount());
+        REQUIRE(g.scale > 0.0);
+        // In lattice units: world gradient / latticeScale (CC: times T; BCC: times a/2).
+        const glm::dvec3 expect = a / vol.lattice.latticeScale();
+        const double top = std::max({std::abs(expect.x), std::abs(expect.y), std::abs(expect.z)});
+        CHECK(g.scale >= top * (1.0 - 1e-5)); // the border's clamped differences may be larger
+        int checked = 0;
+        for (std::size_t i = 0; i < vol.sampleCount(); ++i) {
+            if (!interior(vol.lattice, vol.lattice.indexOf(i)))
+                continue;
+            for (int c = 0; c < 3; ++c) {
+                const double got = double(halfToFloat(g.halves[4 * i + std::size_t(c)])) * g.scale;
+                // Half floats keep 11 bits; the float samples add ~1e-6 relative.
+                CHECK(std::abs(got - expect[c]) <= 1e-3 * top);
+            }
+            CHECK(g.halves[4 * i + 3] == 0);
+            ++checked;
+        }
+        CHECK(checked > 50);
+    }
+    // A constant volume has no gradient anywhere, and says so by a zero scale.
+    Volume flat = linearVolume(Grid::CC, glm::dvec3(0.0), 0.25);
+    const LatticeGradients z = latticeGradients(flat);
+    CHECK(z.scale == 0.0);
+    CHECK(std::all_of(z.halves.begin(), z.halves.end(), [](std::uint16_t h) { return h == 0; }));
+}
+
+TEST_CASE("gradients: lattice normals follow ML's analytic gradient more closely than the reconstruction's")
+{
+    // The points of test_features.cpp's normal test: 4000 random points in [-0.8, 0.8]^3, the 2000
+    // of larger |grad f| kept.
+    g_lcg = 2024u;
+    std::vector<glm::dvec3> cand;
+    for (int i = 0; i < 4000; ++i)
+        cand.emplace_back(uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8);
+    std::vector<double> mags;
+    for (const auto& p : cand)
+        mags.push_back(glm::length(test::mlGradient(p)));
+    std::vector<double> sorted = mags;
+    std::nth_element(sorted.begin(), sorted.begin() + 2000, sorted.end());
+    std::vector<glm::dvec3> pts;
+    for (std::size_t i = 0; i < cand.size(); ++i)
+        if (mags[i] > sorted[2000])
+            pts.push_back(cand[i]);
+
+    struct Bound
+    {
+        Scheme scheme;
+        double mean, p95; // asserted for the lattice gradients at N = 64
+    };
+    // Measured at N = 64, mean / 95th percentile in degrees, lattice (reconstruction): cc trilinear
+    // 3.28 / 6.34 (6.88 / 11.87), bcc sheared 7.85 / 18.65 (11.39 / 25.08), barycentric
+    // 3.64 / 7.44 (4.19 / 9.50), trilinear 4.01 / 7.82 (4.49 / 9.33): the fourth-order lattice
+    // estimators beat the second-order differences of the reconstruction. The bounds add about
+    // 25% to the lattice figures and stay below the reconstruction's.
+    const Bound bounds[] = {
+        {Scheme::CCTrilinear, 4.1, 8.0},
+        {Scheme::BCCSheared, 9.8, 23.0},
+        {Scheme::BCCBarycentric, 4.15, 9.3},
+        {Scheme::BCCTrilinear, 4.45, 9.3},
+    };
+    for (const Bound& b : bounds) {
+        CAPTURE(interpName(b.scheme));
+        auto vol = synthMarschnerLobb(schemeGrid(b.scheme), 64);
+        REQUIRE(vol.ok());
+        const LatticeGradients lg = latticeGradients(*vol);
+        std::vector<double> lat, rec;
+        for (const glm::dvec3& p : pts) {
+            const glm::dvec3 an = test::mlGradient(glm::dvec3(glm::vec3(p)));
+            auto angle = [&](glm::dvec3 g) {
+                REQUIRE(glm::length(g) > 0.0);
+                const double c = glm::dot(g, an) / (glm::length(g) * glm::length(an));
+                return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+            };
+            lat.push_back(angle(glm::dvec3(gradientCpu(*vol, b.scheme, glm::vec3(p), {}, &lg))));
+            rec.push_back(angle(glm::dvec3(gradientCpu(*vol, b.scheme, glm::vec3(p)))));
+        }
+        const AngleStats sl = anglesOf(lat), sr = anglesOf(rec);
+        MESSAGE(gridName(schemeGrid(b.scheme)) << " " << interpName(b.scheme) << ": normal angle error at N=64, lattice "
+                                               << sl.mean << " / " << sl.p95 << " deg (mean / p95), reconstruction "
+                                               << sr.mean << " / " << sr.p95 << " deg");
+        CHECK(sl.mean < b.mean);
+        CHECK(sl.p95 < b.p95);
+        CHECK(sl.mean < sr.mean); // closer to the truth than the default's normals
+    }
+}
+
+TEST_CASE("gradients: shading from lattice gradients, vulkan == cpu, within a bound of the default image")
+{
+    const TransferFunction tf = TransferFunction::defaultPreset();
+    struct Case
+    {
+        Scheme scheme;
+        double dvrPsnr, isoPsnr; // least PSNR against the default (reconstruction) shading, 8-bit rgb
+        int dvrMax, isoMax;      // largest 8-bit difference
+    };
+    // Measured on ML N = 24 (badly undersampled: the normals of the two differ most) at 48x48, dvr
+    // (with and without skipping and jitter, pre-classified) and iso: PSNR / max 8-bit difference
+    // cc trilinear 39.5-42.4 dB / 23 and iso 31.3 / 57, cc bilinear-mid 39.1-41.7 / 27 and
+    // 31.4 / 47, bcc sheared 31.5-34.8 / 76 and 21.9 / 140, barycentric 30.9-34.1 / 77 and
+    // 21.4 / 190, trilinear 30.8-34.0 / 76 and 21.3 / 195, bilinear 28.0-31.2 / 104 and 22.1 / 157.
+    // The lattice normals are the closer to ML's gradient (the test above), so the differences
+    // are mostly the default's error; the bounds leave 2 dB and about 25%.
+    const Case cases[] = {
+        {Scheme::CCTrilinear, 37.0, 29.0, 29, 72},    {Scheme::CCBilinearMid, 37.0, 29.0, 34, 60},
+        {Scheme::BCCSheared, 29.0, 19.5, 96, 176},    {Scheme::BCCBarycentric, 28.5, 19.0, 97, 238},
+        {Scheme::BCCTrilinear, 28.5, 19.0, 96, 244},  {Scheme::BCCBilinear, 26.0, 20.0, 130, 197},
+    };
+    for (const Case& c : cases) {
+        CAPTURE(interpName(c.scheme));
+        auto vol = synthMarschnerLobb(schemeGrid(c.scheme), 24);
+        REQUIRE(vol.ok());
+        struct Setting
+        {
+            const char* name;
+            RenderMode mode;
+            bool preclassify, jitter, skip;
+        };
+        for (const Setting& st : {Setting{"dvr", RenderMode::DVR, false, false, true},
+                                  Setting{"dvr-noskip-jitter", RenderMode::DVR, false, true, false},
+                                  Setting{"preclass", RenderMode::DVR, true, false, true},
+                                  Setting{"iso", RenderMode::ISO, false, false, true}}) {
+            CAPTURE(std::string(st.name));
+            if (st.jitter && planeLocked(c.scheme))
+                continue; // nothing to jitter
+            RenderSettings rs;
+            rs.width = rs.height = 48;
+            rs.camera = orbitCamera(*vol, OrbitView{});
+            rs.mode = st.mode;
+            rs.preclassify = st.preclassify;
+            rs.skipEmpty = st.skip;
+            rs.isoValue = 0.5;
+            if (st.jitter)
+                rs.jitterSeed = 77u;
+            auto def = prepareFrame(*vol, tf, rs, c.scheme);
+            REQUIRE_MESSAGE(def.ok(), def.error());
+            rs.shading.gradients = Gradients::Lattice;
+            auto lat = prepareFrame(*vol, tf, rs, c.scheme);
+            REQUIRE_MESSAGE(lat.ok(), lat.error());
+            CHECK(lat->params.features.y == BCC_SHADING_LATTICE);
+            const RenderOutput cpuDef = renderCpu(*vol, *def, c.scheme);
+            const RenderOutput cpuLat = renderCpu(*vol, *lat, c.scheme);
+            CHECK(cpuLat.samples == cpuDef.samples); // the same march, other normals
+            int max8 = 0;
+            const double psnr = psnr8(cpuLat, cpuDef, max8);
+            MESSAGE(gridName(schemeGrid(c.scheme)) << " " << interpName(c.scheme) << " " << std::string(st.name)
+                                                   << ": lattice vs reconstruction gradients, PSNR " << psnr
+                                                   << " dB, max 8-bit difference " << max8);
+            const bool iso = st.mode == RenderMode::ISO;
+            CHECK(psnr >= (iso ? c.isoPsnr : c.dvrPsnr));
+            CHECK(max8 <= (iso ? c.isoMax : c.dvrMax));
+            if (VulkanSession* vk = test::vulkan()) {
+                auto gpu = renderVulkan(*vk, *vol, *lat);
+                REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+                test::checkValidationClean();
+                const test::ImageDiff d = test::compareImages(gpu->output, cpuLat);
+                CHECK(d.maxFloat == 0.0f);
+                CHECK(d.samplesEqual);
+            }
+        }
+    }
+}
+
+TEST_CASE("gradients: a lattice-gradient frame needs a volume uploaded with them")
+{
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    auto vol = synthMarschnerLobb(Grid::BCC, 12);
+    REQUIRE(vol.ok());
+    RenderSettings rs;
+    rs.width = rs.height = 16;
+    rs.camera = orbitCamera(*vol, OrbitView{});
+    rs.shading.gradients = Gradients::Lattice;
+    auto frame = prepareFrame(*vol, TransferFunction::defaultPreset(), rs, Scheme::BCCSheared);
+    REQUIRE(frame.ok());
+    Renderer& r = *vk->renderer;
+    auto plain = r.createVolume(*vol, VolumeUpload{.queue = vk->context->queue()});
+    REQUIRE(plain.ok());
+    auto refused = r.createFrame(*plain, *frame, {});
+    REQUIRE_FALSE(refused.ok());
+    CHECK(refused.error().find("lattice gradients") != std::string::npos);
+    auto with = r.createVolume(*vol, VolumeUpload{.queue = vk->context->queue(), .latticeGradients = true});
+    REQUIRE(with.ok());
+    auto info = r.volumeInfo(*with);
+    REQUIRE(info.ok());
+    CHECK(info->deviceBytes >= 8 * vol->sampleCount()); // the gradients are on the device
+    auto made = r.createFrame(*with, *frame, {});
+    REQUIRE_MESSAGE(made.ok(), made.error());
+    r.destroyFrame(*made);
+    r.destroyVolume(*with);
+    r.destroyVolume(*plain);
+    test::checkValidationClean();
+}
