@@ -80,6 +80,11 @@ inline float CpuKernel::fetchVoxel(int index)
     return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
 }
 
+inline vec4 CpuKernel::fetchQuadCC(int index, int dx, int dy)
+{
+    return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
+}
+
 inline int CpuKernel::activeScheme() { return scheme; }
 inline bool CpuKernel::adaptiveEnabled() { return P.sampling.x > 0.0f; }
 inline int CpuKernel::stackAxis() { return P.shear.x; }

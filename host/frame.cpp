@@ -117,7 +117,7 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         return fail("the frame is " + std::to_string(frame.params.image.x) + "x" + std::to_string(frame.params.image.y) +
                     ", the GpuFrame " + std::to_string(f.width) + "x" + std::to_string(f.height) +
                     ": create a new frame for a new image size");
-    const Variant variant = Variant::of(frame, vol.brickCount, vol.brickShift);
+    const Variant variant = Variant::of(frame, vol.brickCount, vol.brickShift, vol.packedView != VK_NULL_HANDLE);
     if (variant.latticeGradients && !vol.gradientView)
         return fail("the frame shades with lattice gradients, and the volume was created without them "
                     "(VolumeUpload::latticeGradients)");
@@ -225,6 +225,7 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         // A volume without lattice gradients binds the table's view there (a float texel buffer
         // too): only pipelines that shade with them read the binding.
         views[kRaycastGradients] = vol.gradientView ? vol.gradientView : f.tfView;
+        views[kRaycastPacked] = vol.packedView ? vol.packedView : vol.views[0]; // likewise, an unsigned one
         pipes.writeKernelSet(pipes.raycast, f.set.set, bufs, views,
                              std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)));
         f.volume = vol.id;

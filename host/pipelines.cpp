@@ -37,7 +37,8 @@ std::uint32_t Variant::key() const
     return std::uint32_t(adaptive) | std::uint32_t(stackAxis) << 1 | std::uint32_t(fetchBound) << 3 |
            std::uint32_t(voxelType) << 4 | std::uint32_t(mode) << 6 | std::uint32_t(shading) << 8 |
            std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10 | std::uint32_t(skip) << 11 |
-           std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15 | std::uint32_t(latticeGradients) << 20;
+           std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15 | std::uint32_t(latticeGradients) << 20 |
+           std::uint32_t(packed) << 21;
 }
 
 int Variant::featureSet() const
@@ -45,7 +46,7 @@ int Variant::featureSet() const
     return sh::featureSetOf(mode, shading, preclass);
 }
 
-Variant Variant::of(const Frame& frame, int bricks, int brickShift)
+Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours)
 {
     const sh::RenderParams& P = frame.params;
     Variant v;
@@ -56,6 +57,7 @@ Variant Variant::of(const Frame& frame, int bricks, int brickShift)
     v.mode = P.features.x;
     v.shading = P.features.y != BCC_SHADING_NONE;
     v.latticeGradients = P.features.y == BCC_SHADING_LATTICE;
+    v.packed = packedNeighbours && frame.scheme == Scheme::CCTrilinear; // the one scheme that reads them
     v.preclass = P.features.z != 0;
     v.jitter = P.jitter.x != 0;
     v.skip = P.macro.w > 0;
@@ -69,7 +71,7 @@ Result<void> Pipelines::init(const Device& d, const std::string& cacheDir)
     d_ = &d;
     raycast.name = "raycast";
     raycast.bindings = kRaycastBindings;
-    raycast.texelBindings = 1u << kRaycastTransfer | 1u << kRaycastGradients;
+    raycast.texelBindings = 1u << kRaycastTransfer | 1u << kRaycastGradients | 1u << kRaycastPacked;
     raycast.uniformBindings = 1u << kRaycastParams;
     raycast.spirv = &raycastSpirv;
     probe.name = "probe";
@@ -210,7 +212,7 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                                                     variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
                                                     variant.jitter ? 1 : 0, variant.skip ? 1 : 0,
                                                     variant.bricks, variant.brickShift,
-                                                    variant.latticeGradients ? 1 : 0};
+                                                    variant.latticeGradients ? 1 : 0, variant.packed ? 1 : 0};
     VkSpecializationMapEntry entries[kConstantCount];
     for (std::uint32_t i = 0; i < kConstantCount; ++i)
         entries[i] = {i, std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
@@ -230,7 +232,7 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                           std::string(interpName(scheme)) + "." + kVoxelNames[variant.voxelType] + "." +
                           kModeNames[variant.mode] + ".axis" + std::to_string(variant.stackAxis) +
                           (variant.adaptive ? ".adaptive" : "") + (variant.fetchBound ? ".fetchbound" : "") +
-                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") +
+                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") + (variant.packed ? ".packed" : "") +
                           (variant.preclass ? ".preclass" : "") +
                           (variant.jitter ? ".jitter" : "") + (variant.skip ? ".skip" : "") +
                           (variant.bricks > 1 ? ".bricks" + std::to_string(variant.bricks) : "");

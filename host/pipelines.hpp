@@ -26,7 +26,8 @@ namespace iface {
 constexpr std::uint32_t kRaycastBindings = BCC_RAYCAST_BINDING_BRICKS;
 constexpr std::uint32_t kRaycastParams = BCC_BINDING_PARAMS, kRaycastTransfer = BCC_RAYCAST_BINDING_TF,
                         kRaycastPixels = BCC_RAYCAST_BINDING_PIXELS, kRaycastCounts = BCC_RAYCAST_BINDING_COUNTS,
-                        kRaycastCells = BCC_RAYCAST_BINDING_CELLS, kRaycastGradients = BCC_RAYCAST_BINDING_GRADIENTS;
+                        kRaycastCells = BCC_RAYCAST_BINDING_CELLS, kRaycastGradients = BCC_RAYCAST_BINDING_GRADIENTS,
+                        kRaycastPacked = BCC_RAYCAST_BINDING_PACKED;
 // params, volume brick 0, points, values (then bricks 1..)
 constexpr std::uint32_t kProbeBindings = BCC_PROBE_BINDING_BRICKS;
 constexpr std::uint32_t kProbeParams = BCC_BINDING_PARAMS, kProbePoints = BCC_PROBE_BINDING_POINTS,
@@ -54,10 +55,11 @@ enum Constant : std::uint32_t
     kBricks = BCC_CONSTANT_BRICKS,
     kBrickShift = BCC_CONSTANT_BRICK_SHIFT,
     kLatticeGradients = BCC_CONSTANT_LATTICE_GRADIENTS,
+    kPacked = BCC_CONSTANT_PACKED,
     kConstantCount = BCC_CONSTANT_COUNT
 };
 static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 == kLatticeGradients &&
-                  kLatticeGradients + 1 == kConstantCount,
+                  kLatticeGradients + 1 == kPacked && kPacked + 1 == kConstantCount,
               "the constant ids are dense: the specialisation data is indexed by id");
 } // namespace iface
 
@@ -76,11 +78,12 @@ struct Variant
     int bricks = 1;
     int brickShift = 30;
     bool latticeGradients = false; // shading from the lattice gradients
+    bool packed = false;           // CC trilinear reads the volume's packed neighbours
 
     std::uint32_t key() const;
     int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it
     // The variant that renders `frame` from a volume of `bricks` bricks of 2^brickShift samples.
-    static Variant of(const Frame& frame, int bricks, int brickShift);
+    static Variant of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours = false);
 };
 
 // One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers,

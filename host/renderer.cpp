@@ -150,7 +150,7 @@ Result<void> Renderer::preparePipeline(GpuVolume vol, const Frame& frame)
         if (!d)
             return notThis("volume");
         auto p = impl_->pipes.kernelPipeline(impl_->pipes.raycast, frame.scheme,
-                                            Variant::of(frame, d->brickCount, d->brickShift));
+                                            Variant::of(frame, d->brickCount, d->brickShift, d->packedView != VK_NULL_HANDLE));
         if (!p)
             return p.failure();
         return {};

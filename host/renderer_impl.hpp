@@ -35,6 +35,9 @@ struct VolumeData
     // The lattice gradients (VolumeUpload::latticeGradients): RGBA16F texels, one per sample.
     GpuBuffer gradients, gradientStaging;
     VkBufferView gradientView = VK_NULL_HANDLE;
+    // The packed neighbours (VolumeUpload::packedNeighbours, CC): RGBA texels of the voxel width.
+    GpuBuffer packed, packedStaging;
+    VkBufferView packedView = VK_NULL_HANDLE;
     Lattice lattice;
     VoxelType type = VoxelType::Float32;
 };

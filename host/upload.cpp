@@ -50,6 +50,34 @@ Result<void> Renderer::Impl::submitAndWait(VkQueue queue, const std::function<vo
     }));
 }
 
+namespace {
+
+// Per CC sample (x, y, z), its word and those of (x+1, y), (x, y+1), (x+1, y+1) in plane z, the +1
+// clamped to the lattice: four words of the sample's width (shaders/raycast.comp: fetchQuadCC).
+std::vector<unsigned char> packNeighbourQuads(const Volume& vol)
+{
+    const int nx = vol.lattice.dims.x, ny = vol.lattice.dims.y, nz = vol.lattice.dims.z;
+    const std::size_t width = vol.byteSize() / vol.sampleCount();
+    const auto* src = static_cast<const unsigned char*>(vol.bytes());
+    std::vector<unsigned char> out(4 * vol.byteSize());
+    std::size_t o = 0;
+    for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < ny; ++y)
+            for (int x = 0; x < nx; ++x) {
+                const std::size_t row0 = (std::size_t(z) * std::size_t(ny) + std::size_t(y)) * std::size_t(nx);
+                const std::size_t row1 = (std::size_t(z) * std::size_t(ny) + std::size_t(std::min(y + 1, ny - 1))) *
+                                         std::size_t(nx);
+                const std::size_t x1 = std::size_t(std::min(x + 1, nx - 1));
+                for (std::size_t s : {row0 + std::size_t(x), row0 + x1, row1 + std::size_t(x), row1 + x1}) {
+                    std::memcpy(&out[o], src + s * width, width);
+                    o += width;
+                }
+            }
+    return out;
+}
+
+} // namespace
+
 Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const VolumeUpload& upload)
 {
     const std::uint64_t count = vol.sampleCount();
@@ -83,6 +111,21 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
                     "volume has " + std::to_string(count) + " samples, more than " + std::to_string(BCC_MAX_BRICKS) +
                         " texel buffers of " + std::to_string(per) + " (this device's maxTexelBufferElements is " +
                         std::to_string(dev.props.limits.maxTexelBufferElements) + ") hold");
+    const bool packNeighbours = upload.packedNeighbours && vol.lattice.grid == Grid::CC;
+    const VkFormat packedFormat = width == 1 ? VK_FORMAT_R8G8B8A8_UINT
+                                  : width == 2 ? VK_FORMAT_R16G16B16A16_UINT
+                                               : VK_FORMAT_R32G32B32A32_UINT;
+    if (packNeighbours) {
+        if (count > dev.props.limits.maxTexelBufferElements)
+            return fail(ErrorCode::unsupported,
+                        "packed neighbours of " + std::to_string(count) + " samples exceed one texel buffer (this "
+                        "device's maxTexelBufferElements is " + std::to_string(dev.props.limits.maxTexelBufferElements) + ")");
+        VkFormatProperties pp{};
+        dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, packedFormat, &pp);
+        if (!(pp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+            return fail(ErrorCode::unsupported, "the device cannot read packed neighbours of " +
+                                                    std::string(voxelTypeName(vol.type())) + " samples from a texel buffer");
+    }
     if (upload.latticeGradients) {
         if (count > dev.props.limits.maxTexelBufferElements)
             return fail(ErrorCode::unsupported,
@@ -147,6 +190,13 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
             !e)
             return fails(e.failure());
     }
+    if (packNeighbours) {
+        const std::vector<unsigned char> quads = packNeighbourQuads(vol);
+        if (auto e = texels("bccray.volume.packed", quads.data(), quads.size(), packedFormat, v.packed,
+                            v.packedStaging, v.packedView);
+            !e)
+            return fails(e.failure());
+    }
     if (upload.latticeGradients) {
         const LatticeGradients g = latticeGradients(vol);
         if (auto e = texels("bccray.volume.gradients", g.halves.data(), g.halves.size() * sizeof(std::uint16_t),
@@ -161,6 +211,10 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
         for (int b = 0; b < v.brickCount; ++b) {
             const VkBufferCopy region{0, 0, v.staging[b].size};
             dev.vk.CmdCopyBuffer(cmd, v.staging[b].buffer, v.bricks[b].buffer, 1, &region);
+        }
+        if (v.packedStaging.buffer) {
+            const VkBufferCopy region{0, 0, v.packedStaging.size};
+            dev.vk.CmdCopyBuffer(cmd, v.packedStaging.buffer, v.packed.buffer, 1, &region);
         }
         if (v.gradientStaging.buffer) {
             const VkBufferCopy region{0, 0, v.gradientStaging.size};
@@ -187,6 +241,7 @@ void Renderer::Impl::finishUpload(VolumeData& v)
     for (auto& b : v.staging)
         mem.destroyBuffer(reg, v.id, b);
     mem.destroyBuffer(reg, v.id, v.gradientStaging);
+    mem.destroyBuffer(reg, v.id, v.packedStaging);
 }
 
 void Renderer::Impl::destroyVolume(VolumeData& v)
@@ -201,6 +256,10 @@ void Renderer::Impl::destroyVolume(VolumeData& v)
         dev.vk.DestroyBufferView(dev.device(), v.gradientView, dev.alloc);
     mem.destroyBuffer(reg, v.id, v.gradients);
     mem.destroyBuffer(reg, v.id, v.gradientStaging);
+    if (reg.disown(v.id, VK_OBJECT_TYPE_BUFFER_VIEW, v.packedView))
+        dev.vk.DestroyBufferView(dev.device(), v.packedView, dev.alloc);
+    mem.destroyBuffer(reg, v.id, v.packed);
+    mem.destroyBuffer(reg, v.id, v.packedStaging);
     volumes.erase(v.id); // v is gone
 }
 
@@ -209,7 +268,7 @@ VkDeviceSize Renderer::Impl::bytesOf(const VolumeData& v) const
     VkDeviceSize n = 0;
     for (int b = 0; b < v.brickCount; ++b)
         n += v.bricks[b].allocated + v.staging[b].allocated;
-    n += v.gradients.allocated + v.gradientStaging.allocated;
+    n += v.gradients.allocated + v.gradientStaging.allocated + v.packed.allocated + v.packedStaging.allocated;
     return n;
 }
 

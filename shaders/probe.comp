@@ -28,6 +28,10 @@ layout(std430, set = 0, binding = BCC_PROBE_BINDING_VALUES) writeonly buffer Val
 #include "shared/schemes.h"
 
 float fetchVoxel(int index) { return fetchSample(index); }
+vec4 fetchQuadCC(int index, int dx, int dy)
+{
+    return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
+}
 int stackAxis() { return P.shear.x; }
 
 void main()

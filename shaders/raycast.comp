@@ -18,6 +18,7 @@ layout(constant_id = BCC_CONSTANT_FETCH_ONLY) const bool kFetchOnly = false;
 layout(constant_id = BCC_CONSTANT_JITTER) const bool kJitter = false;   // P.jitter.x
 layout(constant_id = BCC_CONSTANT_SKIP) const bool kSkip = false;     // P.macro.w > 0
 layout(constant_id = BCC_CONSTANT_LATTICE_GRADIENTS) const bool kLatticeGradients = false; // P.features.y == 2
+layout(constant_id = BCC_CONSTANT_PACKED) const bool kPacked = false;   // the volume's packed neighbours
 // BCC_CONSTANT_VOXEL_TYPE, BCC_CONSTANT_BRICKS, BCC_CONSTANT_BRICK_SHIFT: the volume (bricks.glsl).
 
 #if !defined(BCC_MODE) || !defined(BCC_SHADING) || !defined(BCC_PRECLASS)
@@ -54,6 +55,10 @@ layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_COUNTS) writeonly buffer C
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_CELLS) readonly buffer CellBuffer { float cells[]; };
 // Per lattice sample: its gradient, xyz (engine/gradients.hpp), as RGBA16F texels.
 layout(set = 0, binding = BCC_RAYCAST_BINDING_GRADIENTS) uniform samplerBuffer gradients;
+// CC packed neighbours (VolumeUpload::packedNeighbours): per sample (x, y, z) the words of
+// (x, y), (x+1, y), (x, y+1), (x+1, y+1) in plane z, the +1 clamped to the lattice; RGBA8, RGBA16
+// or RGBA32 UINT as the voxel type. One texel fetch instead of four per trilinear plane.
+layout(set = 0, binding = BCC_RAYCAST_BINDING_PACKED) uniform usamplerBuffer packed;
 
 // What the shared code needs from here (prototypes: a missing or mis-typed definition below fails
 // the compile), then the shared code.
@@ -80,6 +85,21 @@ float fetchVoxel(int index)
     if (kPreclass && gChannel >= 0)
         return classifiedChannel(v, gChannel, gChannelLevel);
     return v;
+}
+
+vec4 fetchQuadCC(int index, int dx, int dy)
+{
+    if (kPacked && gChannel < 0) {
+        // The texel holds the +1 neighbours wherever they exist; a corner clamped onto its own
+        // sample (dx or dy 0 below the lattice's first sample) takes that sample's word.
+        uvec4 w = texelFetch(packed, index);
+        float f00 = decodeVoxel(w.x, kVoxelType);
+        float f10 = dx == 0 ? f00 : decodeVoxel(w.y, kVoxelType);
+        float f01 = dy == 0 ? f00 : decodeVoxel(w.z, kVoxelType);
+        float f11 = dx == 0 ? f01 : (dy == 0 ? f10 : decodeVoxel(w.w, kVoxelType));
+        return vec4(f00, f10, f01, f11);
+    }
+    return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
 }
 
 int activeScheme() { return BCC_SCHEME; }

@@ -175,6 +175,12 @@ void BackendOptions::add(CLI::App& cmd)
         ->check(CLI::Range(0, 256))
         ->capture_default_str();
     cmd.add_flag("--validate", validate, "Enable the Khronos validation layer; exit 3 on any message");
+    cmd.add_option("--fetch", fetch,
+                   "Vulkan volume reads: texel (one texel per sample), packed (CC: each sample's 2x2 in-plane "
+                   "neighbours in one texel, 4x the memory; trilinear reads 2 texels instead of 8, the same "
+                   "image), or auto (packed where the copy takes at most 1 GiB)")
+        ->check(CLI::IsMember({"auto", "texel", "packed"}))
+        ->capture_default_str();
     cmd.add_flag("--no-cache", noCache,
                  "Neither read nor write the Vulkan pipeline cache ($XDG_CACHE_HOME/bccray, else ~/.cache/bccray)");
 }
@@ -185,6 +191,8 @@ Result<void> BackendOptions::check() const
         return fail("--validate applies to the Vulkan backend only");
     if (!device.empty() && !vulkan())
         return fail("--device applies to the Vulkan backend only");
+    if (fetch == "packed" && !vulkan())
+        return fail("--fetch packed applies to the Vulkan backend only");
     return {};
 }
 
@@ -235,6 +243,8 @@ Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
     auto s = VulkanSession::open(co, ro);
     if (!s)
         return fail(s.error());
+    s->packedNeighbours = fetch == "packed";
+    s->packedAuto = fetch == "auto";
     return std::make_unique<VulkanSession>(std::move(*s));
 }
 

@@ -59,6 +59,7 @@ struct BackendOptions
     bool validate = false;
     int threads = 0;
     bool noCache = false;
+    std::string fetch = "auto"; // texel, packed (CC volumes also as packed neighbours), or auto
 
     void add(CLI::App& cmd);
     bool vulkan() const { return backend == "vulkan"; }

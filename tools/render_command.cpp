@@ -84,6 +84,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
     double uploadMs = 0.0, pipelineMs = 0.0;
     std::vector<double> renderMs;
     bool timestamped = false;
+    bool packed = false;
     std::unique_ptr<VulkanSession> session;
     if (o.backend.vulkan()) {
         auto s = o.backend.open();
@@ -99,6 +100,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         pipelineMs = r->pipelineMs;
         renderMs = r->renderMs;
         timestamped = r->timestamped;
+        packed = r->packed;
     } else {
         deviceName = "cpu";
         for (int i = 0; i < o.repeat; ++i) {
@@ -136,6 +138,8 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         j["upload_bytes"] = vol->byteSize();
         j["mode"] = modeName(rs.mode);
         j["shading"] = rs.shading.enabled && rs.mode != RenderMode::MIP;
+        j["gradients"] = gradientsName(rs.shading.gradients);
+        j["fetch"] = packed ? "packed" : "texel";
         j["classification"] = rs.preclassify ? "pre" : "post";
         j["dims"] = {vol->lattice.dims.x, vol->lattice.dims.y, vol->lattice.dims.z};
         j["lattice_samples"] = vol->lattice.sampleCount();

@@ -134,6 +134,10 @@ struct VolumeUpload
     // volume (8 bytes per sample, one texel buffer): frames that shade with Gradients::Lattice need
     // them.
     bool latticeGradients = false;
+    // CC volumes: also keep each sample's 2x2 neighbours in its plane in one texel (4x the
+    // samples' memory, one texel buffer), so that trilinear interpolation reads 2 texels instead
+    // of 8 (the same values: images are unchanged). Ignored on BCC.
+    bool packedNeighbours = false;
 };
 
 // Where recordRender leaves the image, besides the frame's own rgba32f buffer that readback()

@@ -13,7 +13,7 @@ BCC_INLINE float reconCCNearest(vec3 q)
 
 // Trilinear: the tensor product of three linear interpolations, x first, then y, then z. The
 // corners' clamped coordinates and row offsets are computed once per axis (what fetchCC computes
-// per corner: the same indices, 6 clamps instead of 24).
+// per corner: the same indices), and each plane's four corners come from one fetchQuadCC.
 BCC_INLINE float reconCCTrilinear(vec3 q)
 {
     vec3 f = floor(q);
@@ -25,19 +25,11 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
     int y1 = clamp(c.y + 1, 0, P.lattice.y - 1);
     int z0 = clamp(c.z, 0, P.lattice.z - 1);
     int z1 = clamp(c.z + 1, 0, P.lattice.z - 1);
-    int r00 = (z0 * P.lattice.y + y0) * P.lattice.x;
-    int r10 = (z0 * P.lattice.y + y1) * P.lattice.x;
-    int r01 = (z1 * P.lattice.y + y0) * P.lattice.x;
-    int r11 = (z1 * P.lattice.y + y1) * P.lattice.x;
-    float v000 = fetchVoxel(r00 + x0);
-    float v100 = fetchVoxel(r00 + x1);
-    float v010 = fetchVoxel(r10 + x0);
-    float v110 = fetchVoxel(r10 + x1);
-    float v001 = fetchVoxel(r01 + x0);
-    float v101 = fetchVoxel(r01 + x1);
-    float v011 = fetchVoxel(r11 + x0);
-    float v111 = fetchVoxel(r11 + x1);
-    return itrilerp(v000, v100, v010, v110, v001, v101, v011, v111, t);
+    int dx = x1 - x0;
+    int dy = (y1 - y0) * P.lattice.x;
+    vec4 a = fetchQuadCC((z0 * P.lattice.y + y0) * P.lattice.x + x0, dx, dy);
+    vec4 b = fetchQuadCC((z1 * P.lattice.y + y0) * P.lattice.x + x0, dx, dy);
+    return itrilerp(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, t);
 }
 
 // Bilinear interpolation in slice m of the stack along `axis`, at in-plane coordinates (qb, qc)

@@ -27,6 +27,11 @@
 // first): the decoded voxel, or under pre-classification the channel selectChannel() chose.
 float fetchVoxel(int index);
 
+// The samples at index, index + dx and index + dy and index + dx + dy (dx 0 or 1, dy 0 or the row
+// length nx), as fetchVoxel returns them: the 2x2 quad of a CC plane that trilinear interpolation
+// reads twice (recon_cc.h). Four fetchVoxel calls, or one texel of the packed neighbours.
+vec4 fetchQuadCC(int index, int dx, int dy);
+
 // The stack axis 0..2 of the plane-locked and sheared schemes (P.shear.x; in the render shader a
 // specialisation constant, so that component indexing by it is static).
 int stackAxis();

@@ -52,11 +52,18 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     VulkanRender out;
     Renderer& r = *s.renderer;
     auto t0 = std::chrono::steady_clock::now();
-    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(),
-                                               .maxBrickSamples = s.maxBrickSamples,
-                                               .latticeGradients = frame.params.features.y == BCC_SHADING_LATTICE});
+    VolumeUpload upload{.queue = s.context->queue(),
+                        .maxBrickSamples = s.maxBrickSamples,
+                        .latticeGradients = frame.params.features.y == BCC_SHADING_LATTICE,
+                        .packedNeighbours = s.packs(vol)};
+    auto gv = r.createVolume(vol, upload);
+    if (!gv && upload.packedNeighbours && !s.packedNeighbours && gv.failure().code == ErrorCode::unsupported) {
+        upload.packedNeighbours = false; // auto: the device cannot hold the packed copy
+        gv = r.createVolume(vol, upload);
+    }
     if (!gv)
         return gv.failure();
+    out.packed = upload.packedNeighbours && vol.lattice.grid == Grid::CC; // BCC volumes are never packed
     const double volumeMs = msSince(t0);
     auto tp = std::chrono::steady_clock::now();
     if (auto p = r.preparePipeline(*gv, frame); !p) {

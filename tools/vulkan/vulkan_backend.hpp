@@ -17,6 +17,14 @@ struct VulkanSession
     std::unique_ptr<Renderer> renderer;
     std::unique_ptr<Submitter> submitter;
     std::uint64_t maxBrickSamples = 0; // Renderer::createVolume's (tests force small bricks)
+    bool packedNeighbours = false;     // VolumeUpload::packedNeighbours for the volumes it renders
+    bool packedAuto = false;           // ... for CC volumes whose packed copy takes at most 1 GiB
+
+    // Whether a volume of `vol`'s size is uploaded with packed neighbours.
+    bool packs(const Volume& vol) const
+    {
+        return packedNeighbours || (packedAuto && vol.lattice.grid == Grid::CC && 4 * vol.byteSize() <= (std::size_t(1) << 30));
+    }
 
     static Result<VulkanSession> open(const ContextOptions& opts, const RendererOptions& rendererOptions = {});
     ~VulkanSession();
@@ -34,6 +42,7 @@ struct VulkanRender
     std::vector<double> renderMs;
     std::vector<double> wallMs; // the same renders, submit to fence, on the host clock
     bool timestamped = false;
+    bool packed = false; // the volume was uploaded with packed neighbours
 };
 
 // Evaluates `scheme` at world positions on the device, in batches of at most maxProbeBatch().
