@@ -87,7 +87,7 @@ bccray_test(test_renderer_api vulkan test_renderer_api.cpp)
 bccray_test(test_api_checks vulkan test_api_checks.cpp)
 # The API under load: memory and handle counts flat over thousands of cycles (BCCRAY_SOAK_CYCLES).
 bccray_test(test_soak vulkan test_soak.cpp)
-bccray_test(test_cli cli test_cli.cpp)
+bccray_test(test_cli cli test_cli.cpp test_cli_files.cpp)
 add_dependencies(test_cli bccray)
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
 # The schemes beyond the paper (catmull-rom, bspline, radial-bspline): CPU only.
