@@ -118,7 +118,16 @@ float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }
 void main()
 {
     P = Pin;
-    ivec2 pix = ivec2(gl_GlobalInvocationID.xy);
+#if BCC_RAYCAST_GROUP_SIZE != 8
+#error "the pixel order below is for 8x8 workgroups"
+#endif
+    // The workgroup's 8x8 pixels, each run of 8 invocations (one SIMD row on lavapipe) a 4x2 block:
+    // rays that close together stay in step (their lengths, leaps and terminations agree more
+    // than along a row of 8); 0.91-0.93x on Colin27, 0.93-1.0x on ML (docs/design.md).
+    uint run = gl_LocalInvocationIndex >> 3u;
+    uint lane = gl_LocalInvocationIndex & 7u;
+    ivec2 pix = ivec2(gl_WorkGroupID.xy) * BCC_RAYCAST_GROUP_SIZE +
+                ivec2(int((run & 1u) * 4u + (lane & 3u)), int((run >> 1u) * 2u + (lane >> 2u)));
     if (pix.x >= P.image.x || pix.y >= P.image.y)
         return;
     RayResult r = castRay(pix.x, pix.y);
