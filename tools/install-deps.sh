@@ -16,6 +16,7 @@ packages=(
   mricron-data                         # tests: the ch2.nii.gz template
   gnuplot-nox                          # bccray bench: time_vs_error.png
   python3                              # tools/compare_builds.py
+  python3-vtk9 xvfb xauth              # tools/peer_vtk.py: VTK 9.1's ray casters, an X server for them
   clang libclang-rt-14-dev             # tools/fuzz.sh: libFuzzer, clang's ASan and UBSan runtimes
 )
 missing=()
