@@ -1,9 +1,10 @@
 #version 450
 // raycast.comp - one invocation per pixel. Compiled once per reconstruction scheme and feature set
 // with -DBCC_SCHEME=<BCC_SCHEME_*> -DBCC_MODE=<BCC_MODE_*> -DBCC_SHADING=0|1 -DBCC_PRECLASS=0|1
-// (and optimised by glslang -Os, which inlines and drops the code a feature set does not use:
-// lavapipe then builds a pipeline in a fraction of the time); the raymarch body and the schemes
-// live in shared/ and are the same code the CPU reference runs.
+// (and optimised by spirv-opt, CMakeLists.txt: BCCRAY_SPIRV_OPT_PASSES, which drops the code a
+// feature set does not use and inlines the rest: lavapipe then builds a pipeline in a fraction of
+// the time); the raymarch body and the schemes live in shared/ and are the same code the CPU
+// reference runs.
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/interface.h"
@@ -41,7 +42,7 @@ const bool kPreclass = BCC_PRECLASS != 0;   // = P.features.z
 // std430's), copied into a private variable once per invocation. Read in place, lavapipe loads a
 // storage-buffer member lane by lane with a bounds check at every use in the ray loop, and a
 // uniform-buffer member at every use too; the private copy stays in registers (measured:
-// docs/design.md#speed).
+// docs/design.md#speed-on-lavapipe).
 layout(std140, set = 0, binding = BCC_BINDING_PARAMS) uniform ParamsBuffer { RenderParams Pin; };
 RenderParams P;
 // BCC_BINDING_VOLUME and BCC_RAYCAST_BINDING_BRICKS..: the volume's bricks (bricks.glsl).
@@ -122,8 +123,8 @@ void main()
 #error "the pixel order below is for 8x8 workgroups"
 #endif
     // The workgroup's 8x8 pixels, each run of 8 invocations (one SIMD row on lavapipe) a 4x2 block:
-    // rays that close together stay in step (their lengths, leaps and terminations agree more
-    // than along a row of 8); 0.91-0.93x on Colin27, 0.93-1.0x on ML (docs/design.md).
+    // rays close together stay in step (their lengths, leaps and terminations agree more than
+    // along a row of 8); 0.91-0.93x on Colin27, 0.93-1.0x on ML (docs/design.md#speed-on-lavapipe).
     uint run = gl_LocalInvocationIndex >> 3u;
     uint lane = gl_LocalInvocationIndex & 7u;
     ivec2 pix = ivec2(gl_WorkGroupID.xy) * BCC_RAYCAST_GROUP_SIZE +
