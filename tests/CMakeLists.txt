@@ -75,10 +75,8 @@ endfunction()
 bccray_test(test_lattice unit test_lattice.cpp)
 bccray_test(test_kernels unit test_kernels.cpp)
 bccray_test(test_conformance vulkan test_conformance.cpp)
-bccray_test(test_features vulkan test_features.cpp)
+bccray_test(test_features vulkan test_features.cpp test_gradients.cpp test_fetch.cpp)
 bccray_test(test_skipping vulkan test_skipping.cpp)
-bccray_test(test_gradients vulkan test_gradients.cpp)
-bccray_test(test_fetch vulkan test_fetch.cpp)
 # Failures injected under the renderer (out of memory, device lost): errors, never crashes or leaks.
 bccray_test(test_faults vulkan test_faults.cpp)
 # The embedding API: targets, staged uploads, frames updated in place, lifetimes, allocation callbacks.

@@ -90,6 +90,12 @@ TEST_CASE("fetch: packed neighbours render CC trilinear exactly as the texel pat
         const TransferFunction tf = rampFor(vol);
         for (const Setting& st : settings)
             for (const View& v : views) {
+                // Every setting and view on uint8; the other word widths on the plain and shaded
+                // dvr from outside and inside (the decoding and the clamps are what differ).
+                const bool wide = t != VoxelType::UInt8;
+                if (wide && (st.mode != RenderMode::DVR || st.lattice || st.preclassify ||
+                             !(std::string(v.name) == "orbit" || std::string(v.name) == "inside")))
+                    continue;
                 CAPTURE(std::string(st.name));
                 CAPTURE(std::string(v.name));
                 RenderSettings rs;

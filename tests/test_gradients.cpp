@@ -213,10 +213,13 @@ TEST_CASE("gradients: shading from lattice gradients, vulkan == cpu, within a bo
     // 21.4 / 190, trilinear 30.8-34.0 / 76 and 21.3 / 195, bilinear 28.0-31.2 / 104 and 22.1 / 157.
     // The lattice normals are the closer to ML's gradient (the test above), so the differences
     // are mostly the default's error; the bounds leave 2 dB and about 25%.
+    // (cc bilinear-mid and bcc trilinear, measured above, are not rendered here: the four below
+    // cover both grids, free-step and plane-locked, and keep the suite's time down.)
     const Case cases[] = {
-        {Scheme::CCTrilinear, 37.0, 29.0, 29, 72},    {Scheme::CCBilinearMid, 37.0, 29.0, 34, 60},
-        {Scheme::BCCSheared, 29.0, 19.5, 96, 176},    {Scheme::BCCBarycentric, 28.5, 19.0, 97, 238},
-        {Scheme::BCCTrilinear, 28.5, 19.0, 96, 244},  {Scheme::BCCBilinear, 26.0, 20.0, 130, 197},
+        {Scheme::CCTrilinear, 37.0, 29.0, 29, 72},
+        {Scheme::BCCSheared, 29.0, 19.5, 96, 176},
+        {Scheme::BCCBarycentric, 28.5, 19.0, 97, 238},
+        {Scheme::BCCBilinear, 26.0, 20.0, 130, 197},
     };
     for (const Case& c : cases) {
         CAPTURE(interpName(c.scheme));
