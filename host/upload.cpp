@@ -115,27 +115,26 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
     const VkFormat packedFormat = width == 1 ? VK_FORMAT_R8G8B8A8_UINT
                                   : width == 2 ? VK_FORMAT_R16G16B16A16_UINT
                                                : VK_FORMAT_R32G32B32A32_UINT;
-    if (packNeighbours) {
+    // A second texel buffer of `count` texels in `fmt` (packed neighbours, lattice gradients): one
+    // buffer, so the volume must fit one, in a format the device reads.
+    auto secondBuffer = [&](VkFormat fmt, const std::string& what) -> Result<void> {
         if (count > dev.props.limits.maxTexelBufferElements)
-            return fail(ErrorCode::unsupported,
-                        "packed neighbours of " + std::to_string(count) + " samples exceed one texel buffer (this "
-                        "device's maxTexelBufferElements is " + std::to_string(dev.props.limits.maxTexelBufferElements) + ")");
-        VkFormatProperties pp{};
-        dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, packedFormat, &pp);
-        if (!(pp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
-            return fail(ErrorCode::unsupported, "the device cannot read packed neighbours of " +
-                                                    std::string(voxelTypeName(vol.type())) + " samples from a texel buffer");
-    }
-    if (upload.latticeGradients) {
-        if (count > dev.props.limits.maxTexelBufferElements)
-            return fail(ErrorCode::unsupported,
-                        "lattice gradients of " + std::to_string(count) + " samples exceed one texel buffer (this device's "
-                        "maxTexelBufferElements is " + std::to_string(dev.props.limits.maxTexelBufferElements) + ")");
-        VkFormatProperties gp{};
-        dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, VK_FORMAT_R16G16B16A16_SFLOAT, &gp);
-        if (!(gp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
-            return fail(ErrorCode::unsupported, "the device cannot read RGBA16F texel buffers (lattice gradients)");
-    }
+            return fail(ErrorCode::unsupported, what + " of " + std::to_string(count) +
+                                                    " samples exceed one texel buffer (this device's maxTexelBufferElements is " +
+                                                    std::to_string(dev.props.limits.maxTexelBufferElements) + ")");
+        VkFormatProperties fp2{};
+        dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, fmt, &fp2);
+        if (!(fp2.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+            return fail(ErrorCode::unsupported, "the device cannot read the " + what + " (" +
+                                                    std::string(voxelTypeName(vol.type())) + ") from a texel buffer");
+        return {};
+    };
+    if (packNeighbours)
+        if (auto e = secondBuffer(packedFormat, "packed neighbours"); !e)
+            return e.failure();
+    if (upload.latticeGradients)
+        if (auto e = secondBuffer(VK_FORMAT_R16G16B16A16_SFLOAT, "lattice gradients"); !e)
+            return e.failure();
     // From here on destroyVolume() releases whatever was made.
     VolumeData& v = volumes[++nextId];
     v.id = nextId;
