@@ -88,13 +88,43 @@ void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
 
 int macrocellSize(Grid g)
 {
-    // About 8 CC voxels either way (a BCC half cube side is 1/sqrt(2) of the equivalent CC spacing).
-    return g == Grid::CC ? 8 : 12;
+    // About 4 CC voxels either way (a BCC half cube side is 1/sqrt(2) of the equivalent CC
+    // spacing): docs/design.md#empty-space-skipping has the measurements that chose it.
+    return g == Grid::CC ? 4 : 6;
+}
+
+glm::ivec2 macrocellMargins(Scheme s)
+{
+    // The reach R of the scheme's footprint (every sample it reads at q lies within R of q on each
+    // axis: see the header), plus one unit.
+    switch (s) {
+    case Scheme::CCNearest:
+    case Scheme::CCTrilinear:
+    case Scheme::CCBilinear:
+    case Scheme::CCBilinearMid: return {1, 1};   // floor(q) .. floor(q) + 1 (nearest: round(q))
+    case Scheme::CCCatmullRom:
+    case Scheme::CCBSpline: return {2, 2};       // floor(q) - 1 .. floor(q) + 2
+    case Scheme::BCCNearest:                     // within 1 of q
+    case Scheme::BCCBilinear:                    // in-plane spacing 2: within 2 of q (strictly below)
+    case Scheme::BCCBilinearMid:
+    case Scheme::BCCTrilinear:                   // floor(q) - 1 .. floor(q) + 2 (the fitted cube's
+                                                 // corners averaged from their neighbours)
+    case Scheme::BCCBarycentric:                 // within 2 of q (strictly below)
+    case Scheme::BCCRadialBSpline: return {2, 2}; // floor(q) - 1 .. floor(q) + 2
+    case Scheme::BCCSheared: return {3, 3};      // off the stack axis within 3 of q (strictly below)
+    case Scheme::BCCBoxSpline:
+    case Scheme::BCCBoxSplineQI: return {4, 4};  // |p_i - q_i| + |p_j - q_j| < 4
+    }
+    return {5, 5};
 }
 
 glm::ivec2 macrocellMargins(Grid g)
 {
-    return g == Grid::CC ? glm::ivec2(2, 3) : glm::ivec2(5, 5);
+    glm::ivec2 m(0);
+    for (Scheme s : allSchemes())
+        if (schemeGrid(s) == g)
+            m = glm::max(m, macrocellMargins(s));
+    return m;
 }
 
 glm::ivec3 macrocellCount(const Lattice& l)
@@ -104,12 +134,13 @@ glm::ivec3 macrocellCount(const Lattice& l)
     return glm::max(ext / size + 1, glm::ivec3(1));
 }
 
-MacrocellGrid buildMacrocells(const Volume& vol)
+namespace {
+
+MacrocellGrid build(const Volume& vol, glm::ivec2 m)
 {
     MacrocellGrid g;
     g.cells = macrocellCount(vol.lattice);
     g.cellSize = macrocellSize(vol.lattice.grid);
-    const glm::ivec2 m = macrocellMargins(vol.lattice.grid);
     g.marginBelow = m.x;
     g.marginAbove = m.y;
     const std::size_t n = std::size_t(g.cells.x) * std::size_t(g.cells.y) * std::size_t(g.cells.z);
@@ -125,6 +156,18 @@ MacrocellGrid buildMacrocells(const Volume& vol)
         g.hi[i] += w;
     }
     return g;
+}
+
+} // namespace
+
+MacrocellGrid buildMacrocells(const Volume& vol)
+{
+    return build(vol, macrocellMargins(vol.lattice.grid));
+}
+
+MacrocellGrid buildMacrocells(const Volume& vol, Scheme scheme)
+{
+    return build(vol, macrocellMargins(scheme));
 }
 
 glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme scheme)
@@ -194,6 +237,95 @@ std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& fr
         info[i] = positive[std::size_t(e1) + 1] - positive[std::size_t(e0)] > 0 ? 1.0f : 0.0f;
     }
     return info;
+}
+
+} // namespace bccray
+
+namespace bccray {
+
+std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::ivec3 cells)
+{
+    const std::size_t n = std::size_t(cells.x) * std::size_t(cells.y) * std::size_t(cells.z);
+    if (occupancy.size() != n || n == 0)
+        return {};
+    // Two chamfer passes with unit steps to all 26 neighbours give the exact Chebyshev distance
+    // (it is the length of the shortest 26-connected path): forward over the 13 neighbours that
+    // come earlier in raster order, backward over the other 13. The grid is padded by one cell of
+    // "far" on every side, so that no neighbour needs a bounds check. Both maps in one sweep: to
+    // the nearest occupied cell (for the skippable ones) and to the nearest skippable cell.
+    const int px = cells.x + 2, py = cells.y + 2, pz = cells.z + 2;
+    const std::size_t padded = std::size_t(px) * std::size_t(py) * std::size_t(pz);
+    const int far = std::max({cells.x, cells.y, cells.z});
+    std::vector<int> toOccupied(padded, far), toEmpty(padded, far);
+    auto at = [&](int x, int y, int z) { return (std::size_t(z) * std::size_t(py) + std::size_t(y)) * std::size_t(px) + std::size_t(x); };
+    for (int z = 0; z < cells.z; ++z)
+        for (int y = 0; y < cells.y; ++y)
+            for (int x = 0; x < cells.x; ++x) {
+                const bool occupied = occupancy[(std::size_t(z) * std::size_t(cells.y) + std::size_t(y)) * std::size_t(cells.x) + std::size_t(x)] > 0.5f;
+                const std::size_t i = at(x + 1, y + 1, z + 1);
+                toOccupied[i] = occupied ? 0 : far;
+                toEmpty[i] = occupied ? far : 0;
+            }
+    // Offsets of the 13 neighbours before a cell in raster order.
+    std::ptrdiff_t before[13];
+    int m = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const std::ptrdiff_t o = (std::ptrdiff_t(dz) * py + dy) * px + dx;
+                if (o < 0)
+                    before[m++] = o;
+            }
+    auto sweep = [&](std::size_t i, int sign) {
+        int a = toOccupied[i], b = toEmpty[i];
+        for (std::ptrdiff_t o : before) {
+            const std::size_t j = std::size_t(std::ptrdiff_t(i) + sign * o);
+            a = std::min(a, toOccupied[j] + 1);
+            b = std::min(b, toEmpty[j] + 1);
+        }
+        toOccupied[i] = std::min(a, far);
+        toEmpty[i] = std::min(b, far);
+    };
+    for (int z = 1; z <= cells.z; ++z)
+        for (int y = 1; y <= cells.y; ++y)
+            for (int x = 1; x <= cells.x; ++x)
+                sweep(at(x, y, z), 1);
+    for (int z = cells.z; z >= 1; --z)
+        for (int y = cells.y; y >= 1; --y)
+            for (int x = cells.x; x >= 1; --x)
+                sweep(at(x, y, z), -1);
+    std::vector<float> table(n);
+    std::size_t c = 0;
+    for (int z = 1; z <= cells.z; ++z)
+        for (int y = 1; y <= cells.y; ++y)
+            for (int x = 1; x <= cells.x; ++x, ++c) {
+                const std::size_t i = at(x, y, z);
+                table[c] = toOccupied[i] == 0 ? float(toEmpty[i]) : -float(toOccupied[i]);
+            }
+    return table;
+}
+
+MacrocellBounds macrocellBounds(const std::vector<float>& occupancy, const MacrocellGrid& grid)
+{
+    MacrocellBounds b;
+    glm::ivec3 lo(std::numeric_limits<int>::max()), hi(std::numeric_limits<int>::min());
+    std::size_t i = 0;
+    for (int z = 0; z < grid.cells.z; ++z)
+        for (int y = 0; y < grid.cells.y; ++y)
+            for (int x = 0; x < grid.cells.x; ++x, ++i)
+                if (i < occupancy.size() && occupancy[i] > 0.5f) {
+                    lo = glm::min(lo, glm::ivec3(x, y, z));
+                    hi = glm::max(hi, glm::ivec3(x, y, z));
+                }
+    if (lo.x > hi.x)
+        return b; // nothing occupied
+    b.empty = false;
+    const float inf = std::numeric_limits<float>::infinity();
+    for (int a = 0; a < 3; ++a) {
+        b.lo[a] = lo[a] == 0 ? -inf : float(lo[a] * grid.cellSize);
+        b.hi[a] = hi[a] == grid.cells[a] - 1 ? inf : float((hi[a] + 1) * grid.cellSize);
+    }
+    return b;
 }
 
 } // namespace bccray

@@ -63,8 +63,10 @@ BCC_CHECK_OFFSET(surface, 17);
 BCC_CHECK_OFFSET(features, 18);
 BCC_CHECK_OFFSET(jitter, 19);
 BCC_CHECK_OFFSET(macro, 20);
+BCC_CHECK_OFFSET(clipMin, 21);
+BCC_CHECK_OFFSET(clipMax, 22);
 #undef BCC_CHECK_OFFSET
-static_assert(sizeof(sh::RenderParams) == 16 * 21);
+static_assert(sizeof(sh::RenderParams) == 16 * 23);
 
 constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
@@ -238,6 +240,9 @@ sh::RenderParams probeParams(const Volume& vol, ShearFrame shear)
     return P;
 }
 
+// dvr and iso skip only where at least one macrocell in this many can be skipped.
+constexpr std::size_t kMinSkippable = 20;
+
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
                            Scheme scheme, const MacrocellGrid* cells)
 {
@@ -393,21 +398,45 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
                                                              : BCC_SHADING_RECONSTRUCTION;
     P.features = glm::ivec4(int(s.mode), shading, s.preclassify ? 1 : 0, voxelCode(vol.type()));
     P.jitter = glm::ivec4(s.jitterSeed ? 1 : 0, s.jitterSeed ? int(*s.jitterSeed) : 0, 0, 0);
+    P.clipMin = glm::vec4(glm::vec3(P.boxMin), 0.0f);
+    P.clipMax = glm::vec4(glm::vec3(P.boxMax), 0.0f);
     if (s.skipEmpty) {
         MacrocellGrid built;
         if (!cells) {
-            built = buildMacrocells(vol);
+            built = buildMacrocells(vol, scheme);
             cells = &built;
         }
+        const glm::ivec2 need = macrocellMargins(scheme);
         if (cells->cells != macrocellCount(vol.lattice) || cells->cellSize != macrocellSize(vol.lattice.grid) ||
             cells->count() != std::size_t(cells->cells.x) * std::size_t(cells->cells.y) * std::size_t(cells->cells.z))
             return fail("the macrocell grid was built for another volume");
+        if (cells->marginBelow < need.x || cells->marginAbove < need.y)
+            return fail("the macrocell grid's margins are narrower than scheme '" + std::string(interpName(scheme)) +
+                        "' reads: build it for this scheme or for the grid");
         std::vector<float> info = macrocellOccupancy(*cells, fr, scheme);
         // mip skips cells below the ray's running maximum: a cell below the largest may be skipped.
-        const float thr = s.mode == RenderMode::MIP ? *std::max_element(info.begin(), info.end()) : 0.5f;
-        if (std::any_of(info.begin(), info.end(), [&](float v) { return v < thr; })) {
-            fr.cells = std::move(info);
+        const bool mip = s.mode == RenderMode::MIP;
+        const float thr = mip ? *std::max_element(info.begin(), info.end()) : 0.5f;
+        // dvr and iso: where fewer than one cell in kMinSkippable can be skipped, the walk costs
+        // more than it saves (docs/design.md#empty-space-skipping), and the frame marches every
+        // sample.
+        const std::size_t skippable = std::size_t(std::count_if(info.begin(), info.end(), [&](float v) { return v < thr; }));
+        if (skippable > 0 && (mip || skippable * kMinSkippable >= info.size())) {
             P.macro = glm::ivec4(cells->cells, cells->cellSize);
+            if (!mip) {
+                // Rays march only through the box of the occupied cells, dilated by a lattice unit
+                // so that a sample's rounding cannot put it inside an occupied cell from outside.
+                const MacrocellBounds b = macrocellBounds(info, *cells);
+                const glm::dvec3 scale = vol.lattice.latticeScale();
+                for (int a = 0; a < 3; ++a) {
+                    const double lo = b.empty ? 1.0 : vol.lattice.origin[a] + (double(b.lo[a]) - 1.0) / scale[a];
+                    const double hi = b.empty ? 0.0 : vol.lattice.origin[a] + (double(b.hi[a]) + 1.0) / scale[a];
+                    P.clipMin[a] = float(b.empty ? vol.boxMax[a] : std::max(lo, vol.boxMin[a]));
+                    P.clipMax[a] = float(b.empty ? vol.boxMin[a] : std::min(hi, vol.boxMax[a]));
+                }
+                info = macrocellDistances(info, cells->cells);
+            }
+            fr.cells = std::move(info);
         }
     }
     return fr;

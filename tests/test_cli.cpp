@@ -384,7 +384,8 @@ TEST_CASE("cli: --stats reports rays, samples and macrocells leapt, and --no-ski
         CHECK(a["macrocells_leapt"].get<long long>() > 0);
         CHECK(b["macrocells_leapt"] == 0);
         CHECK(a["samples"].get<long long>() < b["samples"].get<long long>());
-        CHECK(a["rays_in_volume"] == b["rays_in_volume"]);
+        // Rays that miss the box of the occupied cells take no sample with skipping.
+        CHECK(a["rays_in_volume"].get<long long>() < b["rays_in_volume"].get<long long>());
         CHECK(fs::file_size(dir + "/on.png") == fs::file_size(dir + "/off.png"));
     }
     if (!bccray::test::vulkan())

@@ -46,6 +46,7 @@ struct BenchOptions
     std::string tf;
     std::string filter = "bspline3";
     bool skipping = false; // `bench --skipping` instead of the sweep
+    std::vector<std::string> scenes; // `bench --skipping --scene`
 };
 
 struct LatticeVariant
@@ -572,6 +573,7 @@ void addBenchCommand(CLI::App& app, int* exitCode)
     cmd->add_flag("--skipping", o->skipping,
                   "Empty-space skipping instead of the sweep: time with and without it, speed-up and largest image "
                   "difference, on Marschner-Lobb (first --res) and --volume, both grids (--backend defaults to vulkan)");
+    cmd->add_option("--scene", o->scenes, "With --skipping: scene files to time as they are (repeatable)");
     cmd->add_option("--report-from", o->reportFrom,
                     "Write tables and plot to --out from an earlier run's results.json, measuring nothing");
     cmd->callback([o, exitCode, be, ts] {
@@ -598,7 +600,12 @@ void addBenchCommand(CLI::App& app, int* exitCode)
             so.volume = o->volume;
             so.tf = o->tf;
             so.filter = o->filter;
+            so.scenes = o->scenes;
             *exitCode = runSkippingBench(so);
+            return;
+        }
+        if (!o->scenes.empty()) {
+            *exitCode = error(kExitUsage, "--scene applies to bench --skipping only");
             return;
         }
         *exitCode = runBench(*o);

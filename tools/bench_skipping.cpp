@@ -19,17 +19,20 @@
 #include "image.hpp"
 #include "macrocells.hpp"
 #include "resample.hpp"
+#include "scene.hpp"
 
 namespace bccray::cli {
 
 namespace {
 
-struct Case
+// One row's render: a volume with its transfer function, settings and scheme.
+struct Job
 {
-    std::string name; // "marschner-lobb N=64", the file's name
+    std::string name; // "marschner-lobb N=64", the file's name, the scene file's name
     const Volume* vol;
     const TransferFunction* tf;
-    OrbitView view;
+    RenderSettings settings;
+    Scheme scheme;
 };
 
 struct Row
@@ -37,6 +40,7 @@ struct Row
     std::string volume, grid, interp, backend;
     bool shaded = true;
     double offMs = 0.0, onMs = 0.0;   // medians
+    double rebuildMs = 0.0;           // median: the frame's skipping table after a transfer-function change
     double pairedRatio = 0.0;         // median over the repeats of off/on, each pair back to back
     float maxDiff = 0.0f;             // largest float channel difference between the images
     int maxDiff8 = 0;                 // the same in 8-bit
@@ -68,19 +72,25 @@ std::string tableOf(const std::vector<Row>& rows)
 {
     std::ostringstream t;
     t << "| volume | grid | scheme | shading | backend | no skip ms | skip ms | speed-up | paired | max diff | "
-         "samples in empty space | samples left out | cells skippable | cells leapt per ray |\n";
-    t << "|---|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+         "samples in empty space | samples left out | of the empty ones | cells skippable | leaps per ray | "
+         "rebuild ms |\n";
+    t << "|---|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const Row& r : rows) {
         const double saved = r.samplesOff > 0 ? 1.0 - double(r.samplesOn) / double(r.samplesOff) : 0.0;
         const double empty = r.empty.classified ? double(r.empty.transparent) / double(r.empty.classified) : 0.0;
+        const double ofEmpty = r.empty.transparent
+                                   ? (double(r.samplesOff) - double(r.samplesOn)) / double(r.empty.transparent)
+                                   : 0.0;
         t << "| " << r.volume << " | " << r.grid << " | " << r.interp << " | " << (r.shaded ? "phong" : "none")
           << " | " << r.backend << " | " << fmt("%.1f", r.offMs) << " | " << fmt("%.1f", r.onMs) << " | "
           << fmt("%.2f", r.offMs / r.onMs) << "x | " << fmt("%.2f", r.pairedRatio) << "x | "
           << (r.maxDiff == 0.0f ? std::string("0") : fmt("%.3g", r.maxDiff)) << " | "
           << (r.empty.classified ? fmt("%.1f", 100.0 * empty) + "%" : std::string("-")) << " | "
           << fmt("%.1f", 100.0 * saved) << "% | "
+          << (r.empty.transparent ? fmt("%.1f", 100.0 * ofEmpty) + "%" : std::string("-")) << " | "
           << fmt("%.1f", r.cells ? 100.0 * double(r.skippable) / double(r.cells) : 0.0) << "% | "
-          << fmt("%.1f", r.rays ? double(r.leapt) / double(r.rays) : 0.0) << " |\n";
+          << fmt("%.1f", r.rays ? double(r.leapt) / double(r.rays) : 0.0) << " | " << fmt("%.2f", r.rebuildMs)
+          << " |\n";
     }
     return t.str();
 }
@@ -137,14 +147,42 @@ int runSkippingBench(const SkippingBenchOptions& o)
         names.push_back(file);
         names.push_back(file);
     }
-    std::vector<Case> cases;
+    std::vector<Job> jobs;
     for (std::size_t i = 0; i < volumes.size(); ++i) {
-        OrbitView view; // Marschner-Lobb: the default orbit; the file: from the front, slightly above
+        // Marschner-Lobb: the default orbit; the file: from the front, slightly above. Shaded and not.
+        OrbitView view;
         if (i >= 2) {
             view.azimuthDeg = 180.0;
             view.elevationDeg = 10.0;
         }
-        cases.push_back({names[i], &volumes[i], &tfs[i < 2 ? 0 : 1], view});
+        for (bool shaded : {true, false}) {
+            RenderSettings rs;
+            rs.width = size->x;
+            rs.height = size->y;
+            rs.camera = orbitCamera(volumes[i], view);
+            rs.shading.enabled = shaded;
+            jobs.push_back({names[i], &volumes[i], &tfs[i < 2 ? 0 : 1], rs, defaultScheme(volumes[i].lattice.grid)});
+        }
+    }
+    // Scene files: as they are (their size, camera, scheme, shading and mode).
+    std::vector<RenderJob> sceneJobs;
+    sceneJobs.reserve(o.scenes.size());
+    for (const std::string& path : o.scenes) {
+        RenderOptions ro;
+        ro.scene = path;
+        CLI::App none;
+        addRenderFlags(none, ro);
+        auto effective = effectiveOptions(none, ro);
+        if (!effective)
+            return error(kExitUsage, effective.error());
+        auto job = prepareJob(*effective);
+        if (!job)
+            return error(kExitUsage, job.error());
+        sceneJobs.push_back(std::move(*job));
+    }
+    for (std::size_t i = 0; i < sceneJobs.size(); ++i) {
+        const RenderJob& j = sceneJobs[i];
+        jobs.push_back({std::filesystem::path(o.scenes[i]).filename().string(), &j.volume, &j.tf, j.settings, j.scheme});
     }
 
     std::error_code ec;
@@ -160,41 +198,48 @@ int runSkippingBench(const SkippingBenchOptions& o)
         return error(kExitFailure, opened.error());
     std::unique_ptr<VulkanSession> session = std::move(*opened);
 
-    std::vector<std::pair<const Case*, bool>> jobs; // (case, shaded)
-    for (const Case& c : cases)
-        for (bool shaded : {true, false})
-            jobs.emplace_back(&c, shaded);
     std::vector<Row> rows;
-    for (const auto& [job, shaded] : jobs) {
-        const Case& c = *job;
-        const Volume& vol = *c.vol;
-        const Scheme scheme = defaultScheme(vol.lattice.grid);
-        const MacrocellGrid cells = buildMacrocells(vol);
-        RenderSettings rs;
-        rs.width = size->x;
-        rs.height = size->y;
-        rs.camera = orbitCamera(vol, c.view);
-        rs.shading.enabled = shaded;
-        auto on = prepareFrame(vol, *c.tf, rs, scheme, &cells);
+    for (const Job& job : jobs) {
+        const Volume& vol = *job.vol;
+        const Scheme scheme = job.scheme;
+        const bool shaded = job.settings.shading.enabled && job.settings.mode != RenderMode::MIP;
+        const MacrocellGrid cells = buildMacrocells(vol, scheme);
+        RenderSettings rs = job.settings;
+        rs.skipEmpty = true;
+        auto on = prepareFrame(vol, *job.tf, rs, scheme, &cells);
         rs.skipEmpty = false;
+        auto off = prepareFrame(vol, *job.tf, rs, scheme);
         rs.shading.enabled = false; // the count does not depend on shading
-        auto counting = prepareFrame(vol, *c.tf, rs, scheme);
-        rs.shading.enabled = shaded;
-        auto off = prepareFrame(vol, *c.tf, rs, scheme);
+        auto counting = prepareFrame(vol, *job.tf, rs, scheme);
         if (!on || !off || !counting)
-            return error(kExitUsage, !on ? on.error() : off ? counting.error() : off.error());
-        const TransparencyCount empty = countTransparentSamples(vol, *counting, scheme);
+            return error(kExitUsage, !on ? on.error() : !off ? off.error() : counting.error());
+        const TransparencyCount empty = rs.mode == RenderMode::DVR ? countTransparentSamples(vol, *counting, scheme)
+                                                                    : TransparencyCount{};
+        // What a transfer-function change rebuilds: the occupancy, the distance map and the box
+        // of the occupied cells (prepareFrame), timed alone.
+        std::vector<double> rebuild;
+        for (int i = 0; i < std::max(o.repeat, 5); ++i) {
+            const auto r0 = std::chrono::steady_clock::now();
+            std::vector<float> occ = macrocellOccupancy(cells, *on, scheme);
+            const MacrocellBounds box = macrocellBounds(occ, cells);
+            const std::vector<float> table = macrocellDistances(occ, cells.cells);
+            rebuild.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count());
+            static_cast<void>(box);
+            if (table.size() != cells.count())
+                return error(kExitFailure, "the skipping table could not be rebuilt");
+        }
         for (int backend = 0; backend < 2; ++backend) {
             const bool gpu = backend == 0;
             if ((gpu && !session) || (!gpu && o.backend == "vulkan"))
                 continue;
             Row row;
-            row.volume = c.name;
+            row.volume = job.name;
             row.grid = std::string(gridName(vol.lattice.grid));
             row.interp = std::string(interpName(scheme));
             row.backend = gpu ? "vulkan" : "cpu";
             row.shaded = shaded;
             row.empty = empty;
+            row.rebuildMs = summarize(rebuild).median;
             std::fprintf(stderr, "bccray bench --skipping: %s %s %s %s (%s)\n", row.volume.c_str(), row.grid.c_str(),
                          row.interp.c_str(), shaded ? "shaded" : "unshaded", row.backend.c_str());
             std::vector<double> offMs, onMs, ratios;
@@ -232,7 +277,7 @@ int runSkippingBench(const SkippingBenchOptions& o)
             row.leapt = imgOn.totalLeapt();
             row.rays = imgOn.pixels.size();
             row.cells = cells.count();
-            row.skippable = std::size_t(std::count(on->cells.begin(), on->cells.end(), 0.0f));
+            row.skippable = std::size_t(std::count_if(on->cells.begin(), on->cells.end(), [](float v) { return v < 0.0f; }));
             rows.push_back(row);
         }
     }
@@ -253,6 +298,7 @@ int runSkippingBench(const SkippingBenchOptions& o)
                              {"macrocells_leapt", r.leapt}, {"rays", r.rays},
                              {"shading", r.shaded ? "phong" : "none"},
                              {"samples_classified", r.empty.classified},
+                             {"rebuild_ms", r.rebuildMs},
                              {"samples_transparent", r.empty.transparent}});
     const std::string table = tableOf(rows);
     const std::string md = "# Empty-space skipping\n\nDevice: " + j["device"].get<std::string>() + ", " + o.size +

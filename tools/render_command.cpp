@@ -156,7 +156,9 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         j["macrocells"] = std::uint64_t(frame->params.macro.x) * std::uint64_t(frame->params.macro.y) *
                           std::uint64_t(frame->params.macro.z);
         j["macrocells_skippable"] =
-            rs.mode == RenderMode::MIP ? 0 : std::count(frame->cells.begin(), frame->cells.end(), 0.0f);
+            rs.mode == RenderMode::MIP ? 0
+                                       : std::count_if(frame->cells.begin(), frame->cells.end(),
+                                                       [](float v) { return v < 0.0f; });
         j["macrocells_leapt"] = out.totalLeapt();
         j["pipeline_ms"] = pipelineMs;
         j["upload_ms"] = uploadMs;

@@ -1,21 +1,19 @@
 // macrocells.hpp - empty-space skipping: a coarse grid of blocks over the lattice, each holding the
 // range of the samples that a reconstruction anywhere in the block can read, and from it, per
-// frame, which blocks a ray may leap over without changing the image.
+// frame, which blocks a ray may leap over without changing the image, as a distance map.
 //
 // Blocks are cubes of cellSize lattice units (CC voxels, or BCC half cube sides) in lattice
 // coordinates q: block c covers c*cellSize <= q < (c+1)*cellSize on each axis; the first and the
 // last block of an axis extend to infinity (points outside the lattice read its border samples).
 // A block's range is the minimum and maximum of every stored sample whose lattice position lies
-// within the margins of the block: the largest support among the grid's schemes plus one unit,
-// so that a sample position computed with float rounding, or a ray leaving a block a little late,
-// is still covered. CC schemes read samples from floor(q) - 1 (catmull-rom, bspline) to
-// floor(q) + 2 (the same; trilinear: floor(q) + 1, nearest: round(q)), so 2 below and 3 above; BCC
-// schemes up to 4 half cube sides either way (the box spline reads |p_i - q_i| + |p_j - q_j| < 4;
-// the sheared and barycentric footprints reach 3, the radial B-spline |p - q| < 2), so 5 and 5. The margins are the grid's widest scheme's, so one
-// grid serves every scheme of the volume.
-// The range is widened by a relative 1e-5 so that interpolation rounding stays inside it too.
-// A scheme with negative weights (catmull-rom) can leave its samples' range: macrocellRange()
-// widens a block's range about its centre by the scheme's weight bound (schemeWeightBound).
+// within the margins of the block: the reach of the scheme's footprint plus one unit, so that a
+// sample position computed with float rounding, or a ray leaving a block a little late, is still
+// covered (macrocellMargins; docs/design.md#empty-space-skipping has the table). A grid built with
+// the grid's margins, the widest of its schemes', serves every scheme of the volume; one built for
+// a scheme skips more. The range is widened by a relative 1e-5 so that interpolation rounding
+// stays inside it too. A scheme with negative weights (catmull-rom) can leave its samples' range:
+// macrocellRange() widens a block's range about its centre by the scheme's weight bound
+// (schemeWeightBound).
 #pragma once
 
 #include <vector>
@@ -40,14 +38,20 @@ struct MacrocellGrid
     std::size_t count() const { return lo.size(); }
 };
 
-// Block edge and margins for a grid (lattice units).
+// Block edge for a grid (lattice units).
 int macrocellSize(Grid g);
-glm::ivec2 macrocellMargins(Grid g); // below, above
+// A scheme's margins (below, above; lattice units): the reach of its footprint plus one unit.
+glm::ivec2 macrocellMargins(Scheme s);
+// The largest of the grid's schemes' margins: a grid built with them serves every scheme.
+glm::ivec2 macrocellMargins(Grid g);
 // Blocks along each axis for a lattice (at least one).
 glm::ivec3 macrocellCount(const Lattice& l);
 
-// One pass over the samples.
+// One pass over the samples, with the grid's margins (for every scheme of the grid) or one
+// scheme's (narrower where its footprint is: more cells can be skipped). prepareFrame accepts a
+// grid whose margins are at least the scheme's.
 MacrocellGrid buildMacrocells(const Volume& vol);
+MacrocellGrid buildMacrocells(const Volume& vol, Scheme scheme);
 
 // What the render shader tests per block for the frame's mode (RenderParams.macro):
 //   dvr: 1 where some point of the block can get a non-zero opacity at any refinement level of the
@@ -63,5 +67,22 @@ std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& fr
 // sample range [c - h, c + h], widened to [c - L h, c + L h] for L = schemeWeightBound(scheme) > 1
 // (and by a further relative 1e-5 for the rounding of such a sum). x: low, y: high.
 glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme scheme);
+
+// The distance map the render shader leaps with (dvr, iso), from an occupancy of 0 (skippable)
+// and 1 per cell: -d for a skippable cell whose nearest occupied cell is d cells away in the
+// Chebyshev metric (every cell within d - 1 of it on each axis is skippable, so that one lookup
+// gives a leap across that cube), +e for an occupied cell whose nearest skippable cell is e away
+// (the ray marches at least to the edge of that cube before it tests again). Without a cell of
+// the other kind, the distance is the largest cell count of an axis (a cube over the whole grid).
+std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::ivec3 cells);
+
+// The box, in lattice coordinates, of the occupied cells (the outer cells extending to infinity):
+// every sample that can change the image lies inside it.
+struct MacrocellBounds
+{
+    bool empty = true; // no cell is occupied
+    glm::vec3 lo{0.0f}, hi{0.0f};
+};
+MacrocellBounds macrocellBounds(const std::vector<float>& occupancy, const MacrocellGrid& grid);
 
 } // namespace bccray

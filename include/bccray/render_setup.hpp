@@ -163,8 +163,9 @@ struct Frame
     // Vulkan backend only: render the scheme's fetch pattern without its interpolation arithmetic
     // (a benchmark reference; the image is not the scheme's).
     bool fetchBound = false;
-    // Empty-space skipping: per macrocell, what the shader tests (macrocellOccupancy()); empty
-    // when the frame does not skip (params.macro.w == 0).
+    // Empty-space skipping: per macrocell, what the shader tests (dvr, iso: the distance map of
+    // the occupancy, macrocellDistances(), negative where the cell is skipped; mip: each cell's
+    // maximum, macrocellOccupancy()); empty when the frame does not skip (params.macro.w == 0).
     std::vector<float> cells;
 };
 

@@ -52,6 +52,8 @@ struct RenderParams
     ivec4 jitter;      // x: jittered ray starts (0/1), y: seed (bits), zw: unused (0)
     ivec4 macro;       // empty-space skipping (engine/macrocells.hpp): xyz: blocks along x, y, z;
                        // w: block edge in lattice units (0: no skipping)
+    vec4 clipMin;      // xyz: with skipping, the world box of the occupied macrocells (rays march
+    vec4 clipMax;      // only inside it; without skipping or in mip, the rendered region), w: unused (0)
 };
 
 BCC_NAMESPACE_END

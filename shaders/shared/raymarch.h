@@ -17,13 +17,15 @@
 // Shading (Blinn-Phong, headlight): the normal is the gradient of the same reconstruction by
 // central differences one lattice unit apart on each axis, or the lattice gradients (a gradient per
 // sample, engine/gradients.hpp) reconstructed by the scheme; lighting is two-sided.
-// Empty-space skipping (P.macro.w > 0): samples are marched in segments; after a segment, if the
-// macrocell of its last sample is one the ray may skip, the ray leaps along the run of such cells
-// (a DDA over the cell grid) and resumes on the same sample positions, one sample before the first
-// one past the run (two where a sample also opens an interval: adaptive refinement and iso, which
-// evaluate that one without compositing it); the next segment ends at the first sample in the next
-// skippable run. The samples left out lie in skipped cells, where they contribute nothing: the
-// image is unchanged.
+// Empty-space skipping (P.macro.w > 0; shared/skipping.h): samples are marched in segments; after a
+// segment, if the macrocell of its last sample is one the ray may skip, the ray leaps over the
+// skippable cells (dvr, iso: across the cubes the distance map vouches for; mip: a DDA over the
+// cells below its running maximum) and resumes on the same sample positions, at the first one past
+// the leap (one before where a sample also opens an interval: adaptive refinement and iso, which
+// evaluate that one without compositing it); the next segment ends past the cube of occupied cells
+// the distance map vouches for (mip: at the next skippable cell). dvr and iso march only where the
+// ray crosses the box of the occupied cells. The samples left out lie in skipped cells, where they
+// contribute nothing: the image is unchanged.
 #ifndef BCCRAY_SHARED_RAYMARCH_H
 #define BCCRAY_SHARED_RAYMARCH_H
 
@@ -512,10 +514,11 @@ struct Segment
 };
 
 // The segment after sample k - 1 (at tr.tPrev): if that sample's cell is skippable, the leap over
-// its run resumes `back` samples before the first one past it; the segment ends at the first
-// sample in the next skippable run, whose cell the next segment tests. mip skips cells below its
-// running maximum. (Testing cells per sample instead costs lavapipe's SIMD lanes more than it
-// saves: a rare branch there is taken by all lanes.)
+// the skippable cells resumes `back` samples before the first one past them. dvr and iso leap with
+// the distance map, and the segment ends at the first sample past the cube of occupied cells that
+// the entry of the cell the ray is in vouches for; mip walks cell by cell, skipping cells below
+// its running maximum, and its segment ends at the next cell. (Testing cells per sample instead
+// costs lavapipe's SIMD lanes more than it saves: a rare branch there is taken by all lanes.)
 BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int back, int mode)
 {
     Segment seg;
@@ -523,10 +526,33 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
     seg.kStop = s.steps;
     seg.opening = tr.opening;
     seg.leave = false;
-    w = walkTo(w, r.eye, r.dir, tr.tPrev);
-    float thr = mode == BCC_MODE_MIP ? tr.vMax : 0.5f;
-    if (cellAt(w.dda.cell) < thr) {
-        w = leapRun(w, tr.tPrev, r.tFar, thr);
+    if (mode == BCC_MODE_MIP) {
+        w = walkTo(w, r.eye, r.dir, tr.tPrev);
+        float thr = tr.vMax;
+        if (cellAt(w.dda.cell) < thr) {
+            w = leapRun(w, tr.tPrev, r.tFar, thr);
+            if (w.t >= r.tFar) {
+                seg.walk = w;
+                seg.leave = true;
+                return seg;
+            }
+            int kNext = sampleIndexAt(s, w.t) - back;
+            if (kNext >= k) {
+                seg.k = kNext;
+                seg.opening = back > 0;
+            }
+        }
+        w = runEnd(w, r.tFar, thr, true);
+        if (w.t < r.tFar)
+            seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
+        seg.walk = w;
+        return seg;
+    }
+    ivec3 c = cellOf(skipLattice(w, tr.tPrev));
+    float v = cellAt(c);
+    float tFrom = tr.tPrev;
+    if (v < 0.0f) {
+        w = leapCubes(w, c, v, tr.tPrev, r.tFar);
         if (w.t >= r.tFar) {
             seg.walk = w;
             seg.leave = true;
@@ -535,12 +561,15 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
         int kNext = sampleIndexAt(s, w.t) - back;
         if (kNext >= k) {
             seg.k = kNext;
-            seg.opening = back == 2;
+            seg.opening = back > 0;
         }
+        c = w.dda.cell;
+        v = cellAt(c);
+        tFrom = w.t;
     }
-    w = runEnd(w, r.tFar, thr, mode == BCC_MODE_MIP);
-    if (w.t < r.tFar)
-        seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
+    CubeExit e = cubeExit(c, int(v) - 1, w.qe, w.dq);
+    if (e.t < r.tFar)
+        seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, max(e.t, tFrom)) + 1));
     seg.walk = w;
     return seg;
 }
@@ -569,7 +598,10 @@ BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
 }
 
 // The ray of pixel (px, py), marched in segments: one segment of all its samples, or with
-// skipping, segments between the skippable runs (the first sample alone starts the walk).
+// skipping, segments between the skippable runs (the first sample alone starts the walk). With
+// skipping, dvr and iso march only where the ray crosses the box of the occupied cells
+// (P.clipMin, P.clipMax), from `back` samples before it to the first sample past it: every sample
+// outside lies in a skippable cell.
 BCC_INLINE RayResult castRay(int px, int py)
 {
     Ray r = rayOfPixel(px, py);
@@ -581,20 +613,42 @@ BCC_INLINE RayResult castRay(int px, int py)
     Trace tr = traceStart();
     bool skip = skippingEnabled();
     Skip w = skipStart(r.eye, r.dir);
-    // After a leap that resumes with an interval (refinement, iso), the first sample only opens it.
-    int back = (adaptive || mode == BCC_MODE_ISO) ? 2 : 1;
+    // After a leap the march resumes at the first sample past it, or where a sample also opens an
+    // interval (refinement, iso), at the sample before, which only opens it. (A sample that rounding
+    // puts just past the leap's end lies within a unit of the skipped cells: inside their margins.)
+    int back = (adaptive || mode == BCC_MODE_ISO) ? 1 : 0;
     int k = 0;
-    while (k < s.steps && !tr.done) {
-        int kStop = s.steps;
-        if (skip && k == 0) {
-            kStop = 1; // the first sample starts the walk
+    int kEnd = s.steps;
+    if (skip && mode != BCC_MODE_MIP) {
+        vec2 cx = slab(r.eye.x, r.dir.x, P.clipMin.x, P.clipMax.x);
+        vec2 cy = slab(r.eye.y, r.dir.y, P.clipMin.y, P.clipMax.y);
+        vec2 cz = slab(r.eye.z, r.dir.z, P.clipMin.z, P.clipMax.z);
+        float tc0 = max(max(max(cx.x, cy.x), cz.x), r.tNear);
+        float tc1 = min(min(min(cx.y, cy.y), cz.y), r.tFar);
+        if (tc0 > tc1 || P.clipMin.x > P.clipMax.x) {
+            kEnd = 0;
+        } else {
+            int k0 = sampleIndexAt(s, tc0) - back;
+            if (k0 > 0) {
+                k = k0;
+                tr.opening = back > 0;
+            }
+            kEnd = min(s.steps, sampleIndexAt(s, tc1) + 1);
+        }
+    }
+    bool first = true;
+    while (k < kEnd && !tr.done) {
+        int kStop = kEnd;
+        if (skip && first) {
+            kStop = k + 1; // the first sample starts the walk
+            first = false;
         } else if (skip) {
             Segment seg = nextSegment(w, r, s, k, tr, back, mode);
             w = seg.walk;
             if (seg.leave)
                 break;
             k = seg.k;
-            kStop = seg.kStop;
+            kStop = min(seg.kStop, kEnd);
             tr.opening = seg.opening;
         }
         for (; k < kStop; ++k) {

@@ -1,6 +1,9 @@
 // skipping.h - empty-space skipping's walk through the macrocells (engine/macrocells.hpp; how a ray
-// uses it: raymarch.h, at the top and nextSegment): a 3D DDA over the cell grid, the leap along a
-// run of skippable cells and the search for the next run. Shared by GLSL and C++; the including
+// uses it: raymarch.h, at the top and nextSegment). dvr and iso leap with the distance map
+// (macrocellDistances): a cell's entry vouches for a cube of cells around it, skippable or
+// occupied, and one lookup takes the ray to where it leaves that cube. mip, whose threshold rises
+// along the ray, walks cell by cell (a 3D DDA over the cell grid): the leap along a run of cells
+// below the running maximum and the search for the next run. Shared by GLSL and C++; the including
 // side supplies cellInfo() (raymarch_interface.h) and `P`.
 #ifndef BCCRAY_SHARED_SKIPPING_H
 #define BCCRAY_SHARED_SKIPPING_H
@@ -147,6 +150,91 @@ BCC_INLINE Skip runEnd(Skip w, float tFar, float thr, bool everyCell)
         }
     }
     w.t = tRun;
+    return w;
+}
+
+// ---- dvr and iso: the distance map.
+
+// Where the ray qe + t*dq leaves the cube of cells within r of cell c on each axis (clipped to the
+// grid, whose outer cells extend to infinity): t (3e38: never), the axis it leaves along, and the
+// cell across that face.
+struct CubeExit
+{
+    float t;
+    int axis;
+    ivec3 next;
+};
+
+BCC_INLINE CubeExit cubeExit(ivec3 c, int r, vec3 qe, vec3 dq)
+{
+    float b = float(P.macro.w);
+    CubeExit e;
+    e.t = 3.0e38f;
+    e.axis = -1;
+    e.next = c;
+    for (int a = 0; a < 3; ++a) {
+        float ta = 3.0e38f;
+        if (dq[a] > 0.0f && c[a] + r < P.macro[a] - 1) {
+            precise float t = (float(c[a] + r + 1) * b - qe[a]) / dq[a];
+            ta = t;
+        } else if (dq[a] < 0.0f && c[a] - r > 0) {
+            precise float t = (float(c[a] - r) * b - qe[a]) / dq[a];
+            ta = t;
+        }
+        if (ta < e.t) {
+            e.t = ta;
+            e.axis = a;
+        }
+    }
+    if (e.axis >= 0)
+        e.next[e.axis] = c[e.axis] + (dq[e.axis] > 0.0f ? r + 1 : -r - 1);
+    return e;
+}
+
+// The ray's lattice coordinates at t, as the walk computes them (a sample's own may round
+// differently: the cells' margins hold that).
+BCC_INLINE vec3 skipLattice(Skip w, float t)
+{
+    precise vec3 q = w.qe + t * w.dq;
+    return q;
+}
+
+// The cell of the ray at t, no further back on any axis than cell `from` along the ray's
+// direction (a point on a face may round to the cell behind it; the walk never goes back).
+BCC_INLINE ivec3 cellAhead(vec3 q, ivec3 from, vec3 dq)
+{
+    ivec3 c = cellOf(q);
+    for (int a = 0; a < 3; ++a) {
+        if (dq[a] > 0.0f)
+            c[a] = max(c[a], from[a]);
+        else if (dq[a] < 0.0f)
+            c[a] = min(c[a], from[a]);
+    }
+    return c;
+}
+
+// From t in the skippable cell c (entry v < 0): leaps across the cubes the entries vouch for
+// until the ray enters an occupied cell; w.t = where it does (>= tFar: the ray leaves the box
+// first), w.dda.cell = that cell. Each leap moves at least one cell forward along one axis and
+// none back, so at most the sum of the cell counts are made.
+BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar)
+{
+    float tEnd = t;
+    ivec3 cell = c;
+    float entry = v;
+    for (int g = 0; g < w.guard && entry < 0.0f; ++g) {
+        CubeExit e = cubeExit(cell, int(-entry) - 1, w.qe, w.dq);
+        w.leapt += 1u;
+        tEnd = max(tEnd, e.t);
+        if (e.t >= tFar)
+            break;
+        ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
+        n[e.axis] = e.next[e.axis];
+        cell = n;
+        entry = cellAt(cell);
+    }
+    w.dda.cell = cell;
+    w.t = tEnd;
     return w;
 }
 
