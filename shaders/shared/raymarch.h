@@ -22,8 +22,8 @@
 // skippable cells (dvr, iso: across the cubes the distance map vouches for; mip: a DDA over the
 // cells below its running maximum) and resumes on the same sample positions, at the first one past
 // the leap (one before where a sample also opens an interval: adaptive refinement and iso, which
-// evaluate that one without compositing it); the next segment ends past the cube of occupied cells
-// the distance map vouches for (mip: at the next skippable cell). dvr and iso march only where the
+// evaluate that one without compositing it); the next segment ends at the first sample in the next
+// skippable cell (dvr, iso: found across the cubes of occupied cells the distance map vouches for). dvr and iso march only where the
 // ray crosses the box of the occupied cells. The samples left out lie in skipped cells, where they
 // contribute nothing: the image is unchanged.
 #ifndef BCCRAY_SHARED_RAYMARCH_H
@@ -515,9 +515,9 @@ struct Segment
 
 // The segment after sample k - 1 (at tr.tPrev): if that sample's cell is skippable, the leap over
 // the skippable cells resumes `back` samples before the first one past them. dvr and iso leap with
-// the distance map, and the segment ends at the first sample past the cube of occupied cells that
-// the entry of the cell the ray is in vouches for; mip walks cell by cell, skipping cells below
-// its running maximum, and its segment ends at the next cell. (Testing cells per sample instead
+// the distance map, and the segment ends at the first sample in the next skippable cell, found
+// across the cubes of occupied cells; mip walks cell by cell, skipping cells below its running
+// maximum, and its segment ends at the next cell. (Testing cells per sample instead
 // costs lavapipe's SIMD lanes more than it saves: a rare branch there is taken by all lanes.)
 BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int back, int mode)
 {
@@ -567,9 +567,9 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
         v = cellAt(c);
         tFrom = w.t;
     }
-    CubeExit e = cubeExit(c, int(v) - 1, w.qe, w.dq);
-    if (e.t < r.tFar)
-        seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, max(e.t, tFrom)) + 1));
+    w = occupiedRun(w, c, v, tFrom, r.tFar);
+    if (w.t < r.tFar)
+        seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
     seg.walk = w;
     return seg;
 }

@@ -238,4 +238,32 @@ BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar)
     return w;
 }
 
+// From the occupied cell c (entry v > 0) at t: across the cubes of occupied cells the entries
+// vouch for, to where the ray enters a skippable cell; w.t = there, or tFar (the ray leaves the
+// box first). The segment marched next runs that far, so that a run of occupied cells is marched
+// without a break, however many cubes it takes.
+BCC_INLINE Skip occupiedRun(Skip w, ivec3 c, float v, float t, float tFar)
+{
+    float tEnd = t;
+    ivec3 cell = c;
+    float entry = v;
+    float tRun = tFar;
+    for (int g = 0; g < w.guard; ++g) {
+        CubeExit e = cubeExit(cell, int(entry) - 1, w.qe, w.dq);
+        tEnd = max(tEnd, e.t);
+        if (e.t >= tFar)
+            break;
+        ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
+        n[e.axis] = e.next[e.axis];
+        cell = n;
+        entry = cellAt(cell);
+        if (entry < 0.0f) {
+            tRun = tEnd;
+            break;
+        }
+    }
+    w.t = tRun;
+    return w;
+}
+
 #endif
