@@ -426,13 +426,15 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
             if (!mip) {
                 // Rays march only through the box of the occupied cells, dilated by a lattice unit
                 // so that a sample's rounding cannot put it inside an occupied cell from outside.
+                // Nothing occupied: clipMin.w = 1, and no ray marches.
                 const MacrocellBounds b = macrocellBounds(info, *cells);
                 const glm::dvec3 scale = vol.lattice.latticeScale();
-                for (int a = 0; a < 3; ++a) {
-                    const double lo = b.empty ? 1.0 : vol.lattice.origin[a] + (double(b.lo[a]) - 1.0) / scale[a];
-                    const double hi = b.empty ? 0.0 : vol.lattice.origin[a] + (double(b.hi[a]) + 1.0) / scale[a];
-                    P.clipMin[a] = float(b.empty ? vol.boxMax[a] : std::max(lo, vol.boxMin[a]));
-                    P.clipMax[a] = float(b.empty ? vol.boxMin[a] : std::min(hi, vol.boxMax[a]));
+                P.clipMin.w = b.empty ? 1.0f : 0.0f;
+                for (int a = 0; a < 3 && !b.empty; ++a) {
+                    const double e0 = vol.lattice.origin[a] + (double(b.lo[a]) - 1.0) / scale[a];
+                    const double e1 = vol.lattice.origin[a] + (double(b.hi[a]) + 1.0) / scale[a];
+                    P.clipMin[a] = float(std::max(std::min(e0, e1), vol.boxMin[a]));
+                    P.clipMax[a] = float(std::min(std::max(e0, e1), vol.boxMax[a]));
                 }
                 info = macrocellDistances(info, cells->cells);
             }

@@ -389,9 +389,19 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     auto none = prepareFrame(vol, clear, rs, Scheme::CCTrilinear, &g);
     REQUIRE_MESSAGE(none.ok(), none.error());
     REQUIRE(none->params.macro.w > 0);
+    CHECK(none->params.clipMin.w == 1.0f);
+    CHECK(clipped->params.clipMin.w == 0.0f);
     CHECK(std::all_of(none->cells.begin(), none->cells.end(), [](float v) { return v < 0.0f; }));
     const RenderOutput dark = renderCpu(vol, *none, Scheme::CCTrilinear);
     CHECK(dark.totalSamples() == 0);
+    if (VulkanSession* vk = test::vulkan()) {
+        auto gpu = renderVulkan(*vk, vol, *none);
+        REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+        test::checkValidationClean();
+        const test::ImageDiff d = test::compareImages(gpu->output, dark);
+        CHECK(d.maxFloat == 0.0f);
+        CHECK(d.samplesEqual);
+    }
     rs.skipEmpty = false;
     auto noneOff = prepareFrame(vol, clear, rs, Scheme::CCTrilinear, &g);
     REQUIRE(noneOff.ok());

@@ -22,7 +22,8 @@ pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
 sleep 6 # pipeline compiled, renders running
 perf record -e cpu-clock -F 4000 -p "$pid" -o "$out/perf.data" -- sleep 6 >/dev/null 2>&1
-perf script -i "$out/perf.data" -F ip 2>/dev/null | sort | uniq -c | sort -rn >"$out/ips.txt"
+# User-space addresses only (the kernel's, ffff..., are in no mapping of the process).
+perf script -i "$out/perf.data" -F ip 2>/dev/null | grep -v "^ *ffff" | sort | uniq -c | sort -rn >"$out/ips.txt"
 top=$(head -1 "$out/ips.txt" | awk '{print $2}')
 # The mapping that holds the hottest address, and every other executable mapping of its size:
 # lavapipe may JIT the same shader several times (identical code), whose samples are folded onto

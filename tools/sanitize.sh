@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
-# The sanitizer checks (.ci/run, after the release build): the test suite built with
-# AddressSanitizer and UndefinedBehaviorSanitizer (BCCRAY_SANITIZE) in build-asan, less the image
-# matrices (below), then every
+# The sanitizer checks (.ci/run, after the release build): the whole test suite built with
+# AddressSanitizer and UndefinedBehaviorSanitizer (BCCRAY_SANITIZE) in build-asan, then every
 # fuzz target for FUZZ_SECONDS (default 20) each (tools/fuzz.sh). The SPIR-V comes from the
 # release build in build/ (BCCRAY_SPIRV_FROM) when there is one, which is brought up to date first.
 set -euo pipefail
@@ -17,11 +16,5 @@ fi
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DBCCRAY_WERROR=ON -DBCCRAY_SANITIZE=ON "${spirv[@]}"
 cmake --build build-asan -j2
-# Every test but the device-against-CPU image matrices: what they add is the comparison, which the
-# release suite makes; the CPU reference code they run is run here by the stress tests (every
-# scheme, at the lattice's edges and with degenerate rays), and the device code by the rest.
-# (In the release suite they take 60 of its 313 s of test time.)
-matrices='conformance: every (cc|bcc) scheme, vulkan == cpu|conformance: adaptive depth sampling, vulkan == cpu'
-matrices+='|features: mode, shading, pre-classification and jitter matrix, vulkan'
-BCCRAY_REQUIRE_VULKAN=1 ctest --test-dir build-asan --output-on-failure -j2 -E "$matrices"
+BCCRAY_REQUIRE_VULKAN=1 ctest --test-dir build-asan --output-on-failure -j2
 tools/fuzz.sh "${FUZZ_SECONDS:-20}"

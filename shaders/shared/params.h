@@ -53,7 +53,9 @@ struct RenderParams
     ivec4 macro;       // empty-space skipping (engine/macrocells.hpp): xyz: blocks along x, y, z;
                        // w: block edge in lattice units (0: no skipping)
     vec4 clipMin;      // xyz: with skipping, the world box of the occupied macrocells (rays march
-    vec4 clipMax;      // only inside it; without skipping or in mip, the rendered region), w: unused (0)
+    vec4 clipMax;      // only inside it; without skipping or in mip, the rendered region);
+                       // clipMin.w: 1 where no cell is occupied (no ray marches), else 0;
+                       // clipMax.w: unused (0)
 };
 
 BCC_NAMESPACE_END

@@ -625,7 +625,7 @@ BCC_INLINE RayResult castRay(int px, int py)
         vec2 cz = slab(r.eye.z, r.dir.z, P.clipMin.z, P.clipMax.z);
         float tc0 = max(max(max(cx.x, cy.x), cz.x), r.tNear);
         float tc1 = min(min(min(cx.y, cy.y), cz.y), r.tFar);
-        if (tc0 > tc1 || P.clipMin.x > P.clipMax.x) {
+        if (tc0 > tc1 || P.clipMin.w > 0.0f) {
             kEnd = 0;
         } else {
             int k0 = sampleIndexAt(s, tc0) - back;

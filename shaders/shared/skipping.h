@@ -81,6 +81,7 @@ struct Skip
     Dda dda;
     vec3 qe;
     vec3 dq;
+    vec3 invDq; // 1/dq per axis (0 where dq is 0): the distance map's cube exits multiply by it
     int guard; // each step of the walk enters a new cell: at most the sum of the cell counts
     uint leapt;
     bool walking;
@@ -96,6 +97,8 @@ BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
     w.dda.tNext = vec3(0.0f, 0.0f, 0.0f);
     w.qe = qe;
     w.dq = dqs;
+    w.invDq = vec3(dqs.x != 0.0f ? 1.0f / dqs.x : 0.0f, dqs.y != 0.0f ? 1.0f / dqs.y : 0.0f,
+                   dqs.z != 0.0f ? 1.0f / dqs.z : 0.0f);
     w.guard = P.macro.x + P.macro.y + P.macro.z;
     w.leapt = 0u;
     w.walking = false;
@@ -165,7 +168,7 @@ struct CubeExit
     ivec3 next;
 };
 
-BCC_INLINE CubeExit cubeExit(ivec3 c, int r, vec3 qe, vec3 dq)
+BCC_INLINE CubeExit cubeExit(ivec3 c, int r, vec3 qe, vec3 dq, vec3 invDq)
 {
     float b = float(P.macro.w);
     CubeExit e;
@@ -175,10 +178,10 @@ BCC_INLINE CubeExit cubeExit(ivec3 c, int r, vec3 qe, vec3 dq)
     for (int a = 0; a < 3; ++a) {
         float ta = 3.0e38f;
         if (dq[a] > 0.0f && c[a] + r < P.macro[a] - 1) {
-            precise float t = (float(c[a] + r + 1) * b - qe[a]) / dq[a];
+            precise float t = (float(c[a] + r + 1) * b - qe[a]) * invDq[a];
             ta = t;
         } else if (dq[a] < 0.0f && c[a] - r > 0) {
-            precise float t = (float(c[a] - r) * b - qe[a]) / dq[a];
+            precise float t = (float(c[a] - r) * b - qe[a]) * invDq[a];
             ta = t;
         }
         if (ta < e.t) {
@@ -223,7 +226,7 @@ BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar)
     ivec3 cell = c;
     float entry = v;
     for (int g = 0; g < w.guard && entry < 0.0f; ++g) {
-        CubeExit e = cubeExit(cell, int(-entry) - 1, w.qe, w.dq);
+        CubeExit e = cubeExit(cell, int(-entry) - 1, w.qe, w.dq, w.invDq);
         w.leapt += 1u;
         tEnd = max(tEnd, e.t);
         if (e.t >= tFar)
@@ -249,7 +252,7 @@ BCC_INLINE Skip occupiedRun(Skip w, ivec3 c, float v, float t, float tFar)
     float entry = v;
     float tRun = tFar;
     for (int g = 0; g < w.guard; ++g) {
-        CubeExit e = cubeExit(cell, int(entry) - 1, w.qe, w.dq);
+        CubeExit e = cubeExit(cell, int(entry) - 1, w.qe, w.dq, w.invDq);
         tEnd = max(tEnd, e.t);
         if (e.t >= tFar)
             break;
