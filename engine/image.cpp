@@ -55,11 +55,11 @@ Result<AtomicFile> AtomicFile::open(const std::string& path)
         return fail("output path is empty");
     struct stat st;
     if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
-        return fail("cannot write '" + path + "': it is a directory");
+        return fail(ErrorCode::io_error, "cannot write '" + path + "': it is a directory");
     std::string tmp = path + ".tmp" + std::to_string(::getpid());
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f)
-        return fail("cannot write '" + path + "': " + std::strerror(errno));
+        return fail(ErrorCode::io_error, "cannot write '" + path + "': " + std::strerror(errno));
     return AtomicFile(path, std::move(tmp), f);
 }
 
@@ -71,9 +71,9 @@ Result<void> AtomicFile::commit()
     const bool closed = std::fclose(f_) == 0;
     f_ = nullptr;
     if (!flushed || !closed)
-        return fail("writing '" + path_ + "' failed: " + std::strerror(errno));
+        return fail(ErrorCode::io_error, "writing '" + path_ + "' failed: " + std::strerror(errno));
     if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
-        return fail("cannot rename onto '" + path_ + "': " + std::strerror(errno));
+        return fail(ErrorCode::io_error, "cannot rename onto '" + path_ + "': " + std::strerror(errno));
     tmp_.clear();
     return {};
 }
@@ -91,7 +91,7 @@ Result<void> writePng(AtomicFile& file, int width, int height, const std::vector
             s->ok = false;
     };
     if (!stbi_write_png_to_func(write, &sink, width, height, 4, rgba.data(), width * 4) || !sink.ok)
-        return fail("PNG encoding failed");
+        return fail(ErrorCode::io_error, "PNG encoding failed");
     return {};
 }
 
@@ -99,7 +99,7 @@ Result<void> savePng(const std::string& path, int width, int height, const std::
 {
     auto f = AtomicFile::open(path);
     if (!f)
-        return fail(f.error());
+        return f.failure();
     if (auto r = writePng(*f, width, height, rgba); !r)
         return r;
     return f->commit();
@@ -109,9 +109,9 @@ Result<void> saveText(const std::string& path, const std::string& text)
 {
     auto f = AtomicFile::open(path);
     if (!f)
-        return fail(f.error());
+        return f.failure();
     if (std::fwrite(text.data(), 1, text.size(), f->handle()) != text.size())
-        return fail("writing '" + path + "' failed");
+        return fail(ErrorCode::io_error, "writing '" + path + "' failed");
     return f->commit();
 }
 

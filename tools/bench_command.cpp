@@ -195,7 +195,7 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
         if (gpu) {
             auto r = renderVulkan(*session, v, f, 1);
             if (!r)
-                return fail(r.error());
+                return r.failure();
             return std::move(r->output);
         }
         return renderCpu(v, f, s, o.threads);

@@ -67,7 +67,7 @@ Result<RawLayout> rawLayout(const VolumeOptions& o)
     RawLayout raw;
     auto dims = parseVec3("--raw-dims", o.rawDims);
     if (!dims)
-        return fail(dims.error());
+        return dims.failure();
     for (int c = 0; c < 3; ++c) {
         if (!((*dims)[c] >= 1.0 && (*dims)[c] <= 1e6 && std::floor((*dims)[c]) == (*dims)[c]))
             return fail("--raw-dims expects three positive integers X,Y,Z, got '" + o.rawDims + "'");
@@ -84,7 +84,7 @@ Result<RawLayout> rawLayout(const VolumeOptions& o)
     raw.bigEndian = o.rawEndian == "big";
     auto sp = parseVec3("--raw-spacing", o.rawSpacing);
     if (!sp)
-        return fail(sp.error());
+        return sp.failure();
     if (!(sp->x > 0.0 && sp->y > 0.0 && sp->z > 0.0))
         return fail("--raw-spacing must be positive");
     raw.spacing = *sp;
@@ -97,7 +97,7 @@ Result<void> VolumeOptions::check() const
 {
     if (!grid.empty())
         if (auto g = gridNamed(grid); !g)
-            return fail(g.error());
+            return g.failure();
     if (!interp.empty() && !findScheme(Grid::CC, interp) && !findScheme(Grid::BCC, interp))
         return fail("unknown interp '" + interp + "'; cc: " + schemeNames(Grid::CC) + "; bcc: " + schemeNames(Grid::BCC));
     if (!resampleFilterFromName(filter))
@@ -111,7 +111,7 @@ Result<void> VolumeOptions::check() const
         return fail("--raw-type, --raw-endian and --raw-spacing describe a raw layout: they need --volume and --raw-dims");
     if (!file.empty() && !rawDims.empty())
         if (auto r = rawLayout(*this); !r)
-            return fail(r.error());
+            return r.failure();
     if (nonFinite != "reject" && nonFinite != "zero")
         return fail("--non-finite must be reject or zero, got '" + nonFinite + "'");
     if (file.empty() && synth != "ml")
@@ -129,12 +129,12 @@ Result<Scheme> VolumeOptions::scheme(Grid g) const
 Result<Volume> VolumeOptions::load(std::string* note) const
 {
     if (auto c = check(); !c)
-        return fail(c.error());
+        return c.failure();
     if (file.empty()) {
         auto g = grid.empty() ? Result<Grid>(Grid::BCC) : gridNamed(grid);
         auto vol = synthMarschnerLobb(g.value(), res);
         if (!vol)
-            return fail("--res: " + vol.error());
+            return fail(vol.failure(), "--res");
         return vol;
     }
     std::optional<RawLayout> raw;
@@ -142,10 +142,10 @@ Result<Volume> VolumeOptions::load(std::string* note) const
         raw = rawLayout(*this).value();
     auto vol = readVolume(file, raw);
     if (!vol)
-        return fail(vol.error());
+        return vol.failure();
     auto replaced = treatNonFinite(*vol, nonFinite == "zero" ? NonFinite::Zero : NonFinite::Reject);
     if (!replaced)
-        return fail(file + ": " + replaced.error());
+        return fail(replaced.failure(), file);
     if (*replaced > 0 && note)
         *note = "replaced " + std::to_string(*replaced) + " non-finite samples by 0";
     if (grid.empty() || gridNamed(grid).value() == vol->lattice.grid)
@@ -155,7 +155,7 @@ Result<Volume> VolumeOptions::load(std::string* note) const
     const ResampleFilter f = *resampleFilterFromName(filter);
     auto bcc = resampleToBcc(*vol, f);
     if (!bcc)
-        return fail(file + ": " + bcc.error());
+        return fail(bcc.failure(), file);
     if (note) {
         const glm::ivec3 a = vol->lattice.dims, b = bcc->lattice.dims;
         *note = (note->empty() ? std::string() : *note + "; ") + "resampled CC " + std::to_string(a.x) + "x" + std::to_string(a.y) + "x" + std::to_string(a.z) +
@@ -202,10 +202,10 @@ Result<Volume> loadCcVolume(const std::string& file, const std::string& filter, 
     vo.file = file;
     vo.filter = filter;
     if (auto c = vo.check(); !c)
-        return fail(c.error());
+        return c.failure();
     auto cc = vo.load();
     if (!cc)
-        return fail(cc.error());
+        return cc.failure();
     if (cc->lattice.grid != Grid::CC)
         return fail(file + " is a BCC volume: " + command + " takes a CC volume and resamples it");
     return cc;
@@ -242,7 +242,7 @@ Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
         ro.pipelineCacheDir = pipelineCacheDir();
     auto s = VulkanSession::open(co, ro);
     if (!s)
-        return fail(s.error());
+        return s.failure();
     s->packedNeighbours = fetch == "packed";
     s->packedAuto = fetch == "auto";
     return std::make_unique<VulkanSession>(std::move(*s));

@@ -252,7 +252,7 @@ Result<TransferFunction> loadTf(const std::string& tf)
     if (first != std::string::npos && tf[first] == '[') {
         auto t = TransferFunction::fromJson(tf);
         if (!t)
-            return fail("transfer_function: " + t.error());
+            return fail(t.failure(), "transfer_function");
         return t;
     }
     return TransferFunction::load(tf);
@@ -285,7 +285,7 @@ Result<void> applyScene(const std::string& text, const std::string& path, Render
         return fail(path + ": a scene must be a JSON object");
     const fs::path dir = fs::path(path).parent_path();
     if (auto r = readObject(j, "", dir, o); !r)
-        return fail(path + ": " + r.error());
+        return fail(r.failure(), path);
     // The same contradictions the command line refuses.
     const json* cam = j.contains("camera") ? &j["camera"] : nullptr;
     if (cam && cam->contains("eye") && (cam->contains("azimuth") || cam->contains("elevation") || cam->contains("distance")))
@@ -361,7 +361,7 @@ Result<RenderOptions> effectiveOptions(const CLI::App& cmd, const RenderOptions&
     RenderOptions o;
     if (!cli.scene.empty())
         if (auto r = applySceneFile(cli.scene, o); !r)
-            return fail(r.error());
+            return r.failure();
     // The command line wins. A camera or volume given there replaces the scene's of the other kind.
     if (cmd.count("--azimuth") || cmd.count("--elevation") || cmd.count("--distance"))
         o.eye.clear(), o.center.clear(), o.up.clear();
@@ -399,22 +399,22 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
 {
     // What can be checked without reading anything comes first.
     if (auto c = o.volume.check(); !c)
-        return fail(c.error());
+        return c.failure();
     auto size = parseSize("size", o.size);
     if (!size)
-        return fail(size.error());
+        return size.failure();
     auto bg = parseVec3("background", o.background);
     if (!bg)
-        return fail(bg.error());
+        return bg.failure();
     auto isoColor = parseVec3("iso colour", o.isoColor);
     if (!isoColor)
-        return fail(isoColor.error());
+        return isoColor.failure();
     auto mode = modeFromName(o.mode);
     if (!mode)
         return fail("mode must be dvr, mip or iso, got '" + o.mode + "'");
     auto shading = shadingOf(o);
     if (!shading)
-        return fail(shading.error());
+        return shading.failure();
     if (o.classification != "post" && o.classification != "pre")
         return fail("classification must be post or pre, got '" + o.classification + "'");
     std::optional<std::uint32_t> seed;
@@ -433,21 +433,21 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
         return fail("shear sign must be ++, +-, -+ or --, got '" + o.shear.sign + "'");
     auto tf = loadTf(o.tf);
     if (!tf)
-        return fail(tf.error());
+        return tf.failure();
 
     RenderJob job;
     auto vol = o.volume.load(&job.note);
     if (!vol)
-        return fail(vol.error());
+        return vol.failure();
     job.volume = std::move(*vol);
     auto scheme = o.volume.scheme(job.volume.lattice.grid);
     if (!scheme)
-        return fail(scheme.error());
+        return scheme.failure();
     job.scheme = *scheme;
     if (schemeNeedsPrefilter(job.scheme)) { // the coefficient volume, for both backends alike
         auto coef = prefilterFor(job.volume, job.scheme);
         if (!coef)
-            return fail(coef.error());
+            return coef.failure();
         job.volume = std::move(*coef);
     }
     job.tf = std::move(*tf);
@@ -471,20 +471,20 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
     if (!o.eye.empty()) {
         auto eye = parseVec3("eye", o.eye);
         if (!eye)
-            return fail(eye.error());
+            return eye.failure();
         rs.camera.eye = *eye;
         rs.camera.center = job.volume.boxCenter();
         rs.camera.up = glm::dvec3(0.0, 0.0, 1.0);
         if (!o.center.empty()) {
             auto c = parseVec3("center", o.center);
             if (!c)
-                return fail(c.error());
+                return c.failure();
             rs.camera.center = *c;
         }
         if (!o.up.empty()) {
             auto u = parseVec3("up", o.up);
             if (!u)
-                return fail(u.error());
+                return u.failure();
             rs.camera.up = *u;
         }
         rs.camera.fovDeg = o.orbit.fovDeg;
@@ -525,14 +525,14 @@ Result<nlohmann::json> sceneJson(const RenderOptions& o, const TransferFunction&
                 break;
             auto v = parseVec3(key, s);
             if (!v)
-                return fail(v.error());
+                return v.failure();
             setPath(j, key, json::array({v->x, v->y, v->z}));
             break;
         }
         case Kind::Size: {
             auto v = parseSize(key, at<std::string>(f, o));
             if (!v)
-                return fail(v.error());
+                return v.failure();
             setPath(j, key, json::array({v->x, v->y}));
             break;
         }
