@@ -219,13 +219,6 @@ add_library(bccray_engine STATIC
   engine/box_spline.cpp
   engine/macrocells.cpp
   engine/gradients.cpp)
-if(BCCRAY_SANITIZE)
-  # The sanitizer build is -O1 (tools/sanitize.sh) except here: the tests spend most of their
-  # instrumented time in the engine's numerics (the CPU reference, the box spline's definition,
-  # resampling, macrocells); at -O1 the box spline's test against its definition took 74 s there,
-  # 12 s in the release build.
-  target_compile_options(bccray_engine PRIVATE -O2)
-endif()
 # Include roots. An application (installed package or add_subdirectory) sees include/ alone:
 # <bccray/...>, the public API. The shared GLSL/C++ headers that a public header needs
 # (<bccray/shared/params.h>) are copied into the build tree's include/ (and installed beside the

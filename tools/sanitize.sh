@@ -13,9 +13,10 @@ if [ -f build/CMakeCache.txt ]; then
   spirv+=(-DBCCRAY_TEST_MESA_CACHE="$PWD/build/test-output/mesa-cache")
 fi
 # -O1, as AddressSanitizer's documentation advises: it compiles in about 0.6 of -O2's time
-# (engine/cpu_raycaster.cpp: 7.3 s against 11.7 s); the engine, where the tests' instrumented
-# time goes, stays -O2 (CMakeLists.txt). Line tables only (-g1): the reports keep file and line,
-# and the build is faster than with -g.
+# (engine/cpu_raycaster.cpp: 7.3 s against 11.7 s; the whole build 292-306 s against 393 s), and
+# the suite takes 395-409 s against 322-379 s (keeping the engine at -O2 made no difference: the
+# time is the sanitizers'). Line tables only (-g1): the reports keep file and line, and the build
+# is faster than with -g.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DBCCRAY_WERROR=ON -DBCCRAY_SANITIZE=ON "${spirv[@]}"
 cmake --build build-asan -j2
