@@ -74,6 +74,7 @@ glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme sch
 // gives a leap across that cube), +e for an occupied cell whose nearest skippable cell is e away
 // (the ray marches at least to the edge of that cube before it tests again). Without a cell of
 // the other kind, the distance is the largest cell count of an axis (a cube over the whole grid).
+// Empty where the occupancy does not hold one entry per cell.
 std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::ivec3 cells);
 
 // The box, in lattice coordinates, of the occupied cells (the outer cells extending to infinity):
