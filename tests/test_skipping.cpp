@@ -177,6 +177,18 @@ void imagesUnchanged(Grid grid)
     MESSAGE(gridName(grid) << ": " << renders << " scheme/mode/view cases, skipping == no skipping");
 }
 
+// Zeros on a lattice of several cells along each axis, its box the lattice's bounds.
+Volume zeroVolume(Grid grid)
+{
+    Volume vol;
+    vol.lattice.grid = grid;
+    vol.lattice.dims = grid == Grid::CC ? glm::ivec3(30, 21, 17) : glm::ivec3(15, 11, 34);
+    vol.boxMin = vol.lattice.boundsMin();
+    vol.boxMax = vol.lattice.boundsMax();
+    vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount(), 0.0f);
+    return vol;
+}
+
 } // namespace
 
 TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's range")
@@ -186,12 +198,8 @@ TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's ran
     std::mt19937 rng(11);
     std::uniform_real_distribution<float> unit(0.0f, 1.0f);
     for (Grid grid : {Grid::CC, Grid::BCC}) {
-        Volume vol;
-        vol.lattice.grid = grid;
-        vol.lattice.dims = grid == Grid::CC ? glm::ivec3(30, 21, 17) : glm::ivec3(15, 11, 34);
-        vol.boxMin = vol.lattice.boundsMin();
-        vol.boxMax = vol.lattice.boundsMax();
-        auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
+        Volume vol = zeroVolume(grid);
+        auto& data = vol.floats();
         for (float& v : data)
             v = unit(rng) * 100.0f - 50.0f;
         vol.updateRange();
@@ -251,12 +259,8 @@ TEST_CASE("macrocells: each scheme's margins hold its footprint")
     std::mt19937 rng(17);
     std::uniform_real_distribution<float> unit(0.0f, 1.0f);
     for (Grid grid : {Grid::CC, Grid::BCC}) {
-        Volume vol;
-        vol.lattice.grid = grid;
-        vol.lattice.dims = grid == Grid::CC ? glm::ivec3(30, 21, 17) : glm::ivec3(15, 11, 34);
-        vol.boxMin = vol.lattice.boundsMin();
-        vol.boxMax = vol.lattice.boundsMax();
-        auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount(), 0.0f);
+        Volume vol = zeroVolume(grid);
+        auto& data = vol.floats();
         std::vector<glm::vec3> spikes;
         for (int i = 0; i < 6; ++i) {
             const std::size_t at = std::size_t(unit(rng) * float(data.size() - 1));

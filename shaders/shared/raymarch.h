@@ -513,6 +513,23 @@ struct Segment
     bool leave;   // the ray leapt out of the box: nothing is left to march
 };
 
+// After a leap to tLeap: the ray leaves the box (tLeap >= tFar), or the segment resumes `back`
+// samples before the first sample at or after tLeap (never before sample k; the sample it resumes
+// at only opens an interval where back > 0).
+BCC_INLINE Segment resumeAfterLeap(Segment seg, float tLeap, Ray r, Positions s, int k, int back)
+{
+    if (tLeap >= r.tFar) {
+        seg.leave = true;
+        return seg;
+    }
+    int kNext = sampleIndexAt(s, tLeap) - back;
+    if (kNext >= k) {
+        seg.k = kNext;
+        seg.opening = back > 0;
+    }
+    return seg;
+}
+
 // The segment after sample k - 1 (at tr.tPrev): if that sample's cell is skippable, the leap over
 // the skippable cells resumes `back` samples before the first one past them. dvr and iso leap with
 // the distance map, and the segment ends at the first sample in the next skippable cell, found
@@ -531,44 +548,24 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
         float thr = tr.vMax;
         if (cellAt(w.dda.cell) < thr) {
             w = leapRun(w, tr.tPrev, r.tFar, thr);
-            if (w.t >= r.tFar) {
-                seg.walk = w;
-                seg.leave = true;
-                return seg;
-            }
-            int kNext = sampleIndexAt(s, w.t) - back;
-            if (kNext >= k) {
-                seg.k = kNext;
-                seg.opening = back > 0;
-            }
+            seg = resumeAfterLeap(seg, w.t, r, s, k, back);
         }
-        w = runEnd(w, r.tFar, thr, true);
-        if (w.t < r.tFar)
-            seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
-        seg.walk = w;
-        return seg;
+        if (!seg.leave)
+            w = runEnd(w, r.tFar, thr, true);
+    } else {
+        ivec3 c = cellOf(skipLattice(w, tr.tPrev));
+        float v = cellAt(c);
+        float tFrom = tr.tPrev;
+        if (v < 0.0f) {
+            w = crossCubes(w, c, v, tr.tPrev, r.tFar);
+            seg = resumeAfterLeap(seg, w.t, r, s, k, back);
+            c = w.dda.cell;
+            tFrom = w.t;
+        }
+        if (!seg.leave)
+            w = crossCubes(w, c, cellAt(c), tFrom, r.tFar);
     }
-    ivec3 c = cellOf(skipLattice(w, tr.tPrev));
-    float v = cellAt(c);
-    float tFrom = tr.tPrev;
-    if (v < 0.0f) {
-        w = leapCubes(w, c, v, tr.tPrev, r.tFar);
-        if (w.t >= r.tFar) {
-            seg.walk = w;
-            seg.leave = true;
-            return seg;
-        }
-        int kNext = sampleIndexAt(s, w.t) - back;
-        if (kNext >= k) {
-            seg.k = kNext;
-            seg.opening = back > 0;
-        }
-        c = w.dda.cell;
-        v = cellAt(c);
-        tFrom = w.t;
-    }
-    w = occupiedRun(w, c, v, tFrom, r.tFar);
-    if (w.t < r.tFar)
+    if (!seg.leave && w.t < r.tFar)
         seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
     seg.walk = w;
     return seg;

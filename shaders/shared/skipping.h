@@ -216,18 +216,22 @@ BCC_INLINE ivec3 cellAhead(vec3 q, ivec3 from, vec3 dq)
     return c;
 }
 
-// From t in the skippable cell c (entry v < 0): leaps across the cubes the entries vouch for
-// until the ray enters an occupied cell; w.t = where it does (>= tFar: the ray leaves the box
-// first), w.dda.cell = that cell. Each leap moves at least one cell forward along one axis and
-// none back, so at most the sum of the cell counts are made.
-BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar)
+// From t in cell c (entry v): across the cubes of cells of c's kind (skippable: v < 0, occupied:
+// v > 0) that the entries vouch for, to where the ray enters a cell of the other kind; w.t =
+// there (>= tFar: the ray leaves the box first), w.dda.cell = that cell. A leap across skippable
+// cells leaves their samples out; a run across occupied ones tells the segment how far to march
+// without a break. Each step moves at least one cell forward along one axis and none back, so at
+// most the sum of the cell counts are made; the leaps count in w.leapt.
+BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
 {
+    bool skippable = v < 0.0f;
     float tEnd = t;
     ivec3 cell = c;
     float entry = v;
-    for (int g = 0; g < w.guard && entry < 0.0f; ++g) {
-        CubeExit e = cubeExit(cell, int(-entry) - 1, w.qe, w.dq, w.invDq);
-        w.leapt += 1u;
+    for (int g = 0; g < w.guard && (entry < 0.0f) == skippable; ++g) {
+        CubeExit e = cubeExit(cell, int(skippable ? -entry : entry) - 1, w.qe, w.dq, w.invDq);
+        if (skippable)
+            w.leapt += 1u;
         tEnd = max(tEnd, e.t);
         if (e.t >= tFar)
             break;
@@ -238,34 +242,6 @@ BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar)
     }
     w.dda.cell = cell;
     w.t = tEnd;
-    return w;
-}
-
-// From the occupied cell c (entry v > 0) at t: across the cubes of occupied cells the entries
-// vouch for, to where the ray enters a skippable cell; w.t = there, or tFar (the ray leaves the
-// box first). The segment marched next runs that far, so that a run of occupied cells is marched
-// without a break, however many cubes it takes.
-BCC_INLINE Skip occupiedRun(Skip w, ivec3 c, float v, float t, float tFar)
-{
-    float tEnd = t;
-    ivec3 cell = c;
-    float entry = v;
-    float tRun = tFar;
-    for (int g = 0; g < w.guard; ++g) {
-        CubeExit e = cubeExit(cell, int(entry) - 1, w.qe, w.dq, w.invDq);
-        tEnd = max(tEnd, e.t);
-        if (e.t >= tFar)
-            break;
-        ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
-        n[e.axis] = e.next[e.axis];
-        cell = n;
-        entry = cellAt(cell);
-        if (entry < 0.0f) {
-            tRun = tEnd;
-            break;
-        }
-    }
-    w.t = tRun;
     return w;
 }
 
