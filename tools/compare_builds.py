@@ -3,7 +3,7 @@
 shaded (docs/building.md: what the shader build rules cost at run time).
 
     tools/compare_builds.py OLD/bccray NEW/bccray [--rounds 5] [--size 256x256] [--res 64]
-        [--schemes a,b] [--out FILE.md]
+        [--schemes a,b] [--shadings none,phong] [--args "--mode mip"] [--out FILE.md]
 
 Each round renders every configuration once with each binary, in alternating order, with the
 pipeline cache off (--no-cache), so pipeline_ms is a fresh lavapipe compile. The ratio NEW/OLD is
@@ -26,7 +26,7 @@ BCC = ["sheared", "nearest", "bilinear", "bilinear-mid", "trilinear", "barycentr
 def render(exe, grid, interp, shading, args, png):
     cmd = [exe, "render", "--synth", "ml", "--res", str(args.res), "--grid", grid, "--interp", interp,
            "--size", args.size, "--shading", shading, "--no-cache", "--stats", "--repeat", str(args.repeat),
-           "-o", png]
+           "-o", png] + args.args.split()
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
         sys.exit(f"compare_builds: {' '.join(cmd)} failed: {out.stderr.strip()}")
@@ -44,6 +44,8 @@ def main():
     p.add_argument("--size", default="256x256")
     p.add_argument("--res", type=int, default=64)
     p.add_argument("--schemes", default="", help="grid:interp,... (default: every scheme)")
+    p.add_argument("--shadings", default="none,phong", help="shading models to compare")
+    p.add_argument("--args", default="", help="more render flags for every run (e.g. \"--mode mip\")")
     p.add_argument("--out", default="")
     args = p.parse_args()
     configs = [("cc", s) for s in CC] + [("bcc", s) for s in BCC]
@@ -52,7 +54,7 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for grid, interp in configs:
-            for shading in ("none", "phong"):
+            for shading in args.shadings.split(","):
                 samples = {"old": [], "new": []}
                 for r in range(args.rounds):
                     order = ("old", "new") if r % 2 == 0 else ("new", "old")
