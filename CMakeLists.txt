@@ -87,10 +87,11 @@ foreach(line IN LISTS BCCRAY_INTERFACE_LINES)
     endif()
     string(TOLOWER ${CMAKE_MATCH_1} name)
     list(APPEND BCCRAY_TARGET_FORMATS ${name})
-  elseif(line MATCHES "^X_SCHEME\\( *([0-9]+), *([A-Z0-9_]+),")
+  elseif(line MATCHES "^X_SCHEME\\( *([0-9]+), *([A-Z0-9_]+),.*, *([01]) *\\)$")
     string(TOLOWER ${CMAKE_MATCH_2} name)
     list(APPEND BCCRAY_SCHEMES ${name})
     set(BCCRAY_SCHEME_INDEX_${name} ${CMAKE_MATCH_1})
+    set(BCCRAY_SCHEME_BOX_${name} ${CMAKE_MATCH_3})
   elseif(line MATCHES "^X_FEATURES\\( *([0-9]+), *BCC_MODE_([A-Z]+), *([01]), *([01]) *\\)")
     list(LENGTH BCCRAY_FEATURE_SETS fs)
     if(NOT DEFINED BCCRAY_MODE_${CMAKE_MATCH_2} OR NOT fs EQUAL CMAKE_MATCH_1)
@@ -118,7 +119,10 @@ set(BCCRAY_SPIRV_PROBE_CASES "")
 # scheme, the feature set: shaders/shared/schemes.h, BCC_PIPELINE_SCHEME) and the functions that
 # nothing calls then, and bring the locals into SSA form. -Os alone inlines first, so every call
 # site carried every scheme's code (a 117 KB module grew to 5.5 MB, 8.8 MB for the box splines),
-# and it took 10-25 s a module; these take 0.6-9 s (docs/building.md).
+# and it took 10-25 s a module; these take 0.6-19 s (docs/building.md). In some of the box-spline
+# modules the reconstruction and gradient stay functions (BCCRAY_SPIRV_DONT_INLINE, marked
+# DontInline between glslang and spirv-opt; lavapipe inlines them when it builds the pipeline):
+# spirv-opt then takes 1.2-1.5 s instead of 12-14 s.
 set(BCCRAY_SPIRV_OPT_PASSES
   --eliminate-dead-branches --eliminate-dead-functions --eliminate-local-single-block
   --eliminate-local-single-store --ssa-rewrite --eliminate-dead-code-aggressive
@@ -135,6 +139,8 @@ if(NOT BCCRAY_SPIRV_FROM)
   # The host tool that embeds a module (built for the build machine, before the shaders).
   add_executable(bccray_spirv_embed tools/gen/spirv_embed.cpp)
 endif()
+set(BCCRAY_SPIRV_DONT_INLINE reconBCCBoxSpline gradBCCBoxSpline)
+# One module: `defines` for glslang; ARGN: functions to keep from spirv-opt's inliner.
 function(bccray_spirv shader variant defines)
   set(out ${BCCRAY_GEN_DIR}/${shader}_${variant}.spv.h)
   if(BCCRAY_SPIRV_FROM)
@@ -149,11 +155,18 @@ function(bccray_spirv shader variant defines)
     set(spv ${BCCRAY_GEN_DIR}/spv/${shader}_${variant})
     # glslang's depfile names the includes this module really has: a change to one shared header
     # rebuilds the modules that include it, and nothing else.
+    set(mark)
+    set(glslangOut ${spv}.unopt.spv)
+    if(ARGN)
+      set(glslangOut ${spv}.glslang.spv)
+      set(mark COMMAND bccray_spirv_embed --dont-inline ${glslangOut} ${spv}.unopt.spv ${ARGN})
+    endif()
     add_custom_command(
       OUTPUT ${spv}.unopt.spv
       COMMAND ${GLSLANG_VALIDATOR} -V --quiet --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
-              --depfile ${spv}.d -o ${spv}.unopt.spv ${BCCRAY_SHADER_DIR}/${shader}.comp
-      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp
+              --depfile ${spv}.d -o ${glslangOut} ${BCCRAY_SHADER_DIR}/${shader}.comp
+      ${mark}
+      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp bccray_spirv_embed
       DEPFILE ${spv}.d
       COMMENT "glslang: ${shader}.comp (${variant})"
       VERBATIM)
@@ -177,7 +190,11 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
     continue()
   endif()
   set(index ${BCCRAY_SCHEME_INDEX_${scheme}})
-  bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}")
+  set(keep)
+  if(BCCRAY_SCHEME_BOX_${scheme})
+    set(keep ${BCCRAY_SPIRV_DONT_INLINE})
+  endif()
+  bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}" ${keep})
   string(APPEND BCCRAY_SPIRV_PROBE_CASES "    case ${index}: return bccray_spirv_probe_${scheme};\n")
   set(fs 0)
   foreach(features IN LISTS BCCRAY_FEATURE_SETS)
@@ -185,8 +202,16 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
     list(GET f 0 mode)
     list(GET f 1 shading)
     list(GET f 2 preclass)
+    # Only unshaded dvr with post-classification and mip keep the box splines functions: lavapipe
+    # built those pipelines 10-14% faster so, but shaded ones 14-17% slower (the gradient shares
+    # its frame and fetches with the value once both are inlined), pre-classified 5% and iso 40%
+    # slower (tools/compare_builds.py; docs/building.md).
+    set(keepHere)
+    if(NOT shading AND NOT preclass AND NOT mode EQUAL BCCRAY_MODE_ISO)
+      set(keepHere ${keep})
+    endif()
     bccray_spirv(raycast ${scheme}_f${fs}
-      "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}")
+      "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}" ${keepHere})
     math(EXPR caseIndex "${index} * 16 + ${fs}")
     string(APPEND BCCRAY_SPIRV_RAYCAST_CASES "    case ${caseIndex}: return bccray_spirv_raycast_${scheme}_f${fs};\n")
     math(EXPR fs "${fs} + 1")
@@ -316,9 +341,21 @@ add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_comm
   tools/bench_command.cpp tools/bench_report.cpp tools/bench_skipping.cpp tools/resample_command.cpp tools/scene.cpp
   tools/points.cpp
   tools/common_options.cpp
-  tools/args.cpp)
-target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+  tools/args.cpp
+  tools/view/view_command.cpp
+  tools/view/view_model.cpp
+  tools/view/presenter.cpp
+  tools/view/panel.cpp
+  tools/view/script.cpp)
+target_include_directories(bccray PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools ${CMAKE_CURRENT_SOURCE_DIR}/tools/view)
+# `bccray view`: GLFW's window and surface, Dear ImGui's panel. Debian's libimgui.a holds ImGui and
+# its GLFW and Vulkan backends (headers in /usr/include/imgui, backends/ below it).
+find_package(glfw3 CONFIG REQUIRED)
+find_path(IMGUI_INCLUDE_DIR imgui.h PATH_SUFFIXES imgui REQUIRED)
+find_library(IMGUI_LIBRARY imgui REQUIRED)
+find_library(STB_LIBRARY stb REQUIRED) # libimgui.a's font rasteriser and rectangle packer (libstb-dev)
+target_include_directories(bccray SYSTEM PRIVATE ${IMGUI_INCLUDE_DIR})
+target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json glfw ${IMGUI_LIBRARY} ${STB_LIBRARY})
 # `bccray --version`: the project's version, written only in project() above.
 target_compile_definitions(bccray PRIVATE BCCRAY_VERSION="${PROJECT_VERSION}")
 if(BCCRAY_SANITIZE)

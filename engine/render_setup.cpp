@@ -65,8 +65,12 @@ BCC_CHECK_OFFSET(jitter, 19);
 BCC_CHECK_OFFSET(macro, 20);
 BCC_CHECK_OFFSET(clipMin, 21);
 BCC_CHECK_OFFSET(clipMax, 22);
+BCC_CHECK_OFFSET(userClipMin, 23);
+BCC_CHECK_OFFSET(userClipMax, 24);
+BCC_CHECK_OFFSET(clipPlane0, 25);
+BCC_CHECK_OFFSET(clipPlane5, 30);
 #undef BCC_CHECK_OFFSET
-static_assert(sizeof(sh::RenderParams) == 16 * 23);
+static_assert(sizeof(sh::RenderParams) == 16 * (25 + BCC_MAX_CLIP_PLANES));
 
 constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
@@ -295,6 +299,21 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     for (int c = 0; c < 3; ++c)
         if (!(s.background[c] >= 0.0 && s.background[c] <= 1.0))
             return fail("background components must lie in [0, 1]");
+    if (s.clipBox) {
+        const auto& [lo, hi] = *s.clipBox;
+        if (!finite3(lo) || !finite3(hi) || !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) ||
+            std::max(glm::length(lo), glm::length(hi)) > 1e30)
+            return fail("the clip box must be finite, within 1e30, with each minimum below its maximum");
+    }
+    if (s.clipPlanes.size() > BCC_MAX_CLIP_PLANES)
+        return fail("at most " + std::to_string(BCC_MAX_CLIP_PLANES) + " clip planes, got " +
+                    std::to_string(s.clipPlanes.size()));
+    for (std::size_t i = 0; i < s.clipPlanes.size(); ++i) {
+        const glm::dvec4& pl = s.clipPlanes[i];
+        const double n = glm::length(glm::dvec3(pl));
+        if (!finite3(glm::dvec3(pl)) || !std::isfinite(pl.w) || !(n > 1e-12) || n > 1e30 || std::abs(pl.w) > 1e30)
+            return fail("clip plane " + std::to_string(i + 1) + " must be finite (within 1e30) with a non-zero normal");
+    }
     const Camera& cam = s.camera;
     if (!finite3(cam.eye) || !finite3(cam.center) || !finite3(cam.up))
         return fail("camera position, centre and up must be finite");
@@ -400,6 +419,14 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     P.jitter = glm::ivec4(s.jitterSeed ? 1 : 0, s.jitterSeed ? int(*s.jitterSeed) : 0, 0, 0);
     P.clipMin = glm::vec4(glm::vec3(P.boxMin), 0.0f);
     P.clipMax = glm::vec4(glm::vec3(P.boxMax), 0.0f);
+    // Clipping: the box (the rendered region where there is none) and the planes.
+    const bool clipping = s.clipBox.has_value() || !s.clipPlanes.empty();
+    P.userClipMin = glm::vec4(glm::vec3(s.clipBox ? s.clipBox->first : vol.boxMin), float(s.clipPlanes.size()));
+    P.userClipMax = glm::vec4(glm::vec3(s.clipBox ? s.clipBox->second : vol.boxMax), clipping ? 1.0f : 0.0f);
+    glm::vec4* planes[BCC_MAX_CLIP_PLANES] = {&P.clipPlane0, &P.clipPlane1, &P.clipPlane2,
+                                              &P.clipPlane3, &P.clipPlane4, &P.clipPlane5};
+    for (std::size_t i = 0; i < BCC_MAX_CLIP_PLANES; ++i)
+        *planes[i] = i < s.clipPlanes.size() ? glm::vec4(s.clipPlanes[i]) : glm::vec4(0.0f, 0.0f, 0.0f, 1.0f);
     if (s.skipEmpty) {
         MacrocellGrid built;
         if (!cells) {
@@ -433,8 +460,14 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
                 for (int a = 0; a < 3 && !b.empty; ++a) {
                     const double e0 = vol.lattice.origin[a] + (double(b.lo[a]) - 1.0) / scale[a];
                     const double e1 = vol.lattice.origin[a] + (double(b.hi[a]) + 1.0) / scale[a];
-                    P.clipMin[a] = float(std::max(std::min(e0, e1), vol.boxMin[a]));
-                    P.clipMax[a] = float(std::min(std::max(e0, e1), vol.boxMax[a]));
+                    double lo = std::max(std::min(e0, e1), vol.boxMin[a]);
+                    double hi = std::min(std::max(e0, e1), vol.boxMax[a]);
+                    if (s.clipBox) { // only what the clip box keeps, dilated by a lattice unit too
+                        lo = std::max(lo, s.clipBox->first[a] - 1.0 / scale[a]);
+                        hi = std::min(hi, s.clipBox->second[a] + 1.0 / scale[a]);
+                    }
+                    P.clipMin[a] = float(lo);
+                    P.clipMax[a] = float(std::max(lo, hi));
                 }
                 info = macrocellDistances(info, cells->cells);
             }

@@ -76,7 +76,7 @@ bccray_test(test_lattice unit test_lattice.cpp)
 bccray_test(test_kernels unit test_kernels.cpp)
 bccray_test(test_conformance vulkan test_conformance.cpp)
 bccray_test(test_features vulkan test_features.cpp test_gradients.cpp test_fetch.cpp)
-bccray_test(test_skipping vulkan test_skipping.cpp)
+bccray_test(test_skipping vulkan test_skipping.cpp test_clipping.cpp)
 # Failures injected under the renderer (out of memory, device lost): errors, never crashes or leaks.
 bccray_test(test_faults vulkan test_faults.cpp)
 # The embedding API: targets, staged uploads, frames updated in place, lifetimes, allocation callbacks.
@@ -87,6 +87,11 @@ bccray_test(test_api_checks vulkan test_api_checks.cpp)
 bccray_test(test_soak vulkan test_soak.cpp)
 bccray_test(test_cli cli test_cli.cpp test_cli_files.cpp)
 add_dependencies(test_cli bccray)
+# `bccray view` in a window: each test starts its own X server (xvfb-run, Debian's xvfb).
+find_program(BCCRAY_XVFB_RUN xvfb-run REQUIRED)
+bccray_test(test_view cli test_view.cpp)
+add_dependencies(test_view bccray)
+target_compile_definitions(test_view PRIVATE BCCRAY_XVFB_RUN="${BCCRAY_XVFB_RUN}")
 bccray_test(test_schemes unit test_schemes.cpp test_schemes_bcc.cpp)
 # The schemes beyond the paper (catmull-rom, bspline, radial-bspline): CPU only.
 bccray_engine_test(test_schemes_hq unit test_schemes_hq.cpp)

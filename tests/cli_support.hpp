@@ -17,11 +17,12 @@ struct Run
     std::string out, err;
 };
 
-// Runs bccray with `args` (shell words), capturing stdout and stderr.
-inline Run runBccray(const std::string& args, const std::string& dir)
+// Runs bccray with `args` (shell words), capturing stdout and stderr; `wrapper` (shell words) runs
+// it, e.g. under xvfb-run.
+inline Run runBccray(const std::string& args, const std::string& dir, const std::string& wrapper = "")
 {
     const std::string errFile = dir + "/stderr.txt";
-    const std::string cmd = std::string("'") + BCCRAY_EXE + "' " + args + " 2>'" + errFile + "'";
+    const std::string cmd = wrapper + " '" + BCCRAY_EXE + "' " + args + " 2>'" + errFile + "'";
     Run r;
     FILE* p = popen(cmd.c_str(), "r");
     REQUIRE(p != nullptr);

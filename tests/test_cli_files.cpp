@@ -98,6 +98,39 @@ TEST_CASE("cli: --save-scene writes the effective scene, and --scene renders it 
     CHECK(lines(r.err) == 1);
 }
 
+TEST_CASE("cli: --clip-box and --clip-planes clip, and their scene keys reproduce the image")
+{
+    const std::string dir = bccray::test::scratchDir("cli-clip");
+    const std::string common = "render --backend cpu --res 16 --size 24x20 ";
+    Run r = runBccray(common + "-o '" + dir + "/whole.png' --stats", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    const auto whole = nlohmann::json::parse(r.out);
+    r = runBccray(common + "--clip-box -0.5,-1,-1,1,0.4,1 --clip-planes=-1,0,0.3,0.5 --stats -o '" + dir +
+                      "/a.png' --save-scene '" + dir + "/clip.json'",
+                  dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    CHECK(nlohmann::json::parse(r.out).at("samples") < whole.at("samples"));
+    const auto scene = nlohmann::json::parse(readFile(dir + "/clip.json"));
+    CHECK(scene.at("clip").at("box") == nlohmann::json::array({-0.5, -1.0, -1.0, 1.0, 0.4, 1.0}));
+    CHECK(scene.at("clip").at("planes") == nlohmann::json::array({nlohmann::json::array({-1.0, 0.0, 0.3, 0.5})}));
+    r = runBccray("render --backend cpu --scene '" + dir + "/clip.json' -o '" + dir + "/b.png'", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    CHECK(readFile(dir + "/a.png") == readFile(dir + "/b.png"));
+    CHECK(readFile(dir + "/a.png") != readFile(dir + "/whole.png"));
+    for (const char* bad : {"--clip-box 1,2,3", "--clip-box 1,0,0,0,1,1", "--clip-planes 1,0,0", "--clip-planes=0,0,0,1",
+                            "--clip-planes '1,0,0,0;1,0,0,0;1,0,0,0;1,0,0,0;1,0,0,0;1,0,0,0;1,0,0,0'"}) {
+        CAPTURE(bad);
+        r = runBccray(common + bad + " -o '" + dir + "/bad.png'", dir);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(!fs::exists(dir + "/bad.png"));
+    }
+    writeBytes(dir + "/s.json", R"({"clip": {"planes": [[1, 0, 0]]}})");
+    r = runBccray("render --backend cpu --scene '" + dir + "/s.json' -o '" + dir + "/bad.png'", dir);
+    CHECK(r.code == 2);
+    CHECK(r.err.find("'clip.planes'") != std::string::npos);
+}
+
 TEST_CASE("cli: scene files with unknown keys or wrong types are refused, naming the key")
 {
     const std::string dir = bccray::test::scratchDir("cli-scene-bad");

@@ -14,48 +14,15 @@
 
 #include "macrocells.hpp"
 #include "prefilter.hpp"
+#include "scenes.hpp"
 #include "support.hpp"
 
 using namespace bccray;
+using bccray::test::airTransparent;
+using bccray::test::ball;
+using bccray::test::ballVolume;
 
 namespace {
-
-// A ball of data in air: inside r < 0.55 a rippled ramp, outside zero, so that most of the box is
-// empty space and most macrocells can be skipped.
-double ball(glm::dvec3 p)
-{
-    const double r = glm::length(p);
-    if (r >= 0.55)
-        return 0.0;
-    return (1.0 - r / 0.55) * (0.7 + 0.3 * std::sin(7.0 * p.x) * std::cos(5.0 * p.y));
-}
-
-Volume ballVolume(Grid grid, int N)
-{
-    auto lat = syntheticLattice(grid, N);
-    REQUIRE(lat.ok());
-    Volume vol;
-    vol.lattice = *lat;
-    vol.boxMin = glm::dvec3(-1.0);
-    vol.boxMax = glm::dvec3(1.0);
-    auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
-    for (std::size_t i = 0; i < data.size(); ++i)
-        data[i] = float(ball(vol.lattice.position(vol.lattice.indexOf(i))));
-    vol.updateRange();
-    return vol;
-}
-
-// Air transparent: zero opacity up to 0.05, then a ramp.
-TransferFunction airTransparent(double scale = 1.0)
-{
-    TransferFunction tf;
-    tf.points = {{0.0, {0, 0, 0, 0}},
-                 {0.05 * scale, {0, 0, 0, 0}},
-                 {0.3 * scale, {1.0, 0.6, 0.3, 0.15}},
-                 {0.6 * scale, {0.9, 0.9, 0.5, 0.5}},
-                 {1.0 * scale, {1, 1, 1, 0.9}}};
-    return tf;
-}
 
 std::string tagOf(Scheme s, const std::string& what)
 {

@@ -20,7 +20,52 @@ bool parseDouble(const std::string& s, double* out)
     return true;
 }
 
+// Exactly `count` comma-separated finite numbers.
+bool parseList(const std::string& text, std::size_t count, std::vector<double>& out)
+{
+    out.clear();
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t comma = text.find(',', start);
+        double v = 0.0;
+        if (!parseDouble(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start), &v))
+            return false;
+        out.push_back(v);
+        if (comma == std::string::npos)
+            break;
+        start = comma + 1;
+    }
+    return out.size() == count;
+}
+
 } // namespace
+
+Result<std::pair<glm::dvec3, glm::dvec3>> parseBox(const std::string& flag, const std::string& text)
+{
+    std::vector<double> v;
+    if (!parseList(text, 6, v))
+        return fail(flag + " expects six comma-separated numbers xmin,ymin,zmin,xmax,ymax,zmax, got '" + text + "'");
+    return std::pair(glm::dvec3(v[0], v[1], v[2]), glm::dvec3(v[3], v[4], v[5]));
+}
+
+Result<std::vector<glm::dvec4>> parsePlanes(const std::string& flag, const std::string& text)
+{
+    std::vector<glm::dvec4> planes;
+    std::size_t start = 0;
+    while (start < text.size()) {
+        const std::size_t semi = text.find(';', start);
+        const std::string part = text.substr(start, semi == std::string::npos ? std::string::npos : semi - start);
+        std::vector<double> v;
+        if (!parseList(part, 4, v))
+            return fail(flag + " expects planes a,b,c,d separated by ';' (a x + b y + c z + d >= 0 is kept), got '" +
+                        part + "'");
+        planes.emplace_back(v[0], v[1], v[2], v[3]);
+        if (semi == std::string::npos)
+            break;
+        start = semi + 1;
+    }
+    return planes;
+}
 
 Result<glm::dvec3> parseVec3(const std::string& flag, const std::string& text)
 {

@@ -11,6 +11,7 @@
 #include "probe_command.hpp"
 #include "render_command.hpp"
 #include "resample_command.hpp"
+#include "view/view_command.hpp"
 
 int main(int argc, char** argv)
 {
@@ -25,6 +26,7 @@ int main(int argc, char** argv)
     addAccuracyCommand(app, &exitCode);
     addBenchCommand(app, &exitCode);
     addResampleCommand(app, &exitCode);
+    addViewCommand(app, &exitCode);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp&) {

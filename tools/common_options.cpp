@@ -211,10 +211,6 @@ Result<Volume> loadCcVolume(const std::string& file, const std::string& filter, 
     return cc;
 }
 
-namespace {
-
-// The user's cache directory for bccray (XDG base directories), created if missing; "" if there is
-// none, and then runs go without a cache.
 std::string pipelineCacheDir()
 {
     std::filesystem::path dir;
@@ -229,8 +225,6 @@ std::string pipelineCacheDir()
     std::filesystem::create_directories(dir, ec);
     return ec ? std::string() : dir.string();
 }
-
-} // namespace
 
 Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
 {

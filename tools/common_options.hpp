@@ -52,6 +52,10 @@ struct VolumeOptions
 // --skipping`): loaded with the filter checked, a BCC file refused naming `command`.
 Result<Volume> loadCcVolume(const std::string& file, const std::string& filter, const std::string& command);
 
+// The user's cache directory for bccray (XDG base directories: the pipeline cache), created if
+// missing; "" if there is none, and then runs go without a cache.
+std::string pipelineCacheDir();
+
 struct BackendOptions
 {
     std::string backend = "vulkan";

@@ -18,6 +18,7 @@ packages=(
   python3                              # tools/compare_builds.py
   python3-vtk9 xvfb xauth              # tools/peer_vtk.py: VTK 9.1's ray casters, an X server for them
   clang libclang-rt-14-dev             # tools/fuzz.sh: libFuzzer, clang's ASan and UBSan runtimes
+  libglfw3-dev libimgui-dev            # bccray view: the window, the panel (ImGui's GLFW and Vulkan backends)
 )
 missing=()
 for p in "${packages[@]}"; do

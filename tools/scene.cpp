@@ -30,6 +30,8 @@ enum class Kind
     Path,    // a file     <-> a string, relative to the scene file
     Tf,      // a file or JSON text <-> "file" | [[v, r, g, b, a], ...]
     Seed,    // "" or a uint32 <-> null | integer
+    Box,     // "x0,y0,z0,x1,y1,z1" <-> [x0, y0, z0, x1, y1, z1]
+    Planes,  // "a,b,c,d;..." <-> [[a, b, c, d], ...]
 };
 
 struct Field
@@ -82,6 +84,8 @@ const Field kFields[] = {
     BCC_FIELD("--jitter", "jitter", Seed, jitter),
     BCC_FIELD("--shear-axis", "shear.axis", Text, shear.axis),
     BCC_FIELD("--shear-sign", "shear.sign", Text, shear.sign),
+    BCC_FIELD("--clip-box", "clip.box", Box, clipBox),
+    BCC_FIELD("--clip-planes", "clip.planes", Planes, clipPlanes),
 };
 #undef BCC_FIELD
 
@@ -184,6 +188,32 @@ Result<void> readField(const Field& f, const json& v, const fs::path& dir, Rende
             at<std::string>(f, o) = (p.is_absolute() ? p : dir / p).lexically_normal().string();
         }
         return {};
+    case Kind::Box: {
+        if (!v.is_array() || v.size() != 6)
+            return wrong("an array of six numbers [xmin, ymin, zmin, xmax, ymax, zmax]");
+        std::string text;
+        for (const json& x : v) {
+            if (!numberOk(x))
+                return wrong("an array of six numbers [xmin, ymin, zmin, xmax, ymax, zmax]");
+            text += (text.empty() ? "" : ",") + number(x.get<double>());
+        }
+        at<std::string>(f, o) = text;
+        return {};
+    }
+    case Kind::Planes: {
+        if (!v.is_array())
+            return wrong("an array of planes [[a, b, c, d], ...]");
+        std::string text;
+        for (const json& pl : v) {
+            if (!pl.is_array() || pl.size() != 4 || !numberOk(pl[0]) || !numberOk(pl[1]) || !numberOk(pl[2]) ||
+                !numberOk(pl[3]))
+                return wrong("an array of planes [[a, b, c, d], ...]");
+            text += std::string(text.empty() ? "" : ";") + number(pl[0].get<double>()) + "," + number(pl[1].get<double>()) +
+                    "," + number(pl[2].get<double>()) + "," + number(pl[3].get<double>());
+        }
+        at<std::string>(f, o) = text;
+        return {};
+    }
     case Kind::Seed:
         if (v.is_null()) {
             at<std::string>(f, o).clear();
@@ -347,6 +377,10 @@ void addRenderFlags(CLI::App& cmd, RenderOptions& o)
     cmd.add_option("--adaptive-depth", o.adaptiveDepth, "Most bisections per sample interval")->capture_default_str();
     cmd.add_option("--jitter", o.jitter,
                    "Jitter each ray's start by a per-pixel pseudo-random fraction of the step, from this seed, or off (default: off)");
+    cmd.add_option("--clip-box", o.clipBox,
+                   "Clip box xmin,ymin,zmin,xmax,ymax,zmax (world): only samples inside it are taken");
+    cmd.add_option("--clip-planes", o.clipPlanes,
+                   "Clip planes a,b,c,d;a,b,c,d;... (at most 6): only samples where a x + b y + c z + d >= 0 are taken");
     cmd.add_flag("--stats", o.stats, "Print one JSON line of statistics on stdout (rays, samples, macrocells leapt, times)");
     cmd.add_flag("--no-skip", o.noSkip, "Do not leap over empty space (the image is the same; for comparison)");
     cmd.add_option("--repeat", o.repeat, "Timed renders after the warm-up; --stats reports their median, min, max")
@@ -395,11 +429,8 @@ Result<RenderOptions> effectiveOptions(const CLI::App& cmd, const RenderOptions&
     return o;
 }
 
-Result<RenderJob> prepareJob(const RenderOptions& o)
+Result<RenderSettings> renderSettings(const RenderOptions& o, const Volume& vol)
 {
-    // What can be checked without reading anything comes first.
-    if (auto c = o.volume.check(); !c)
-        return c.failure();
     auto size = parseSize("size", o.size);
     if (!size)
         return size.failure();
@@ -431,28 +462,18 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
     if (!o.shear.sign.empty() && (o.shear.sign.size() != 2 || (o.shear.sign[0] != '+' && o.shear.sign[0] != '-') ||
                                   (o.shear.sign[1] != '+' && o.shear.sign[1] != '-')))
         return fail("shear sign must be ++, +-, -+ or --, got '" + o.shear.sign + "'");
-    auto tf = loadTf(o.tf);
-    if (!tf)
-        return tf.failure();
 
-    RenderJob job;
-    auto vol = o.volume.load(&job.note);
-    if (!vol)
-        return vol.failure();
-    job.volume = std::move(*vol);
-    auto scheme = o.volume.scheme(job.volume.lattice.grid);
-    if (!scheme)
-        return scheme.failure();
-    job.scheme = *scheme;
-    if (schemeNeedsPrefilter(job.scheme)) { // the coefficient volume, for both backends alike
-        auto coef = prefilterFor(job.volume, job.scheme);
-        if (!coef)
-            return coef.failure();
-        job.volume = std::move(*coef);
+    RenderSettings rs;
+    if (!o.clipBox.empty()) {
+        auto b = parseBox("clip box", o.clipBox);
+        if (!b)
+            return b.failure();
+        rs.clipBox = *b;
     }
-    job.tf = std::move(*tf);
-
-    RenderSettings& rs = job.settings;
+    auto planes = parsePlanes("clip planes", o.clipPlanes);
+    if (!planes)
+        return planes.failure();
+    rs.clipPlanes = *planes;
     rs.width = size->x;
     rs.height = size->y;
     rs.step = o.step;
@@ -473,7 +494,7 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
         if (!eye)
             return eye.failure();
         rs.camera.eye = *eye;
-        rs.camera.center = job.volume.boxCenter();
+        rs.camera.center = vol.boxCenter();
         rs.camera.up = glm::dvec3(0.0, 0.0, 1.0);
         if (!o.center.empty()) {
             auto c = parseVec3("center", o.center);
@@ -493,8 +514,43 @@ Result<RenderJob> prepareJob(const RenderOptions& o)
             return fail("camera distance must be a positive number");
         if (!std::isfinite(o.orbit.azimuthDeg) || !std::isfinite(o.orbit.elevationDeg))
             return fail("camera azimuth and elevation must be finite");
-        rs.camera = orbitCamera(job.volume, o.orbit);
+        rs.camera = orbitCamera(vol, o.orbit);
     }
+    return rs;
+}
+
+Result<RenderJob> prepareJob(const RenderOptions& o)
+{
+    // What can be checked without reading anything comes first (the settings, on an empty
+    // volume: the camera's volume-relative parts are recomputed below).
+    if (auto c = o.volume.check(); !c)
+        return c.failure();
+    if (auto c = renderSettings(o, Volume()); !c)
+        return c.failure();
+    auto tf = loadTf(o.tf);
+    if (!tf)
+        return tf.failure();
+
+    RenderJob job;
+    auto vol = o.volume.load(&job.note);
+    if (!vol)
+        return vol.failure();
+    job.volume = std::move(*vol);
+    auto scheme = o.volume.scheme(job.volume.lattice.grid);
+    if (!scheme)
+        return scheme.failure();
+    job.scheme = *scheme;
+    if (schemeNeedsPrefilter(job.scheme)) { // the coefficient volume, for both backends alike
+        auto coef = prefilterFor(job.volume, job.scheme);
+        if (!coef)
+            return coef.failure();
+        job.volume = std::move(*coef);
+    }
+    job.tf = std::move(*tf);
+    auto rs = renderSettings(o, job.volume);
+    if (!rs)
+        return rs.failure();
+    job.settings = *rs;
     return job;
 }
 
@@ -545,6 +601,29 @@ Result<nlohmann::json> sceneJson(const RenderOptions& o, const TransferFunction&
             for (const TfPoint& p : tf.points)
                 points.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
             setPath(j, key, points);
+            break;
+        }
+        case Kind::Box: {
+            const std::string& s = at<std::string>(f, o);
+            if (s.empty())
+                break;
+            auto b = parseBox(key, s);
+            if (!b)
+                return b.failure();
+            setPath(j, key, json::array({b->first.x, b->first.y, b->first.z, b->second.x, b->second.y, b->second.z}));
+            break;
+        }
+        case Kind::Planes: {
+            const std::string& s = at<std::string>(f, o);
+            if (s.empty())
+                break;
+            auto planes = parsePlanes(key, s);
+            if (!planes)
+                return planes.failure();
+            json a = json::array();
+            for (const glm::dvec4& pl : *planes)
+                a.push_back(json::array({pl.x, pl.y, pl.z, pl.w}));
+            setPath(j, key, a);
             break;
         }
         case Kind::Seed: {

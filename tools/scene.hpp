@@ -16,7 +16,8 @@
 //     "shading": { "model": "phong" | "none", "ambient": .., "diffuse": .., "specular": .., "shininess": 24 },
 //     "classification": "post" | "pre", "mode": "dvr" | "mip" | "iso", "iso": 0.5, "iso_color": [r,g,b],
 //     "step": 0.5, "size": [512, 512], "background": [r,g,b], "ert": 0.99,
-//     "adaptive": 0, "adaptive_depth": 3, "jitter": null | seed, "shear": { "axis": "z", "sign": "++" } }
+//     "adaptive": 0, "adaptive_depth": 3, "jitter": null | seed, "shear": { "axis": "z", "sign": "++" },
+//     "clip": { "box": [x0,y0,z0,x1,y1,z1], "planes": [[a,b,c,d], ...] } }
 #pragma once
 
 #include <string>
@@ -51,6 +52,8 @@ struct RenderOptions
     double iso = 0.5;
     std::string isoColor = "0.85,0.82,0.75";
     std::string jitter; // "": off, else the seed
+    std::string clipBox;    // "": none, else "x0,y0,z0,x1,y1,z1" (world)
+    std::string clipPlanes; // "": none, else "a,b,c,d;..." (a x + b y + c z + d >= 0 kept)
 
     // How and where to run (not part of a scene).
     BackendOptions backend;
@@ -83,6 +86,9 @@ Result<void> applyScene(const std::string& text, const std::string& path, Render
 
 // Validates the options and loads what they name.
 Result<RenderJob> prepareJob(const RenderOptions& o);
+
+// The settings of `o` for `vol` (already loaded: the viewer changes them without reloading).
+Result<RenderSettings> renderSettings(const RenderOptions& o, const Volume& vol);
 
 // The scene as JSON (absolute paths; the transfer function inline).
 Result<nlohmann::json> sceneJson(const RenderOptions& o, const TransferFunction& tf);

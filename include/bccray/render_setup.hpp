@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <utility>
 #include <vector>
 #include <string>
 #include <string_view>
@@ -150,6 +151,13 @@ struct RenderSettings
     // Empty-space skipping (<bccray/macrocells.hpp>): rays leap over macrocells that cannot change
     // the image. The image is the same either way.
     bool skipEmpty = true;
+    // Clipping, alike on both backends: a ray takes only the samples between where it enters and
+    // leaves the clip box (world coordinates, min then max) and the kept side of every clip plane
+    // ((a, b, c, d) keeps a x + b y + c z + d >= 0; at most BCC_MAX_CLIP_PLANES). The samples
+    // taken are where they would be without clipping: inside the clipped region the image is the
+    // same. Skipping honours it (rays leap to the clipped region).
+    std::optional<std::pair<glm::dvec3, glm::dvec3>> clipBox;
+    std::vector<glm::dvec4> clipPlanes;
 };
 
 struct Frame

@@ -16,6 +16,9 @@
 // Deepest adaptive refinement: a sample interval is bisected at most this many times.
 #define BCC_MAX_REFINE_DEPTH 4
 
+// Clip planes a render may have (RenderSettings::clipPlanes).
+#define BCC_MAX_CLIP_PLANES 6
+
 // Outside this many steps a ray stops regardless, so that no ray loops forever.
 #define BCC_MAX_STEPS_DEFAULT 1000000
 
@@ -56,6 +59,16 @@ struct RenderParams
     vec4 clipMax;      // only inside it; without skipping or in mip, the rendered region);
                        // clipMin.w: 1 where no cell is occupied (no ray marches), else 0;
                        // clipMax.w: unused (0)
+    vec4 userClipMin;  // clipping (RenderSettings::clipBox, clipPlanes): xyz: the clip box (world;
+    vec4 userClipMax;  // the rendered region when there is none); userClipMin.w: the number of
+                       // clip planes; userClipMax.w: 1 when clipping is on, else 0
+    vec4 clipPlane0;   // the clip planes (BCC_MAX_CLIP_PLANES; those not in use (0, 0, 0, 1)):
+    vec4 clipPlane1;   // (a, b, c, d) keeps the points where a x + b y + c z + d >= 0; each is
+    vec4 clipPlane2;   // applied, in use or not, so that no branch depends on the parameters
+                       // alone (shared/raymarch.h: clipInterval says why).
+    vec4 clipPlane3;
+    vec4 clipPlane4;
+    vec4 clipPlane5;
 };
 
 BCC_NAMESPACE_END

@@ -594,6 +594,45 @@ BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
     return res;
 }
 
+// Narrows [t.x, t.y] to the kept side of the clip plane pl.
+BCC_INLINE vec2 clipByPlane(vec2 t, vec4 pl, Ray r)
+{
+    // The plane's value along the ray: at + t * rate.
+    precise float at = pl.x * r.eye.x + pl.y * r.eye.y + pl.z * r.eye.z + pl.w;
+    precise float rate = pl.x * r.dir.x + pl.y * r.dir.y + pl.z * r.dir.z;
+    vec2 c = t;
+    if (rate > 0.0f) {
+        precise float t0 = -at / rate;
+        c.x = max(c.x, t0);
+    } else if (rate < 0.0f) {
+        precise float t1 = -at / rate;
+        c.y = min(c.y, t1);
+    } else if (at < 0.0f) {
+        c.y = -3.0e38f; // parallel, on the clipped side
+    }
+    return c;
+}
+
+// The part [t0, t1] of the ray inside the clip box and on the kept side of every clip plane
+// (empty: t0 > t1). Planes not in use hold (0, 0, 0, 1), which keeps everything. No branch here or
+// around the call depends on the parameters alone: with branches on the clip flag and the plane
+// count, lavapipe's heap grew by 0.5 MB a dispatch and each dispatch took 5-10 times as long
+// (test_soak: 111 MB to 1.6 GB over 3000 cycles); as written, the heap stays flat.
+BCC_INLINE vec2 clipInterval(Ray r)
+{
+    vec2 cx = slab(r.eye.x, r.dir.x, P.userClipMin.x, P.userClipMax.x);
+    vec2 cy = slab(r.eye.y, r.dir.y, P.userClipMin.y, P.userClipMax.y);
+    vec2 cz = slab(r.eye.z, r.dir.z, P.userClipMin.z, P.userClipMax.z);
+    vec2 t = vec2(max(max(max(cx.x, cy.x), cz.x), r.tNear), min(min(min(cx.y, cy.y), cz.y), r.tFar));
+    t = clipByPlane(t, P.clipPlane0, r);
+    t = clipByPlane(t, P.clipPlane1, r);
+    t = clipByPlane(t, P.clipPlane2, r);
+    t = clipByPlane(t, P.clipPlane3, r);
+    t = clipByPlane(t, P.clipPlane4, r);
+    t = clipByPlane(t, P.clipPlane5, r);
+    return t;
+}
+
 // The ray of pixel (px, py), marched in segments: one segment of all its samples, or with
 // skipping, segments between the skippable runs (the first sample alone starts the walk). With
 // skipping, dvr and iso march only where the ray crosses the box of the occupied cells
@@ -616,7 +655,18 @@ BCC_INLINE RayResult castRay(int px, int py)
     int back = (adaptive || mode == BCC_MODE_ISO) ? 1 : 0;
     int k = 0;
     int kEnd = s.steps;
-    if (skip && mode != BCC_MODE_MIP) {
+    if (P.userClipMax.w > 0.0f && r.tNear <= r.tFar) {
+        // Clipping: the samples from the first at or past where the ray enters the clipped
+        // region to the last before it leaves.
+        vec2 c = clipInterval(r);
+        if (c.x > c.y) {
+            kEnd = 0;
+        } else {
+            k = max(0, sampleIndexAt(s, c.x));
+            kEnd = min(s.steps, sampleIndexAt(s, c.y));
+        }
+    }
+    if (skip && mode != BCC_MODE_MIP && kEnd > k) {
         vec2 cx = slab(r.eye.x, r.dir.x, P.clipMin.x, P.clipMax.x);
         vec2 cy = slab(r.eye.y, r.dir.y, P.clipMin.y, P.clipMax.y);
         vec2 cz = slab(r.eye.z, r.dir.z, P.clipMin.z, P.clipMax.z);
@@ -626,11 +676,11 @@ BCC_INLINE RayResult castRay(int px, int py)
             kEnd = 0;
         } else {
             int k0 = sampleIndexAt(s, tc0) - back;
-            if (k0 > 0) {
+            if (k0 > k) {
                 k = k0;
                 tr.opening = back > 0;
             }
-            kEnd = min(s.steps, sampleIndexAt(s, tc1) + 1);
+            kEnd = min(kEnd, sampleIndexAt(s, tc1) + 1);
         }
     }
     bool first = true;

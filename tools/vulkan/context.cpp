@@ -40,17 +40,41 @@ bool hasInstanceExtension(const char* name)
     return false;
 }
 
-int computeFamily(VkPhysicalDevice pd, std::uint32_t* timestampBits)
+bool hasDeviceExtension(VkPhysicalDevice pd, const char* name)
 {
+    std::uint32_t n = 0;
+    if (vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr) != VK_SUCCESS)
+        return false;
+    std::vector<VkExtensionProperties> exts(n);
+    if (vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, exts.data()) != VK_SUCCESS)
+        return false;
+    for (const auto& e : exts)
+        if (std::strcmp(e.extensionName, name) == 0)
+            return true;
+    return false;
+}
+
+// A family with compute (and, with a surface, graphics and presentation to it).
+int computeFamily(VkPhysicalDevice pd, VkSurfaceKHR surface, std::uint32_t* timestampBits)
+{
+    if (surface && !hasDeviceExtension(pd, VK_KHR_SWAPCHAIN_EXTENSION_NAME))
+        return -1;
     std::uint32_t n = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, nullptr);
     std::vector<VkQueueFamilyProperties> fams(n);
     vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, fams.data());
-    for (std::uint32_t i = 0; i < n; ++i)
-        if (fams[i].queueFlags & VK_QUEUE_COMPUTE_BIT) {
-            *timestampBits = fams[i].timestampValidBits;
-            return int(i);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        if (!(fams[i].queueFlags & VK_QUEUE_COMPUTE_BIT))
+            continue;
+        if (surface) {
+            VkBool32 present = VK_FALSE;
+            if (!(fams[i].queueFlags & VK_QUEUE_GRAPHICS_BIT) ||
+                vkGetPhysicalDeviceSurfaceSupportKHR(pd, i, surface, &present) != VK_SUCCESS || !present)
+                continue;
         }
+        *timestampBits = fams[i].timestampValidBits;
+        return int(i);
+    }
     return -1;
 }
 
@@ -122,6 +146,11 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
         return fail(ErrorCode::unsupported, "--validate needs the VK_EXT_debug_utils instance extension");
     if (debugUtils)
         exts.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    for (const std::string& e : opts.instanceExtensions) {
+        if (!hasInstanceExtension(e.c_str()))
+            return fail(ErrorCode::unsupported, "the Vulkan instance lacks " + e + ", which the window needs");
+        exts.push_back(e.c_str());
+    }
 
     VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
     app.pApplicationName = "bccray";
@@ -163,6 +192,10 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
             return fail("cannot create the validation messenger");
     }
 
+    if (opts.createSurface)
+        if (VkResult r = opts.createSurface(ctx->instance_, &ctx->surface_); r != VK_SUCCESS)
+            return vk::error("creating the window's surface", r);
+
     std::uint32_t n = 0;
     if (VkResult r = vkEnumeratePhysicalDevices(ctx->instance_, &n, nullptr); r != VK_SUCCESS)
         return vk::error("vkEnumeratePhysicalDevices", r);
@@ -184,13 +217,15 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
         Candidate c{devices[i], {}, -1, 0, int(i)};
         vkGetPhysicalDeviceProperties(c.pd, &c.props);
         seen += (seen.empty() ? "" : ", ") + std::to_string(i) + ": " + c.props.deviceName;
-        c.family = computeFamily(c.pd, &c.tsBits);
+        c.family = computeFamily(c.pd, ctx->surface_, &c.tsBits);
         if (c.props.apiVersion >= VK_API_VERSION_1_2 && c.family >= 0)
             usable.push_back(c);
     }
     if (usable.empty())
         return fail(ErrorCode::unsupported, n == 0 ? "no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)"
-                           : "no Vulkan device with version 1.2 and a compute queue (seen: " + seen + ")");
+                           : std::string(ctx->surface_ ? "no Vulkan device with version 1.2, a swapchain and a queue that computes and presents to the window"
+                                                       : "no Vulkan device with version 1.2 and a compute queue") +
+                                 " (seen: " + seen + ")");
 
     const Candidate* pick = nullptr;
     if (opts.device.empty()) {
@@ -224,6 +259,11 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opts)
     VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     dci.queueCreateInfoCount = 1;
     dci.pQueueCreateInfos = &qci;
+    const char* swapchain = VK_KHR_SWAPCHAIN_EXTENSION_NAME;
+    if (ctx->surface_) {
+        dci.enabledExtensionCount = 1;
+        dci.ppEnabledExtensionNames = &swapchain;
+    }
     if (VkResult r = vkCreateDevice(ctx->phys_, &dci, nullptr, &ctx->device_); r != VK_SUCCESS)
         return vk::error("vkCreateDevice", r);
     vkGetDeviceQueue(ctx->device_, ctx->queueFamily_, 0, &ctx->queue_);
@@ -240,6 +280,8 @@ Context::~Context()
         vkDeviceWaitIdle(device_);
         vkDestroyDevice(device_, nullptr);
     }
+    if (surface_)
+        vkDestroySurfaceKHR(instance_, surface_, nullptr);
     if (messenger_) {
         auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
             vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));

@@ -1,7 +1,9 @@
-// context.hpp - a headless Vulkan instance, device and compute queue owned by bccray, for the
-// `bccray` command and the tests. (An embedding application brings its own and uses Renderer.)
+// context.hpp - a Vulkan instance, device and queue owned by bccray, for the `bccray` command and
+// the tests: headless, or with a window's surface for `bccray view`. (An embedding application
+// brings its own and uses Renderer.)
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -24,6 +26,12 @@ struct ContextOptions
     // With validation: every message is appended here too, also those that arrive while the
     // context is destroyed (the layer reports objects left alive at vkDestroyDevice).
     std::shared_ptr<std::vector<std::string>> messageLog;
+    // A window (the viewer): the instance gets these extensions (the platform's surface
+    // extensions), createSurface makes the surface once the instance exists, and the device gets
+    // VK_KHR_swapchain and a queue family that also presents to the surface and has graphics
+    // (blits, the panel). The context destroys the surface before the instance.
+    std::vector<std::string> instanceExtensions;
+    std::function<VkResult(VkInstance, VkSurfaceKHR*)> createSurface;
 };
 
 class Context
@@ -43,6 +51,7 @@ public:
     std::string deviceName() const { return props_.deviceName; }
     bool timestampsSupported() const { return timestampBits_ > 0; }
     PFN_vkGetInstanceProcAddr getInstanceProcAddr() const { return gipa_; }
+    VkSurfaceKHR surface() const { return surface_; } // null without ContextOptions::createSurface
 
     // Validation-layer messages of severity warning or error seen so far.
     std::vector<std::string> validationMessages() const;
@@ -60,6 +69,7 @@ private:
 
     VkInstance instance_ = VK_NULL_HANDLE;
     VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+    VkSurfaceKHR surface_ = VK_NULL_HANDLE;
     VkPhysicalDevice phys_ = VK_NULL_HANDLE;
     VkDevice device_ = VK_NULL_HANDLE;
     VkQueue queue_ = VK_NULL_HANDLE;
