@@ -341,6 +341,7 @@ add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_comm
   tools/bench_command.cpp tools/bench_report.cpp tools/bench_skipping.cpp tools/resample_command.cpp tools/scene.cpp
   tools/points.cpp
   tools/common_options.cpp
+  tools/backend_options.cpp
   tools/args.cpp
   tools/view/view_command.cpp
   tools/view/view_model.cpp

@@ -226,30 +226,6 @@ std::string pipelineCacheDir()
     return ec ? std::string() : dir.string();
 }
 
-Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
-{
-    ContextOptions co;
-    co.validation = validate;
-    co.device = device;
-    RendererOptions ro;
-    if (!noCache)
-        ro.pipelineCacheDir = pipelineCacheDir();
-    auto s = VulkanSession::open(co, ro);
-    if (!s)
-        return s.failure();
-    s->packedNeighbours = fetch == "packed";
-    s->packedAuto = fetch == "auto";
-    return std::make_unique<VulkanSession>(std::move(*s));
-}
-
-Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const sh::RenderParams& params,
-                                       Scheme scheme, const std::vector<glm::vec3>& points, int threads)
-{
-    if (session)
-        return probeVulkan(*session, vol, params, scheme, points);
-    return probeCpu(vol, params, scheme, points, threads);
-}
-
 Timing summarize(std::vector<double> ms)
 {
     Timing t;
@@ -261,13 +237,6 @@ Timing summarize(std::vector<double> ms)
     t.min = ms.front();
     t.max = ms.back();
     return t;
-}
-
-Result<std::unique_ptr<VulkanSession>> BackendOptions::openIfVulkan() const
-{
-    if (!vulkan())
-        return std::unique_ptr<VulkanSession>();
-    return open();
 }
 
 void ShearOptions::add(CLI::App& cmd)
@@ -285,16 +254,6 @@ void ShearOptions::apply(RenderSettings& rs) const
         rs.shearAxis = int(axis[0] - 'x');
     if (!sign.empty())
         rs.shearSigns = glm::ivec2(sign[0] == '+' ? 1 : -1, sign[1] == '+' ? 1 : -1);
-}
-
-int validationStatus(const VulkanSession* s, const char* what)
-{
-    if (!s)
-        return kExitOk;
-    const auto msgs = s->context->validationMessages();
-    if (msgs.empty())
-        return kExitOk;
-    return error(kExitValidation, std::to_string(msgs.size()) + " validation message(s); " + what);
 }
 
 } // namespace bccray::cli

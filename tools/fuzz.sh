@@ -15,15 +15,8 @@ if [ ${#targets[@]} -eq 0 ]; then
   targets=($(cd tests/fuzz/corpus && ls))
 fi
 
-# The scene target links the Vulkan backend and so its SPIR-V: taken from the release build when
-# there is one (CMakeLists.txt: BCCRAY_SPIRV_FROM).
-spirv=()
-if [ -f build/CMakeCache.txt ]; then
-  cmake --build build -j2 --target bccray_host
-  spirv=(-DBCCRAY_SPIRV_FROM="$PWD/build/generated")
-fi
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBCCRAY_WERROR=ON \
-  -DBCCRAY_FUZZ=ON -DBCCRAY_BUILD_TESTS=OFF "${spirv[@]}"
+  -DBCCRAY_FUZZ=ON -DBCCRAY_BUILD_TESTS=OFF
 cmake --build build-fuzz -j2 --target "${targets[@]}"
 
 export ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1

@@ -16,7 +16,10 @@ bccray_fuzz(fuzz_tf)
 target_link_libraries(fuzz_tf PRIVATE bccray_io)
 bccray_fuzz(fuzz_points ${PROJECT_SOURCE_DIR}/tools/points.cpp)
 target_link_libraries(fuzz_points PRIVATE bccray_io)
-# The scene code shares the command's option structs, which carry the Vulkan backend's.
+# The scene code shares the command's option structs, whose header names the Vulkan backend's types;
+# the code that opens the backend is in tools/backend_options.cpp, not linked here, so that this
+# target builds without the renderer (its headers only).
 bccray_fuzz(fuzz_scene ${PROJECT_SOURCE_DIR}/tools/scene.cpp ${PROJECT_SOURCE_DIR}/tools/common_options.cpp
   ${PROJECT_SOURCE_DIR}/tools/args.cpp)
-target_link_libraries(fuzz_scene PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_include_directories(fuzz_scene PRIVATE ${PROJECT_SOURCE_DIR}/tools/vulkan)
+target_link_libraries(fuzz_scene PRIVATE bccray_io Vulkan::Headers CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -128,6 +128,7 @@ put("fuzz_scene", "lookat_raw.json", b"""{
 }
 """)
 put("fuzz_scene", "synth.json", b'{ "volume": { "synth": "ml", "res": 16 }, "grid": "cc", "interp": "trilinear", "mode": "mip" }')
+put("fuzz_scene", "clip.json", b'{"clip": {"box": [-0.5, -1, -1, 1, 0.4, 1], "planes": [[-1, 0, 0.3, 0.5], [0, 0, 1, 0.2]]}, "size": [8, 8]}\n')
 
 put("fuzz_points", "points.txt", b"0 0 0\n1.5 -2 3e-3\n\t-1e30 0.25   1\r\n\n")
 put("fuzz_points", "one.txt", b"0.1 0.2 0.3")
