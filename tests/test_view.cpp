@@ -98,6 +98,33 @@ TEST_CASE("view: a scripted drag changes the view, its saved scene renders it, a
     CHECK(bytes(dir + "/after-render.png") == bytes(dir + "/after.png"));
 }
 
+TEST_CASE("view: switching grid, scheme and mode reloads, and the view still equals its saved scene's render")
+{
+    const std::string dir = bccray::test::scratchDir("view-switch");
+    writeFile(dir + "/script.txt",
+              "scene {\"grid\": \"cc\", \"interp\": \"catmull-rom\"}\n"
+              "screenshot " + dir + "/cc.png\n"
+              "save-scene " + dir + "/cc.json\n"
+              "scene {\"grid\": \"bcc\", \"interp\": \"box-spline\", \"mode\": \"mip\", \"clip\": {\"box\": [-1, -1, -1, 0.5, 0.5, 1]}}\n"
+              "screenshot " + dir + "/bcc.png\n"
+              "save-scene " + dir + "/bcc.json\n"
+              "scene {\"interp\": \"nosuch\"}\n" // refused: the view stays as it is
+              "screenshot " + dir + "/same.png\n"
+              "close\n");
+    Run r = view("--synth ml --res 20 --size 64x48 --no-panel --validate --script '" + dir + "/script.txt'", dir);
+    CAPTURE(r.err);
+    REQUIRE(r.code == 0);
+    for (const char* name : {"cc", "bcc"}) {
+        CAPTURE(name);
+        const std::string base = dir + "/" + name;
+        r = runBccray("render --scene '" + base + ".json' -o '" + base + "-render.png'", dir);
+        REQUIRE(r.code == 0);
+        CHECK(bytes(base + "-render.png") == bytes(base + ".png"));
+    }
+    CHECK(bytes(dir + "/cc.png") != bytes(dir + "/bcc.png"));
+    CHECK(bytes(dir + "/same.png") == bytes(dir + "/bcc.png"));
+}
+
 TEST_CASE("view: the panel draws over the image, and closing leaves nothing behind")
 {
     const std::string dir = bccray::test::scratchDir("view-panel");

@@ -274,20 +274,6 @@ void setPath(json& root, const std::string& key, json value)
     (*node)[key.substr(start)] = std::move(value);
 }
 
-Result<TransferFunction> loadTf(const std::string& tf)
-{
-    if (tf.empty())
-        return TransferFunction::defaultPreset();
-    const std::size_t first = tf.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && tf[first] == '[') {
-        auto t = TransferFunction::fromJson(tf);
-        if (!t)
-            return fail(t.failure(), "transfer_function");
-        return t;
-    }
-    return TransferFunction::load(tf);
-}
-
 Result<Shading> shadingOf(const RenderOptions& o)
 {
     Shading s = o.light;
@@ -305,6 +291,20 @@ Result<Shading> shadingOf(const RenderOptions& o)
 }
 
 } // namespace
+
+Result<TransferFunction> loadTf(const std::string& tf)
+{
+    if (tf.empty())
+        return TransferFunction::defaultPreset();
+    const std::size_t first = tf.find_first_not_of(" \t\r\n");
+    if (first != std::string::npos && tf[first] == '[') {
+        auto t = TransferFunction::fromJson(tf);
+        if (!t)
+            return fail(t.failure(), "transfer_function");
+        return t;
+    }
+    return TransferFunction::load(tf);
+}
 
 Result<void> applyScene(const std::string& text, const std::string& path, RenderOptions& o)
 {

@@ -87,6 +87,9 @@ Result<void> applyScene(const std::string& text, const std::string& path, Render
 // Validates the options and loads what they name.
 Result<RenderJob> prepareJob(const RenderOptions& o);
 
+// The transfer function that RenderOptions::tf names: a file, JSON text, or "" (the default preset).
+Result<TransferFunction> loadTf(const std::string& tf);
+
 // The settings of `o` for `vol` (already loaded: the viewer changes them without reloading).
 Result<RenderSettings> renderSettings(const RenderOptions& o, const Volume& vol);
 

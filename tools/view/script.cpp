@@ -81,10 +81,15 @@ Result<std::vector<ScriptEvent>> parseScript(const std::string& text, const std:
             e.kind = verb == "screenshot" ? ScriptEvent::Kind::Screenshot : ScriptEvent::Kind::SaveScene;
             if (!(in >> e.text))
                 return bad(verb + " takes a file name");
+        } else if (verb == "scene") {
+            e.kind = ScriptEvent::Kind::Scene;
+            std::getline(in, e.text);
+            if (e.text.find_first_not_of(" \t") == std::string::npos)
+                return bad("scene takes a JSON object of scene keys");
         } else if (verb == "close") {
             e.kind = ScriptEvent::Kind::Close;
         } else {
-            return bad("unknown event '" + verb + "' (wait, drag, scroll, key, resize, screenshot, save-scene, close)");
+            return bad("unknown event '" + verb + "' (wait, drag, scroll, key, resize, screenshot, save-scene, scene, close)");
         }
         std::string extra;
         if (in >> extra)

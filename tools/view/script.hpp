@@ -10,6 +10,8 @@
 //   resize W H                       ask the window system for a W x H window
 //   screenshot FILE                  once the view is at rest and refined, the presented image to FILE (PNG)
 //   save-scene FILE                  the current scene to FILE (`bccray render --scene FILE` reproduces it)
+//   scene JSON                       apply a scene fragment (the keys of a scene file, on one line:
+//                                    {"grid": "cc", "interp": "catmull-rom"}), as the panel would
 //   close                            close the window (the viewer exits)
 #pragma once
 
@@ -31,6 +33,7 @@ struct ScriptEvent
         Resize,
         Screenshot,
         SaveScene,
+        Scene,
         Close
     };
     Kind kind = Kind::Wait;
@@ -39,7 +42,7 @@ struct ScriptEvent
     int button = 0;               // drag: 0 left, 1 right, 2 middle
     double amount = 0.0;          // scroll
     int width = 0, height = 0;    // resize
-    std::string text;             // key name, file
+    std::string text;             // key name, file, scene fragment
     int line = 0;
 };
 

@@ -196,7 +196,8 @@ public:
             case K::Resize: glfwSetWindowSize(window, e.width, e.height); break;
             case K::Close: glfwSetWindowShouldClose(window, GLFW_TRUE); break;
             case K::Screenshot:
-            case K::SaveScene: {
+            case K::SaveScene:
+            case K::Scene: {
                 view::ScriptEvent out = e;
                 pop();
                 return out;
@@ -358,6 +359,8 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
     std::string scriptShot;
     std::string framesShot = vo.screenshot; // --frames N --screenshot FILE
     VolumeOptions loaded = o.volume; // what job.volume was loaded from
+    RenderOptions lastGood = o;      // the last scene that made a frame, and its transfer function
+    TransferFunction lastGoodTf = job.tf;
 
     while (!glfwWindowShouldClose(window) && !model.closeRequested) {
         input.event = false;
@@ -373,6 +376,19 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
             if (ev->kind == view::ScriptEvent::Kind::SaveScene) {
                 if (auto sv = saveScene(model, ev->text); !sv)
                     return error(kExitFailure, "save-scene: " + sv.error());
+            } else if (ev->kind == view::ScriptEvent::Kind::Scene) {
+                // As the panel would: the options change, and the volume is reloaded.
+                RenderOptions next = model.options;
+                auto a = applyScene(ev->text, vo.script, next);
+                // The edited function stays unless the fragment gives one.
+                const auto fragment = nlohmann::json::parse(ev->text, nullptr, false);
+                const bool newTf = fragment.is_object() && fragment.contains("transfer_function");
+                auto tf = !a ? Result<TransferFunction>(a.failure()) : newTf ? loadTf(next.tf) : Result<TransferFunction>(model.tf);
+                if (!tf)
+                    return error(kExitUsage, vo.script + ":" + std::to_string(ev->line) + ": " + tf.error());
+                model.options = next;
+                model.tf = *tf;
+                model.reload();
             } else {
                 scriptShot = ev->text;
             }
@@ -402,12 +418,18 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
         if (model.reloadPending()) {
             model.reloaded();
             auto next = prepareJob(model.scene());
-            if (!next) {
-                model.status = next.error();
+            // The new volume or scheme must also make a frame with the other settings (a
+            // plane-locked scheme refuses jitter, say) before it replaces what is shown.
+            Result<Frame> check = next ? prepareFrame(next->volume, model.tf, next->settings, next->scheme)
+                                       : Result<Frame>(next.failure());
+            if (!check) {
+                model.status = check.error();
                 model.options.volume = loaded; // back to what is shown
             } else {
                 job = std::move(*next);
                 loaded = model.options.volume;
+                lastGood = model.options;
+                lastGoodTf = model.tf;
                 model.histogram = view::histogramOf(job.volume);
                 model.grid = job.volume.lattice.grid;
                 model.boxMin = job.volume.boxMin;
@@ -420,9 +442,11 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
             }
         }
         auto rs = renderSettings(model.options, job.volume);
-        if (!rs) {
+        if (!rs) { // an edit the settings refuse: back to the last scene that rendered
             model.status = rs.error();
-            model.resetView();
+            model.options = lastGood;
+            model.tf = lastGoodTf;
+            model.changed();
             continue;
         }
         if ((rs->shading.gradients == Gradients::Lattice) != volumeHasGradients)
@@ -456,10 +480,15 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
             settings.width = std::max(1, (settings.width + reduction - 1) / reduction);
             settings.height = std::max(1, (settings.height + reduction - 1) / reduction);
             auto frame = prepareFrame(job.volume, model.tf, settings, job.scheme, &cells);
-            if (!frame) { // an edit the renderer refuses (a transfer function): shown, not fatal
+            if (!frame) { // an edit the renderer refuses: shown, and back to the last that rendered
                 model.status = frame.error();
+                model.options = lastGood;
+                model.tf = lastGoodTf;
+                model.changed();
                 continue;
             }
+            lastGood = model.options;
+            lastGoodTf = model.tf;
             if (auto p = pr.prepare(fs, gpuVolume, *frame, key); !p)
                 return error(kExitFailure, p.error());
         }
