@@ -22,7 +22,6 @@ struct PanelInfo
     double fps = 0.0;        // presented frames per second, over the last second
     double renderMs = 0.0;   // the last full-quality frame's time, record to completion (reduced: estimated)
     int reduction = 1;       // 1: full quality; n: rendered at 1/n of the size
-    bool interacting = false;
     std::string volume;      // what is loaded: dims, grid, type
 };
 

@@ -399,6 +399,41 @@ Result<void> Presenter::wait(const FrameSlot& s)
     return {};
 }
 
+Result<void> Presenter::screenshotBuffer(VkDeviceSize bytes)
+{
+    if (bytes <= shotBytes_)
+        return {};
+    if (shotMemory_) {
+        vkDestroyBuffer(device_, shotBuffer_, nullptr);
+        vkFreeMemory(device_, shotMemory_, nullptr);
+        shotBuffer_ = VK_NULL_HANDLE;
+        shotMemory_ = VK_NULL_HANDLE;
+        shotBytes_ = 0;
+    }
+    VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bci.size = bytes;
+    bci.usage = VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+    if (VkResult e = vkCreateBuffer(device_, &bci, nullptr, &shotBuffer_); e != VK_SUCCESS)
+        return vk::error("vkCreateBuffer (screenshot)", e);
+    VkMemoryRequirements req{};
+    vkGetBufferMemoryRequirements(device_, shotBuffer_, &req);
+    auto type = memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    if (!type)
+        return type.failure();
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = *type;
+    VkResult e = vkAllocateMemory(device_, &ai, nullptr, &shotMemory_);
+    if (e == VK_SUCCESS)
+        e = vkBindBufferMemory(device_, shotBuffer_, shotMemory_, 0);
+    if (e == VK_SUCCESS)
+        e = vkMapMemory(device_, shotMemory_, 0, VK_WHOLE_SIZE, 0, &shotMapped_);
+    if (e != VK_SUCCESS)
+        return vk::error("the screenshot buffer", e);
+    shotBytes_ = bytes;
+    return {};
+}
+
 Result<void> Presenter::present(FrameSlot& s, const Present& what, bool* outOfDate)
 {
     *outOfDate = false;
@@ -417,6 +452,9 @@ Result<void> Presenter::present(FrameSlot& s, const Present& what, bool* outOfDa
     const bool shot = what.screenshot && canRead_;
     if (what.screenshot && !canRead_)
         return fail(ErrorCode::unsupported, "the window's swapchain images cannot be read back for a screenshot");
+    if (shot)
+        if (auto b = screenshotBuffer(VkDeviceSize(extent_.width) * extent_.height * 4); !b)
+            return b.failure();
 
     VkCommandBuffer cmd = s.cmd;
     if (VkResult e = vkResetCommandBuffer(cmd, 0); e != VK_SUCCESS)
@@ -464,44 +502,6 @@ Result<void> Presenter::present(FrameSlot& s, const Present& what, bool* outOfDa
         lastAccess = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
     }
     if (shot) {
-        const VkDeviceSize bytes = VkDeviceSize(extent_.width) * extent_.height * 4;
-        if (bytes > shotBytes_) {
-            if (shotMemory_) {
-                vkDestroyBuffer(device_, shotBuffer_, nullptr);
-                vkFreeMemory(device_, shotMemory_, nullptr);
-                shotBuffer_ = VK_NULL_HANDLE;
-                shotMemory_ = VK_NULL_HANDLE;
-                shotBytes_ = 0;
-            }
-            VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-            bci.size = bytes;
-            bci.usage = VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-            if (VkResult e = vkCreateBuffer(device_, &bci, nullptr, &shotBuffer_); e != VK_SUCCESS) {
-                vkEndCommandBuffer(cmd);
-                return vk::error("vkCreateBuffer (screenshot)", e);
-            }
-            VkMemoryRequirements req{};
-            vkGetBufferMemoryRequirements(device_, shotBuffer_, &req);
-            auto type = memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                                           VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
-            if (!type) {
-                vkEndCommandBuffer(cmd);
-                return type.failure();
-            }
-            VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-            ai.allocationSize = req.size;
-            ai.memoryTypeIndex = *type;
-            VkResult e = vkAllocateMemory(device_, &ai, nullptr, &shotMemory_);
-            if (e == VK_SUCCESS)
-                e = vkBindBufferMemory(device_, shotBuffer_, shotMemory_, 0);
-            if (e == VK_SUCCESS)
-                e = vkMapMemory(device_, shotMemory_, 0, VK_WHOLE_SIZE, 0, &shotMapped_);
-            if (e != VK_SUCCESS) {
-                vkEndCommandBuffer(cmd);
-                return vk::error("the screenshot buffer", e);
-            }
-            shotBytes_ = bytes;
-        }
         barrier(cmd, lastStage, VK_PIPELINE_STAGE_TRANSFER_BIT,
                 imageBarrier(target, layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, lastAccess, VK_ACCESS_TRANSFER_READ_BIT));
         VkBufferImageCopy copy{};

@@ -91,6 +91,7 @@ private:
     Result<void> createImage(FrameSlot& slot, int width, int height);
     void destroyImage(FrameSlot& slot);
     Result<std::uint32_t> memoryType(std::uint32_t bits, VkMemoryPropertyFlags want) const;
+    Result<void> screenshotBuffer(VkDeviceSize bytes); // a mapped host buffer of at least `bytes`
 
     const Context* ctx_ = nullptr;
     Renderer* renderer_ = nullptr;

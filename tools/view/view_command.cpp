@@ -493,7 +493,6 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
                 return error(kExitFailure, p.error());
         }
         info.reduction = reduction;
-        info.interacting = interacting;
         info.volume = volumeText;
         const bool shot = wantShot && atRest;
         view::Presenter::Present what;
