@@ -154,25 +154,27 @@ function(bccray_spirv shader variant defines)
   else()
     set(spv ${BCCRAY_GEN_DIR}/spv/${shader}_${variant})
     # glslang's depfile names the includes this module really has: a change to one shared header
-    # rebuilds the modules that include it, and nothing else.
+    # rebuilds the modules that include it, and nothing else. Its target is glslang's output,
+    # which must be this command's OUTPUT (a depfile naming another file is ignored: the modules
+    # with DontInline marks once missed every header change so).
     set(mark)
-    set(glslangOut ${spv}.unopt.spv)
+    set(optIn ${spv}.unopt.spv)
     if(ARGN)
-      set(glslangOut ${spv}.glslang.spv)
-      set(mark COMMAND bccray_spirv_embed --dont-inline ${glslangOut} ${spv}.unopt.spv ${ARGN})
+      set(optIn ${spv}.marked.spv)
+      set(mark COMMAND bccray_spirv_embed --dont-inline ${spv}.unopt.spv ${optIn} ${ARGN})
     endif()
     add_custom_command(
       OUTPUT ${spv}.unopt.spv
       COMMAND ${GLSLANG_VALIDATOR} -V --quiet --target-env vulkan1.2 ${defines} -I${BCCRAY_SHADER_DIR}
-              --depfile ${spv}.d -o ${glslangOut} ${BCCRAY_SHADER_DIR}/${shader}.comp
-      ${mark}
-      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp bccray_spirv_embed
+              --depfile ${spv}.d -o ${spv}.unopt.spv ${BCCRAY_SHADER_DIR}/${shader}.comp
+      DEPENDS ${BCCRAY_SHADER_DIR}/${shader}.comp
       DEPFILE ${spv}.d
       COMMENT "glslang: ${shader}.comp (${variant})"
       VERBATIM)
     add_custom_command(
       OUTPUT ${out}
-      COMMAND ${SPIRV_OPT} ${BCCRAY_SPIRV_OPT_PASSES} ${spv}.unopt.spv -o ${spv}.spv
+      ${mark}
+      COMMAND ${SPIRV_OPT} ${BCCRAY_SPIRV_OPT_PASSES} ${optIn} -o ${spv}.spv
       COMMAND bccray_spirv_embed ${spv}.spv bccray_spirv_${shader}_${variant} ${out}
       DEPENDS ${spv}.unopt.spv bccray_spirv_embed
       COMMENT "spirv-opt: ${shader}_${variant}"
@@ -243,7 +245,8 @@ add_library(bccray_engine STATIC
   engine/prefilter.cpp
   engine/box_spline.cpp
   engine/macrocells.cpp
-  engine/gradients.cpp)
+  engine/gradients.cpp
+  engine/distributed.cpp)
 # Include roots. An application (installed package or add_subdirectory) sees include/ alone:
 # <bccray/...>, the public API. The shared GLSL/C++ headers that a public header needs
 # (<bccray/shared/params.h>) are copied into the build tree's include/ (and installed beside the
@@ -337,6 +340,20 @@ target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/
 target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io bccray_internal)
 
 # --- the bccray command ---
+# --- MPI: distributed rendering (<bccray/mpi.hpp>; bccray render --distributed) ---
+# On at top level (the command's --distributed); a subproject opts in.
+option(BCCRAY_MPI "Build distributed rendering over MPI (OpenMPI: libopenmpi-dev)" ${PROJECT_IS_TOP_LEVEL})
+if(BCCRAY_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  add_library(bccray_mpi STATIC engine/mpi.cpp)
+  target_link_libraries(bccray_mpi PUBLIC bccray_engine MPI::MPI_CXX)
+  target_include_directories(bccray_mpi PRIVATE ${BCCRAY_PRIVATE_INCLUDE_DIRS})
+  set_target_properties(bccray_mpi PROPERTIES EXPORT_NAME mpi)
+  add_library(bccray::mpi ALIAS bccray_mpi)
+  # The C API only: no deprecated C++ bindings (their headers warn under -Werror).
+  target_compile_definitions(bccray_mpi PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
+
 add_executable(bccray tools/bccray.cpp tools/render_command.cpp tools/probe_command.cpp tools/accuracy_command.cpp
   tools/bench_command.cpp tools/bench_report.cpp tools/bench_skipping.cpp tools/resample_command.cpp tools/scene.cpp
   tools/points.cpp
@@ -359,6 +376,11 @@ target_include_directories(bccray SYSTEM PRIVATE ${IMGUI_INCLUDE_DIR})
 target_link_libraries(bccray PRIVATE bccray_host CLI11::CLI11 nlohmann_json::nlohmann_json glfw ${IMGUI_LIBRARY} ${STB_LIBRARY})
 # `bccray --version`: the project's version, written only in project() above.
 target_compile_definitions(bccray PRIVATE BCCRAY_VERSION="${PROJECT_VERSION}")
+if(BCCRAY_MPI)
+  target_sources(bccray PRIVATE tools/distributed_render.cpp)
+  target_link_libraries(bccray PRIVATE bccray_mpi)
+  target_compile_definitions(bccray PRIVATE BCCRAY_HAVE_MPI=1)
+endif()
 if(BCCRAY_SANITIZE)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
@@ -396,6 +418,9 @@ if(BCCRAY_INSTALL)
   set(BCCRAY_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bccray)
   install(TARGETS bccray_engine bccray_renderer EXPORT bccrayTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  if(BCCRAY_MPI)
+    install(TARGETS bccray_mpi EXPORT bccrayTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  endif()
   if(BCCRAY_BUILD_TOOLS)
     install(TARGETS bccray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()

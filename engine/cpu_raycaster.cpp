@@ -211,6 +211,14 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
 
 } // namespace
 
+glm::vec4 classifyCpu(const Frame& frame, float value)
+{
+    sh::CpuKernel k;
+    k.P = frame.params;
+    k.tfTable = frame.tf.entries.data();
+    return k.classify(value, 0);
+}
+
 std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints, int threads)
 {
@@ -260,6 +268,7 @@ float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearF
 {
     sh::CpuKernel k;
     k.P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
+    k.P.storage = glm::ivec4(vol.lattice.dims, 0);
     k.P.shear = glm::ivec4(shear.axis, shear.signB, shear.signC, 0);
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());

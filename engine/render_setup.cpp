@@ -69,8 +69,13 @@ BCC_CHECK_OFFSET(userClipMin, 23);
 BCC_CHECK_OFFSET(userClipMax, 24);
 BCC_CHECK_OFFSET(clipPlane0, 25);
 BCC_CHECK_OFFSET(clipPlane5, 30);
+BCC_CHECK_OFFSET(storage, 31);
+BCC_CHECK_OFFSET(storageOrigin, 32);
+BCC_CHECK_OFFSET(cellShift, 33);
+BCC_CHECK_OFFSET(ownedMin, 34);
+BCC_CHECK_OFFSET(ownedMax, 35);
 #undef BCC_CHECK_OFFSET
-static_assert(sizeof(sh::RenderParams) == 16 * (25 + BCC_MAX_CLIP_PLANES));
+static_assert(sizeof(sh::RenderParams) == 16 * (30 + BCC_MAX_CLIP_PLANES));
 
 constexpr std::string_view kModeNames[] = {"dvr", "mip", "iso"};
 
@@ -240,6 +245,7 @@ sh::RenderParams probeParams(const Volume& vol, ShearFrame shear)
     P.latticeOrigin = v4(vol.lattice.origin);
     P.latticeScale = v4(vol.lattice.latticeScale());
     P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
+    P.storage = glm::ivec4(vol.lattice.dims, 0); // the whole lattice (a block: distributed.cpp)
     P.shear = glm::ivec4(shear.axis, shear.signB, shear.signC, 0);
     return P;
 }
@@ -403,6 +409,7 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     P.latticeOrigin = v4(vol.lattice.origin);
     P.latticeScale = v4(vol.lattice.latticeScale());
     P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
+    P.storage = glm::ivec4(vol.lattice.dims, 0); // the whole lattice (a block: distributed.cpp)
     P.shear = glm::ivec4(fr.shear.axis, fr.shear.signB, fr.shear.signC, 0);
     P.background = glm::vec4(glm::vec3(s.background), 1.0f);
     P.tfDomain = glm::vec4(fr.tf.start, fr.tf.perUnit, float(entriesPerLevel), 0.0f);

@@ -40,6 +40,15 @@ Result<void> checkFrame(const Frame& frame, const VolumeData& vol)
     if (voxelCode(vol.type) != frame.params.features.w)
         return fail("the frame was prepared for " + std::to_string(frame.params.features.w) +
                     "-coded voxels, the volume holds " + std::string(voxelTypeName(vol.type)));
+    const glm::ivec3 stored(frame.params.storage), from(frame.params.storageOrigin), whole(frame.params.lattice);
+    if (stored != vol.lattice.dims)
+        return fail("the frame was prepared for " + std::to_string(stored.x) + "x" + std::to_string(stored.y) + "x" +
+                    std::to_string(stored.z) + " stored samples, the volume holds " +
+                    std::to_string(vol.lattice.dims.x) + "x" + std::to_string(vol.lattice.dims.y) + "x" +
+                    std::to_string(vol.lattice.dims.z));
+    for (int a = 0; a < 3; ++a)
+        if (from[a] < 0 || whole[a] < 1 || std::int64_t(from[a]) + stored[a] > whole[a])
+            return fail("the frame's stored block does not lie within its lattice");
     if (frame.params.macro.w > 0 &&
         frame.cells.size() != std::size_t(frame.params.macro.x) * std::size_t(frame.params.macro.y) *
                                   std::size_t(frame.params.macro.z))

@@ -77,6 +77,17 @@ bccray_test(test_kernels unit test_kernels.cpp)
 bccray_test(test_conformance vulkan test_conformance.cpp)
 bccray_test(test_features vulkan test_features.cpp test_gradients.cpp test_fetch.cpp)
 bccray_test(test_skipping vulkan test_skipping.cpp test_clipping.cpp)
+bccray_test(test_distributed vulkan test_distributed.cpp)
+# MPI runs of the command (issue 21): not under the sanitizers, whose leak checker reports
+# OpenMPI's own allocations at exit.
+if(BCCRAY_MPI AND NOT BCCRAY_SANITIZE)
+  # The library on an application's own communicator (what test_mpi.sh runs first).
+  add_executable(mpi_api mpi/mpi_api.cpp)
+  target_link_libraries(mpi_api PRIVATE bccray_mpi)
+  add_test(NAME test_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi.sh $<TARGET_FILE:bccray>
+    ${CMAKE_CURRENT_BINARY_DIR}/mpi-output $<TARGET_FILE:mpi_api>)
+  set_tests_properties(test_mpi PROPERTIES LABELS vulkan TIMEOUT 900)
+endif()
 # Failures injected under the renderer (out of memory, device lost): errors, never crashes or leaks.
 bccray_test(test_faults vulkan test_faults.cpp)
 # The embedding API: targets, staged uploads, frames updated in place, lifetimes, allocation callbacks.

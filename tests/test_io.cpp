@@ -560,3 +560,86 @@ TEST_CASE("io: error codes: a file's fault is io_error, the caller's invalid_arg
     checkFails(writeNrrd(*ml, dir + "/no/such/dir/v.nrrd"), ErrorCode::io_error, {"v.nrrd"});
 }
 
+
+// Parts of a file (distributed rendering): a block read equals the same samples of the whole
+// read, for raw files, NRRD raw and gzip, CC and BCC, every voxel type; and what cannot be read in
+// parts is refused.
+TEST_CASE("io: a block of a raw or NRRD file equals that part of the whole")
+{
+    const std::string dir = scratchDir("io_block");
+    const glm::ivec3 lo(2, 1, 2), hi(9, 6, 8);
+    for (VoxelType t : kVoxelTypes) {
+        CAPTURE(voxelTypeName(t));
+        for (Grid grid : {Grid::CC, Grid::BCC}) {
+            Lattice lat = ccLattice(glm::ivec3(11, 7, 10), glm::dvec3(0.5, 0.75, 1.25), glm::dvec3(-1.0, 2.0, 0.5));
+            lat.grid = grid;
+            Volume whole = patterned(lat, t);
+            if (t == VoxelType::Float32)
+                for (float& v : whole.floats())
+                    v = std::isfinite(v) ? v : 1.0f;
+            whole.updateRange();
+            for (bool gzip : {false, true}) {
+                CAPTURE(gzip);
+                const std::string path = dir + "/v" + (gzip ? "g" : "r") + ".nrrd";
+                REQUIRE(writeNrrd(whole, path, gzip).ok());
+                auto full = readNrrd(path);
+                REQUIRE(full.ok());
+                auto head = readVolumeHeader(path);
+                REQUIRE_MESSAGE(head.ok(), head.error());
+                CHECK(head->lattice.dims == full->lattice.dims);
+                CHECK(head->lattice.origin == full->lattice.origin);
+                CHECK(head->boxMin == full->boxMin);
+                CHECK(head->sampleCount() == 0);
+                auto part = readVolumeBlock(path, std::nullopt, lo, hi);
+                REQUIRE_MESSAGE(part.ok(), part.error());
+                CHECK(part->lattice.dims == hi - lo);
+                CHECK(part->lattice.origin == full->lattice.position(lo));
+                CHECK(part->boxMin == full->boxMin);
+                const std::size_t w = voxelBytes(t);
+                const auto* a = static_cast<const unsigned char*>(full->bytes());
+                const auto* b = static_cast<const unsigned char*>(part->bytes());
+                bool same = true;
+                for (int z = lo.z; z < hi.z; ++z)
+                    for (int y = lo.y; y < hi.y; ++y)
+                        same = same && std::memcmp(a + full->lattice.linearIndex(glm::ivec3(lo.x, y, z)) * w,
+                                                   b + part->lattice.linearIndex(glm::ivec3(0, y - lo.y, z - lo.z)) * w,
+                                                   std::size_t(hi.x - lo.x) * w) == 0;
+                CHECK(same);
+            }
+            if (grid == Grid::CC) {
+                const std::string raw = dir + "/v.raw";
+                writeBytes(raw, std::vector<unsigned char>(static_cast<const unsigned char*>(whole.bytes()),
+                                                           static_cast<const unsigned char*>(whole.bytes()) + whole.byteSize()));
+                RawLayout layout;
+                layout.dims = lat.dims;
+                layout.type = t;
+                auto full = readRaw(raw, layout);
+                REQUIRE(full.ok());
+                auto part = readVolumeBlock(raw, layout, lo, hi);
+                REQUIRE(part.ok());
+                auto again = readVolumeBlock(raw, layout, glm::ivec3(0), lat.dims);
+                REQUIRE(again.ok());
+                CHECK(std::memcmp(again->bytes(), full->bytes(), full->byteSize()) == 0);
+                CHECK(part->sampleCount() == std::size_t((hi - lo).x * (hi - lo).y * (hi - lo).z));
+            }
+        }
+    }
+    // Refused: a block outside, an odd first BCC plane, encodings read only whole, NIfTI.
+    Lattice lat = ccLattice(glm::ivec3(6, 5, 4), glm::dvec3(1.0), glm::dvec3(0.0));
+    const Volume whole = patterned(lat, VoxelType::UInt8);
+    const std::string path = dir + "/small.nrrd";
+    REQUIRE(writeNrrd(whole, path, false).ok());
+    checkFails(readVolumeBlock(path, std::nullopt, glm::ivec3(0), glm::ivec3(7, 5, 4)), {"not within the lattice"});
+    lat.grid = Grid::BCC;
+    REQUIRE(writeNrrd(patterned(lat, VoxelType::UInt8), dir + "/bcc.nrrd", true).ok());
+    checkFails(readVolumeBlock(dir + "/bcc.nrrd", std::nullopt, glm::ivec3(0, 0, 1), glm::ivec3(6, 5, 4)), {"even plane"});
+    writeText(dir + "/ascii.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n1 2 3 4 5 6 7 8\n");
+    checkFails(readVolumeBlock(dir + "/ascii.nrrd", std::nullopt, glm::ivec3(0), glm::ivec3(1)), ErrorCode::unsupported,
+               {"raw or gzip encoding"});
+    checkFails(readVolumeHeader(dir + "/x.nii.gz"), ErrorCode::unsupported, {"in parts"});
+    // A corrupt gzip stream is an error here too (its CRC is checked even past the block).
+    std::vector<unsigned char> bytes = readBytes(dir + "/vg.nrrd");
+    bytes[bytes.size() - 12] ^= 0x55;
+    writeBytes(dir + "/corrupt.nrrd", bytes);
+    CHECK_FALSE(readVolumeBlock(dir + "/corrupt.nrrd", std::nullopt, glm::ivec3(0), glm::ivec3(1)).ok());
+}

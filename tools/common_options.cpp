@@ -51,7 +51,7 @@ void VolumeOptions::addRawFlags(CLI::App& cmd)
     cmd.add_option("--raw-spacing", rawSpacing, "Raw volume: voxel spacing x,y,z")->capture_default_str();
 }
 
-namespace {
+
 
 Result<Grid> gridNamed(const std::string& name)
 {
@@ -91,7 +91,7 @@ Result<RawLayout> rawLayout(const VolumeOptions& o)
     return raw;
 }
 
-} // namespace
+
 
 Result<void> VolumeOptions::check() const
 {

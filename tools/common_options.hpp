@@ -48,6 +48,10 @@ struct VolumeOptions
     Result<Volume> load(std::string* note = nullptr) const;
 };
 
+// "cc" or "bcc" as a grid; the raw layout of --raw-dims and friends.
+Result<Grid> gridNamed(const std::string& name);
+Result<RawLayout> rawLayout(const VolumeOptions& o);
+
 // A CC volume file for a command that resamples it to BCC itself (`bench --volume`, `bench
 // --skipping`): loaded with the filter checked, a BCC file refused naming `command`.
 Result<Volume> loadCcVolume(const std::string& file, const std::string& filter, const std::string& command);

@@ -19,6 +19,7 @@ packages=(
   python3-vtk9 xvfb xauth              # tools/peer_vtk.py: VTK 9.1's ray casters, an X server for them
   clang libclang-rt-14-dev             # tools/fuzz.sh: libFuzzer, clang's ASan and UBSan runtimes
   libglfw3-dev libimgui-dev            # bccray view: the window, the panel (ImGui's GLFW and Vulkan backends)
+  libopenmpi-dev openmpi-bin           # bccray render --distributed: MPI (mpirun, the C bindings)
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -11,6 +11,7 @@
 
 #include "args.hpp"
 #include "common_options.hpp"
+#include "distributed_render.hpp"
 #include "scene.hpp"
 #include "cpu_raycaster.hpp"
 #include "image.hpp"
@@ -180,9 +181,32 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
 void addRenderCommand(CLI::App& app, int* exitCode)
 {
     auto o = std::make_shared<RenderOptions>();
+    auto dist = std::make_shared<DistributedOptions>();
     CLI::App* cmd = app.add_subcommand("render", "Raycast a volume into a PNG image");
     addRenderFlags(*cmd, *o);
-    cmd->callback([o, cmd, exitCode] { *exitCode = runRender(*o, *cmd); });
+    cmd->add_flag("--distributed", dist->on,
+                  "Render over MPI (mpirun -np N bccray render --distributed ...): each rank reads and renders one "
+                  "block of the volume, the ranks composite, rank 0 writes the image (docs/distributed.md)");
+    cmd->add_option("--composite", dist->composite,
+                    "--distributed: direct-send (each rank composites a band of the image) or gather (rank 0 "
+                    "composites everything)")
+        ->check(CLI::IsMember({"direct-send", "gather"}))
+        ->capture_default_str();
+    cmd->callback([o, dist, cmd, exitCode] {
+        if (dist->on) {
+#ifdef BCCRAY_HAVE_MPI
+            *exitCode = runDistributedRender(*o, *cmd, *dist);
+#else
+            *exitCode = error(kExitUsage, "--distributed: this bccray was built without MPI (BCCRAY_MPI=OFF)");
+#endif
+            return;
+        }
+        if (cmd->count("--composite")) {
+            *exitCode = error(kExitUsage, "--composite applies to --distributed renders only");
+            return;
+        }
+        *exitCode = runRender(*o, *cmd);
+    });
 }
 
 } // namespace bccray::cli

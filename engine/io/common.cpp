@@ -1,5 +1,6 @@
 #include "common.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -152,6 +153,54 @@ Volume ccVolume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin)
     vol.boxMin = vol.lattice.boundsMin();
     vol.boxMax = vol.lattice.boundsMax();
     return vol;
+}
+
+BlockRows::BlockRows(glm::ivec3 dims, glm::ivec3 lo, glm::ivec3 hi, std::size_t width, unsigned char* dst)
+    : dims_(dims), lo_(lo), hi_(hi), width_(width), dst_(dst)
+{
+}
+
+void BlockRows::feed(std::uint64_t at, const unsigned char* p, std::size_t n)
+{
+    const std::uint64_t rowBytes = std::uint64_t(dims_.x) * width_;
+    const std::uint64_t x0 = std::uint64_t(lo_.x) * width_, x1 = std::uint64_t(hi_.x) * width_;
+    const std::uint64_t blockRow = x1 - x0;
+    const std::uint64_t end = at + n;
+    while (at < end) {
+        const std::uint64_t row = at / rowBytes, inRow = at % rowBytes;
+        const std::uint64_t rowEnd = std::min(end, (row + 1) * rowBytes);
+        const std::int64_t y = std::int64_t(row % std::uint64_t(dims_.y)), z = std::int64_t(row / std::uint64_t(dims_.y));
+        if (z >= lo_.z && z < hi_.z && y >= lo_.y && y < hi_.y) {
+            // The part of this row's bytes [inRow, inRow + (rowEnd - at)) within [x0, x1).
+            const std::uint64_t from = std::max(inRow, x0), to = std::min(inRow + (rowEnd - at), x1);
+            if (from < to) {
+                const std::uint64_t out =
+                    ((std::uint64_t(z - lo_.z) * std::uint64_t(hi_.y - lo_.y) + std::uint64_t(y - lo_.y)) * blockRow) +
+                    (from - x0);
+                std::memcpy(dst_ + out, p + (from - inRow), std::size_t(to - from));
+            }
+        }
+        p += rowEnd - at;
+        at = rowEnd;
+    }
+}
+
+Result<Volume> blockOf(const Volume& whole, glm::ivec3 lo, glm::ivec3 hi)
+{
+    const glm::ivec3 n = whole.lattice.dims;
+    for (int a = 0; a < 3; ++a)
+        if (!(lo[a] >= 0 && lo[a] < hi[a] && hi[a] <= n[a]))
+            return fail("block " + dimsText({lo.x, lo.y, lo.z}) + " to " + dimsText({hi.x, hi.y, hi.z}) +
+                        " is not within the lattice of " + dimsText({n.x, n.y, n.z}));
+    if (whole.lattice.grid == Grid::BCC && lo.z % 2 != 0)
+        return fail("a BCC block starts on an even plane");
+    Volume v;
+    v.lattice = whole.lattice;
+    v.lattice.dims = hi - lo;
+    v.lattice.origin = whole.lattice.position(lo);
+    v.boxMin = whole.boxMin;
+    v.boxMax = whole.boxMax;
+    return v;
 }
 
 } // namespace bccray::io_detail

@@ -66,6 +66,25 @@ Result<glm::ivec3> checkDims(const std::array<std::int64_t, 3>& d, std::size_t b
 Result<glm::dvec3> checkSpacing(glm::dvec3 s, const char* what);
 Volume ccVolume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin);
 
+// Copies the samples of the block [lo, hi) of a lattice of `dims` (x fastest, `width` bytes a
+// value) out of the lattice's bytes as they arrive: feed(at, p, n) hands bytes [at, at + n) of
+// the whole, in any pieces, in order or not; dst holds the block (x fastest) when all have come.
+class BlockRows
+{
+public:
+    BlockRows(glm::ivec3 dims, glm::ivec3 lo, glm::ivec3 hi, std::size_t width, unsigned char* dst);
+    void feed(std::uint64_t at, const unsigned char* p, std::size_t n);
+
+private:
+    glm::ivec3 dims_, lo_, hi_;
+    std::size_t width_;
+    unsigned char* dst_;
+};
+
+// The lattice of the samples [lo, hi) of `whole` (origin at lo's position), with whole's box;
+// an error unless 0 <= lo < hi <= dims (BCC: lo.z even, a primary plane first).
+Result<Volume> blockOf(const Volume& whole, glm::ivec3 lo, glm::ivec3 hi);
+
 // Nothing escapes: a failed allocation becomes out_of_host_memory, any other exception internal.
 template <class F>
 auto guarded(const std::string& path, F&& f) -> decltype(f())

@@ -1,6 +1,7 @@
 #include "compression.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 #include <bzlib.h>
@@ -10,7 +11,8 @@
 
 namespace bccray::io_detail {
 
-InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uint64_t size)
+InflateOutcome inflateGzipTo(std::FILE* f, std::uint64_t skip, std::uint64_t size,
+                             const std::function<void(std::uint64_t, const unsigned char*, std::size_t)>& sink)
 {
     InflateOutcome out;
     z_stream zs{};
@@ -24,7 +26,6 @@ InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uin
         ~End() { inflateEnd(z); }
     } end{&zs};
     std::vector<unsigned char> in(std::size_t(1) << 16), scratch(std::size_t(1) << 16);
-    constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
     bool inMember = true;
     for (;;) {
         if (zs.avail_in == 0) {
@@ -43,22 +44,15 @@ InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uin
             inflateReset(&zs);
             inMember = true;
         }
-        unsigned char* o;
-        std::uint64_t room;
-        if (out.produced < skip) {
-            o = scratch.data();
-            room = std::min<std::uint64_t>(scratch.size(), skip - out.produced);
-        } else if (dst && out.produced < skip + size) {
-            o = static_cast<unsigned char*>(dst) + (out.produced - skip);
-            room = std::min(kChunk, skip + size - out.produced);
-        } else {
-            o = scratch.data();
-            room = scratch.size();
-        }
-        zs.next_out = o;
-        zs.avail_out = uInt(room);
+        zs.next_out = scratch.data();
+        zs.avail_out = uInt(scratch.size());
         const int rc = inflate(&zs, Z_NO_FLUSH);
-        out.produced += room - zs.avail_out;
+        const std::uint64_t made = scratch.size() - zs.avail_out;
+        // The part of [produced, produced + made) within [skip, skip + size), to the sink.
+        const std::uint64_t from = std::max(out.produced, skip), to = std::min(out.produced + made, skip + size);
+        if (from < to)
+            sink(from - skip, scratch.data() + (from - out.produced), std::size_t(to - from));
+        out.produced += made;
         if (rc == Z_STREAM_END) {
             inMember = false;
             continue;
@@ -70,6 +64,14 @@ InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uin
     }
     out.complete = !inMember && out.zlibError.empty();
     return out;
+}
+
+InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uint64_t size)
+{
+    auto* d = static_cast<unsigned char*>(dst);
+    return inflateGzipTo(f, skip, dst ? size : 0, [d](std::uint64_t at, const unsigned char* p, std::size_t n) {
+        std::memcpy(d + at, p, n);
+    });
 }
 
 std::optional<std::string> gzipProblem(const InflateOutcome& r, std::uint64_t skip, std::uint64_t size)

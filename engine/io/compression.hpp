@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -25,6 +26,10 @@ struct InflateOutcome
 // bytes are dropped, the next `size` go to dst (null: counted only), the rest is counted. Bytes
 // after a member that do not start another are ignored, as gzip(1) and zlib's gzread do.
 InflateOutcome inflateGzip(std::FILE* f, std::uint64_t skip, void* dst, std::uint64_t size);
+// The same, the `size` bytes after `skip` handed to sink(offset from skip, bytes, count) in the
+// pieces they are inflated in (64 KiB at most): a stream read for part of its data.
+InflateOutcome inflateGzipTo(std::FILE* f, std::uint64_t skip, std::uint64_t size,
+                             const std::function<void(std::uint64_t, const unsigned char*, std::size_t)>& sink);
 
 // One line for a gzip stream that should hold skip + size bytes, or nothing when it is sound.
 std::optional<std::string> gzipProblem(const InflateOutcome& r, std::uint64_t skip, std::uint64_t size);

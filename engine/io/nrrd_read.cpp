@@ -245,7 +245,23 @@ Result<FilePtr> openNrrdPiece(NrrdPiece& piece, const NrrdDataSpec& spec, const 
     return f;
 }
 
-Result<Volume> readNrrdLocked(const std::string& path)
+// A NRRD file's header parsed and its data files opened and checked, nothing read yet.
+struct NrrdSource
+{
+    NrrdPtr hdr;
+    NioPtr nio;
+    Volume geometry; // lattice and box, no samples
+    FileType type = FileType::UInt8;
+    std::uint64_t count = 0; // samples
+    std::size_t width = 1;   // bytes per file value
+    const NrrdEncoding* enc = nullptr;
+    std::vector<NrrdPiece> pieces;
+    std::uint64_t pieceCount = 0, pieceBytes = 0;
+    std::uint64_t skip = 0; // bytes skipped in the inflated stream
+    bool swap = false;
+};
+
+Result<NrrdSource> openNrrdSource(const std::string& path)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
@@ -255,6 +271,7 @@ Result<Volume> readNrrdLocked(const std::string& path)
         return specOr.failure();
     const NrrdDataSpec& spec = *specOr;
     TeemQuiet quiet;
+    NrrdSource src;
 
     // Teem parses the header, from memory (it opens nothing), with the NRRD format's own reader:
     // nrrdRead would first read the magic line, which is known here, and then check the result
@@ -374,12 +391,42 @@ Result<Volume> readNrrdLocked(const std::string& path)
     auto geometry = nrrdLattice(hdr.get(), *dims);
     if (!geometry)
         return fileError(path, geometry.failure());
-    Volume vol = std::move(*geometry);
+    src.geometry = std::move(*geometry);
+    src.type = *type;
+    src.count = count;
+    src.width = width;
+    src.enc = enc;
+    src.pieces = std::move(pieces);
+    src.pieceCount = pieceCount;
+    src.pieceBytes = pieceBytes;
+    src.skip = skip;
+    src.swap = width > 1 && enc->endianMatters && nio->endian != airMyEndian();
+    src.hdr = std::move(hdr);
+    src.nio = std::move(nio);
+    return src;
+}
 
+Result<Volume> readNrrdLocked(const std::string& path)
+{
+    auto srcOr = openNrrdSource(path);
+    if (!srcOr)
+        return srcOr.failure();
+    NrrdSource& src = *srcOr;
+    TeemQuiet quiet;
+    const NrrdEncoding* enc = src.enc;
+    const bool gzip = enc == nrrdEncodingGzip;
+    const bool bzip2 = enc == nrrdEncodingBzip2;
+    const std::uint64_t skip = src.skip, pieceBytes = src.pieceBytes, pieceCount = src.pieceCount;
+    Volume vol = std::move(src.geometry);
+    const auto& pieces = src.pieces;
+    const auto& hdr = src.hdr;
+    const auto& nio = src.nio;
+    const FileType* type = &src.type;
+    const std::uint64_t count = src.count;
+    const bool swap = src.swap;
     // The samples, piece by piece, straight into the volume where the type is kept. gzip is
     // inflated to the end of each stream (its CRC and length checked: Teem's reader stops once
     // it has the bytes it needs, so a corrupt stream could decode to wrong samples).
-    const bool swap = width > 1 && enc->endianMatters && nio->endian != airMyEndian();
     auto samples = readSamples(std::size_t(count), *type, swap, std::nullopt, [&](void* dst) -> std::optional<std::string> {
         auto* out = static_cast<unsigned char*>(dst);
         for (const NrrdPiece& piece : pieces) {
@@ -410,7 +457,76 @@ Result<Volume> readNrrdLocked(const std::string& path)
     return vol;
 }
 
+Result<Volume> readNrrdBlockLocked(const std::string& path, glm::ivec3 lo, glm::ivec3 hi)
+{
+    auto srcOr = openNrrdSource(path);
+    if (!srcOr)
+        return srcOr.failure();
+    NrrdSource& src = *srcOr;
+    TeemQuiet quiet;
+    const bool gzip = src.enc == nrrdEncodingGzip;
+    if ((src.enc != nrrdEncodingRaw && !gzip) || src.pieces.size() != 1)
+        return fileError(path, std::string("reading a part of a NRRD needs raw or gzip encoding in one data file (this is ") +
+                                   src.enc->name + (src.pieces.size() != 1 ? ", in several files)" : ")"),
+                         ErrorCode::unsupported);
+    auto vol = blockOf(src.geometry, lo, hi);
+    if (!vol)
+        return fileError(path, vol.failure());
+    const NrrdPiece& piece = src.pieces[0];
+    FilePtr f(std::fopen(piece.path.c_str(), "rb"));
+    if (!f || fseeko(f.get(), off_t(piece.at), SEEK_SET) != 0)
+        return fileError(path, "cannot reopen the data file '" + piece.name + "'");
+    const std::size_t count = vol->lattice.sampleCount();
+    std::vector<unsigned char> bytes(count * src.width);
+    const glm::ivec3 dims = src.geometry.lattice.dims, n = vol->lattice.dims;
+    if (gzip) {
+        // Inflated through to the end (its CRC and length checked), keeping the block's rows.
+        BlockRows rows(dims, lo, hi, src.width, bytes.data());
+        auto r = inflateGzipTo(f.get(), src.skip, src.pieceBytes,
+                               [&](std::uint64_t at, const unsigned char* p, std::size_t k) { rows.feed(at, p, k); });
+        if (auto problem = gzipProblem(r, src.skip, src.pieceBytes))
+            return fileError(path, *problem);
+    } else {
+        const std::size_t run = std::size_t(n.x) * src.width;
+        for (int z = 0; z < n.z; ++z)
+            for (int y = 0; y < n.y; ++y) {
+                const std::uint64_t at = piece.at + src.geometry.lattice.linearIndex(lo + glm::ivec3(0, y, z)) * src.width;
+                if (fseeko(f.get(), off_t(at), SEEK_SET) != 0 ||
+                    std::fread(bytes.data() + vol->lattice.linearIndex(glm::ivec3(0, y, z)) * src.width, 1, run,
+                               f.get()) != run)
+                    return fileError(path, std::string("read error: ") + std::strerror(errno));
+            }
+    }
+    if (src.swap)
+        swapBytes(bytes.data(), count, src.width);
+    auto samples = toSamples(bytes.data(), count, src.type, std::nullopt);
+    if (!samples)
+        return fileError(path, samples.failure());
+    vol->samples = std::move(*samples);
+    vol->updateRange();
+    return vol;
+}
+
 } // namespace
+
+Result<Volume> readNrrdHeader(const std::string& path)
+{
+    return guarded(path, [&]() -> Result<Volume> {
+        std::lock_guard lock(teemMutex());
+        auto src = openNrrdSource(path);
+        if (!src)
+            return src.failure();
+        return std::move(src->geometry);
+    });
+}
+
+Result<Volume> readNrrdBlock(const std::string& path, glm::ivec3 lo, glm::ivec3 hi)
+{
+    return guarded(path, [&] {
+        std::lock_guard lock(teemMutex());
+        return readNrrdBlockLocked(path, lo, hi);
+    });
+}
 
 Result<Volume> readNrrd(const std::string& path)
 {

@@ -4,7 +4,9 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "common.hpp"
 #include "samples.hpp"
@@ -15,7 +17,8 @@ using namespace io_detail;
 
 namespace {
 
-Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout)
+// The layout checked against the file: its geometry (no samples), or what is wrong.
+Result<Volume> rawGeometry(const std::string& path, const RawLayout& layout)
 {
     auto fileSize = inputFileSize(path);
     if (!fileSize)
@@ -40,18 +43,40 @@ Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout)
         return fileError(path, "file holds " + std::to_string(avail) + " bytes of data, the layout " +
                                    dimsText({dims->x, dims->y, dims->z}) + " " + std::string(voxelTypeName(layout.type)) +
                                    " needs " + std::to_string(bytes) + ": wrong dimensions or type?");
+    return ccVolume(*dims, *spacing, glm::dvec3(0.0));
+}
+
+// The samples [lo, hi) of the file (the whole: lo 0, hi dims), read row by row where a block.
+Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout, std::optional<std::pair<glm::ivec3, glm::ivec3>> part)
+{
+    auto whole = rawGeometry(path, layout);
+    if (!whole)
+        return whole.failure();
+    const glm::ivec3 lo = part ? part->first : glm::ivec3(0), hi = part ? part->second : whole->lattice.dims;
+    auto vol = blockOf(*whole, lo, hi);
+    if (!vol)
+        return fileError(path, vol.failure());
     auto file = openInput(path);
     if (!file)
         return file.failure();
-    Volume vol = ccVolume(*dims, *spacing, glm::dvec3(0.0));
-    vol.allocate(layout.type);
-    void* dst = mutableBytes(vol.samples);
-    if (fseeko(file->get(), off_t(layout.headerBytes), SEEK_SET) != 0 ||
-        std::fread(dst, 1, std::size_t(bytes), file->get()) != bytes)
-        return fileError(path, std::string("read error: ") + std::strerror(errno));
+    vol->allocate(layout.type);
+    auto* dst = static_cast<unsigned char*>(mutableBytes(vol->samples));
+    const std::size_t width = voxelBytes(layout.type);
+    const glm::ivec3 n = vol->lattice.dims;
+    // Whole planes are one read; a block's rows one read each.
+    const bool planes = n.x == whole->lattice.dims.x && n.y == whole->lattice.dims.y;
+    const int rows = planes ? 1 : n.y * n.z;
+    const std::size_t run = planes ? vol->sampleCount() * width : std::size_t(n.x) * width;
+    for (int r = 0; r < rows; ++r) {
+        const glm::ivec3 at(0, r % n.y, r / n.y);
+        const std::uint64_t from = layout.headerBytes + whole->lattice.linearIndex(lo + at) * width;
+        if (fseeko(file->get(), off_t(from), SEEK_SET) != 0 ||
+            std::fread(dst + vol->lattice.linearIndex(at) * width, 1, run, file->get()) != run)
+            return fileError(path, std::string("read error: ") + std::strerror(errno));
+    }
     if (layout.bigEndian != (std::endian::native == std::endian::big))
-        swapBytes(dst, count, fileTypeBytes(type));
-    vol.updateRange();
+        swapBytes(dst, vol->sampleCount(), width);
+    vol->updateRange();
     return vol;
 }
 
@@ -59,7 +84,17 @@ Result<Volume> readRawImpl(const std::string& path, const RawLayout& layout)
 
 Result<Volume> readRaw(const std::string& path, const RawLayout& layout)
 {
-    return guarded(path, [&] { return readRawImpl(path, layout); });
+    return guarded(path, [&] { return readRawImpl(path, layout, std::nullopt); });
+}
+
+Result<Volume> readRawHeader(const std::string& path, const RawLayout& layout)
+{
+    return guarded(path, [&] { return rawGeometry(path, layout); });
+}
+
+Result<Volume> readRawBlock(const std::string& path, const RawLayout& layout, glm::ivec3 lo, glm::ivec3 hi)
+{
+    return guarded(path, [&] { return readRawImpl(path, layout, std::pair(lo, hi)); });
 }
 
 } // namespace bccray

@@ -19,4 +19,25 @@ Result<Volume> readVolume(const std::string& path, const std::optional<RawLayout
                      ErrorCode::invalid_argument);
 }
 
+Result<Volume> readVolumeHeader(const std::string& path, const std::optional<RawLayout>& raw)
+{
+    if (raw)
+        return readRawHeader(path, *raw);
+    if (endsWithNoCase(path, ".nrrd") || endsWithNoCase(path, ".nhdr"))
+        return readNrrdHeader(path);
+    return fileError(path, "reading a volume in parts needs a raw layout or a .nrrd/.nhdr file",
+                     ErrorCode::unsupported);
+}
+
+Result<Volume> readVolumeBlock(const std::string& path, const std::optional<RawLayout>& raw, glm::ivec3 lo,
+                               glm::ivec3 hi)
+{
+    if (raw)
+        return readRawBlock(path, *raw, lo, hi);
+    if (endsWithNoCase(path, ".nrrd") || endsWithNoCase(path, ".nhdr"))
+        return readNrrdBlock(path, lo, hi);
+    return fileError(path, "reading a volume in parts needs a raw layout or a .nrrd/.nhdr file",
+                     ErrorCode::unsupported);
+}
+
 } // namespace bccray

@@ -103,6 +103,23 @@ Result<Volume> readNifti(const std::string& path);
 // `raw` given: readRaw. Otherwise by extension (case-insensitive): .nrrd .nhdr .nii .nii.gz.
 Result<Volume> readVolume(const std::string& path, const std::optional<RawLayout>& raw = std::nullopt);
 
+// Parts of a volume file, for distributed rendering (<bccray/distributed.hpp>: no process holds
+// the whole volume). The header: the volume's lattice and rendered box, its samples not read (and
+// its range unknown), after every check the whole read makes before reading data. A block: the
+// stored samples [lo, hi) as a volume on that part of the lattice (origin at lo's position, the
+// file's rendered box), nothing more of the file held in memory: raw files, and NRRD files of raw
+// or gzip encoding in one data file (gzip is inflated through to its end, its CRC-32 and length
+// checked, keeping the block's rows; other NRRD encodings and NIfTI: unsupported). Errors: the
+// whole read's, and a block outside the lattice (BCC: one starting on an odd plane).
+Result<Volume> readRawHeader(const std::string& path, const RawLayout& layout);
+Result<Volume> readRawBlock(const std::string& path, const RawLayout& layout, glm::ivec3 lo, glm::ivec3 hi);
+Result<Volume> readNrrdHeader(const std::string& path);
+Result<Volume> readNrrdBlock(const std::string& path, glm::ivec3 lo, glm::ivec3 hi);
+// By `raw` and the extension, as readVolume.
+Result<Volume> readVolumeHeader(const std::string& path, const std::optional<RawLayout>& raw = std::nullopt);
+Result<Volume> readVolumeBlock(const std::string& path, const std::optional<RawLayout>& raw, glm::ivec3 lo,
+                               glm::ivec3 hi);
+
 // Writes an attached NRRD (the path must end in .nrrd), gzip or raw encoding, CC or BCC, in the
 // format above; atomically (temporary file renamed into place).
 Result<void> writeNrrd(const Volume& vol, const std::string& path, bool gzip = true);

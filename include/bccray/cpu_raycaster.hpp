@@ -40,6 +40,11 @@ struct TransparencyCount
 };
 TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame, Scheme scheme);
 
+// The transfer function's colour and opacity for `value` at the frame's step (rgb not yet
+// opacity-weighted), as the shaders classify: what mip makes of a ray's maximum
+// (compositeSegments).
+glm::vec4 classifyCpu(const Frame& frame, float value);
+
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
 // `params` (probeParams()); threads = 0 uses every core.
 std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,

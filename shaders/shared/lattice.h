@@ -8,7 +8,8 @@
 //   the points x = 2i + (k&1), y = 2j + (k&1), at linear index (k*ny + j)*nx + i. So primary
 //   points (even k) sit at origin + a*(i, j, k/2), secondary points (odd k) at
 //   origin + a*(i + 1/2, j + 1/2, (k-1)/2 + 1/2).
-// Indices outside the stored range are clamped to it (constant extension at the border).
+// Indices outside the lattice are clamped to it (constant extension at the border); a block of the
+// lattice (params.h: storage) is read at the clamped index less its origin.
 #ifndef BCCRAY_SHARED_LATTICE_H
 #define BCCRAY_SHARED_LATTICE_H
 
@@ -34,19 +35,19 @@ BCC_INLINE vec3 latticeAt(vec3 eye, vec3 dir, float t)
 
 BCC_INLINE float fetchCC(ivec3 c)
 {
-    int i = clamp(c.x, 0, P.lattice.x - 1);
-    int j = clamp(c.y, 0, P.lattice.y - 1);
-    int k = clamp(c.z, 0, P.lattice.z - 1);
-    return fetchVoxel((k * P.lattice.y + j) * P.lattice.x + i);
+    int i = clamp(c.x, 0, P.lattice.x - 1) - P.storageOrigin.x;
+    int j = clamp(c.y, 0, P.lattice.y - 1) - P.storageOrigin.y;
+    int k = clamp(c.z, 0, P.lattice.z - 1) - P.storageOrigin.z;
+    return fetchVoxel((k * P.storage.y + j) * P.storage.x + i);
 }
 
 // h: a BCC point in half-unit lattice coordinates (all three of the same parity).
 BCC_INLINE float fetchBCC(ivec3 h)
 {
-    int k = clamp(h.z, 0, P.lattice.z - 1);
-    int i = clamp(h.x >> 1, 0, P.lattice.x - 1);
-    int j = clamp(h.y >> 1, 0, P.lattice.y - 1);
-    return fetchVoxel((k * P.lattice.y + j) * P.lattice.x + i);
+    int k = clamp(h.z, 0, P.lattice.z - 1) - P.storageOrigin.z;
+    int i = clamp(h.x >> 1, 0, P.lattice.x - 1) - P.storageOrigin.x;
+    int j = clamp(h.y >> 1, 0, P.lattice.y - 1) - P.storageOrigin.y;
+    return fetchVoxel((k * P.storage.y + j) * P.storage.x + i);
 }
 
 // The point whose coordinate along `axis` is `along` and along the next two axes in cyclic order

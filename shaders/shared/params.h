@@ -69,6 +69,17 @@ struct RenderParams
     vec4 clipPlane3;
     vec4 clipPlane4;
     vec4 clipPlane5;
+    // The stored samples: the whole lattice, or in distributed rendering one block of it with its
+    // ghost samples (<bccray/distributed.hpp>). Indices are clamped to the whole lattice (`lattice`),
+    // then read at (index - storageOrigin) in the stored block of `storage` dimensions; positions
+    // stay the whole lattice's, so that a block reconstructs bit for bit what the whole would.
+    ivec4 storage;       // xyz: the stored samples' dimensions (= lattice.xyz for a whole lattice); w: 0
+    ivec4 storageOrigin; // xyz: the lattice index of stored sample 0 (0 for a whole lattice); w: 0
+    vec4 cellShift;      // xyz: the macrocell grid's origin in lattice units (the stored block's
+                         // first sample; 0 for a whole lattice); w: 0
+    vec4 ownedMin;       // distributed rendering: the world box whose samples this render takes
+    vec4 ownedMax;       // (shared/raymarch.h: ownedRange; +-3e38 where unbounded); ownedMin.w: 1
+                         // when on, else 0 (then mip writes its maximum, not its colour)
 };
 
 BCC_NAMESPACE_END

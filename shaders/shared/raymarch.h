@@ -366,7 +366,8 @@ BCC_INLINE Positions samplePositions(Ray r, float jit)
 
 // The index of the first sample at or after t (free-step: t = (nFirst + k + jit)*step;
 // plane-locked: q_A(t) crosses n*h, n = nFirst + k*sign(dq)), at most steps.
-BCC_INLINE int sampleIndexAt(Positions s, float t)
+// The index (as a float, unbounded) of the first sample at or past t.
+BCC_INLINE float sampleIndexOf(Positions s, float t)
 {
     float k;
     if (s.planes) {
@@ -376,7 +377,12 @@ BCC_INLINE int sampleIndexAt(Positions s, float t)
         precise float n = t / P.boxMin.w - s.jit;
         k = ceil(n) - s.nFirst;
     }
-    return int(min(k, float(s.steps)));
+    return k;
+}
+
+BCC_INLINE int sampleIndexAt(Positions s, float t)
+{
+    return int(min(sampleIndexOf(s, t), float(s.steps)));
 }
 
 // Sample k of the ray: its t, its value, and its lattice coordinates (plane-locked: always, with
@@ -576,6 +582,14 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
 BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
 {
     March m = tr.m;
+    if (mode == BCC_MODE_MIP && m.samples > 0u && P.ownedMin.w > 0.0f) {
+        // A block of a distributed render: its maximum, for the compositing to classify.
+        RayResult seg;
+        seg.color = vec4(tr.vMax, 0.0f, 0.0f, 1.0f);
+        seg.samples = m.samples;
+        seg.leapt = leapt;
+        return seg;
+    }
     if (mode == BCC_MODE_MIP && m.samples > 0u) {
         vec4 c = classify(tr.vMax, 0);
         m.rgb = xyz(c) * c.w;
@@ -633,6 +647,37 @@ BCC_INLINE vec2 clipInterval(Ray r)
     return t;
 }
 
+// Distributed rendering: the ray's samples whose t lies in [t0, t1), t0 and t1 where it enters and
+// leaves the owned box ([min, max) per axis; a ray parallel to an axis is inside where min <= o <
+// max). Blocks that share a face compute its t alike - (plane - o) / d, the same float - so a
+// block's last sample and its neighbour's first are consecutive: each sample of a ray is taken by
+// exactly one block of a decomposition into boxes by planes (<bccray/distributed.hpp>), however
+// the ray meets their edges and corners.
+BCC_INLINE vec2 ownedSlab(float o, float d, float lo, float hi)
+{
+    if (d == 0.0f)
+        return (o >= lo && o < hi) ? vec2(-3.0e38f, 3.0e38f) : vec2(3.0e38f, -3.0e38f);
+    precise float t0 = (lo - o) / d;
+    precise float t1 = (hi - o) / d;
+    return vec2(min(t0, t1), max(t0, t1));
+}
+
+// The index of the first sample at or past t, within 0..steps (t may be infinite).
+BCC_INLINE int sampleIndexClamped(Positions s, float t)
+{
+    return int(clamp(sampleIndexOf(s, t), 0.0f, float(s.steps)));
+}
+
+BCC_INLINE ivec2 ownedRange(Ray r, Positions s)
+{
+    vec2 ox = ownedSlab(r.eye.x, r.dir.x, P.ownedMin.x, P.ownedMax.x);
+    vec2 oy = ownedSlab(r.eye.y, r.dir.y, P.ownedMin.y, P.ownedMax.y);
+    vec2 oz = ownedSlab(r.eye.z, r.dir.z, P.ownedMin.z, P.ownedMax.z);
+    int k0 = sampleIndexClamped(s, max(max(ox.x, oy.x), oz.x));
+    int k1 = sampleIndexClamped(s, min(min(ox.y, oy.y), oz.y));
+    return ivec2(k0, max(k0, k1));
+}
+
 // The ray of pixel (px, py), marched in segments: one segment of all its samples, or with
 // skipping, segments between the skippable runs (the first sample alone starts the walk). With
 // skipping, dvr and iso march only where the ray crosses the box of the occupied cells
@@ -665,6 +710,16 @@ BCC_INLINE RayResult castRay(int px, int py)
             k = max(0, sampleIndexAt(s, c.x));
             kEnd = min(s.steps, sampleIndexAt(s, c.y));
         }
+    }
+    if (P.ownedMin.w > 0.0f && r.tNear <= r.tFar) {
+        // Distributed rendering: the owned samples; where the first is not the ray's first, the
+        // one before it only opens its interval (iso, refinement), as in the whole ray's march.
+        ivec2 o = ownedRange(r, s);
+        if (o.x > k) {
+            k = o.x - back;
+            tr.opening = back > 0;
+        }
+        kEnd = min(kEnd, o.y);
     }
     if (skip && mode != BCC_MODE_MIP && kEnd > k) {
         vec2 cx = slab(r.eye.x, r.dir.x, P.clipMin.x, P.clipMax.x);

@@ -1,0 +1,55 @@
+// <bccray/mpi.hpp> - distributed rendering over MPI (target bccray::mpi, built where MPI is found):
+// the compositing of <bccray/distributed.hpp>'s segments between the ranks of the application's
+// communicator, and agreement on errors, so that a rank that fails ends every rank with its one
+// error line instead of leaving the others waiting in a collective.
+//
+// One block per rank: rank r renders block r of the decomposition (on its own device, or the CPU
+// backend) and passes its segment here. The calls are collective over `comm`: every rank calls
+// them in the same order.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <mpi.h>
+
+#include <bccray/distributed.hpp>
+#include <bccray/error.hpp>
+
+namespace bccray::mpi {
+
+// How the segments reach the ranks that composite them (docs/distributed.md measures both):
+//  - DirectSend: the image is cut into one band of rows per rank; every rank sends each band of
+//    its segment to the band's rank (MPI_Alltoallv), which composites that band; the root gathers
+//    the bands. Each rank sends and receives about one image; the compositing is spread.
+//  - Gather: every segment goes to the root, which composites the whole image.
+enum class Method
+{
+    DirectSend,
+    Gather,
+};
+
+struct CompositeStats
+{
+    double seconds = 0.0;          // this rank, from the call to the image being at the root
+    double exchangeSeconds = 0.0;  // of which in MPI calls
+    std::uint64_t bytesSent = 0;   // by this rank
+    std::uint64_t bytesReceived = 0;
+};
+
+// Every rank's local outcome made common: if any rank failed, every rank returns the failure of
+// the lowest failing rank (its message prefixed "rank N: "); else success everywhere.
+Result<void> agree(MPI_Comm comm, const Result<void>& local);
+
+// Composites the ranks' segments (each width * height pixels, from renderCpu or
+// Renderer::readback of prepareBlockFrame's frame for block rank) in the visibility order for
+// `eye` into `image` at `root` (width * height pixels there; ignored elsewhere). `frame`: this
+// rank's block frame; `background`: the render's. The decomposition must have one block per rank.
+// Errors (agreed on every rank): a decomposition or segment that does not fit, MPI failures.
+Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, const Frame& frame, glm::dvec3 background,
+                                 glm::dvec3 eye, std::span<const glm::vec4> segment, std::span<glm::vec4> image,
+                                 int root = 0, Method method = Method::DirectSend);
+
+} // namespace bccray::mpi

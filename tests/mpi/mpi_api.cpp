@@ -1,0 +1,101 @@
+// The library API of distributed rendering (<bccray/mpi.hpp>) on an application's own
+// communicator: MPI_COMM_WORLD split in two, each half rendering its own scene (CPU backend,
+// each rank its block), composited by direct send and by gather, against the single render that
+// every rank also makes of the whole volume; and mpi::agree, one rank's failure reported alike on
+// every rank. Run by test_mpi.sh under mpirun; prints one line per check, exit status 1 on a failure.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <mpi.h>
+
+#include <bccray/cpu_raycaster.hpp>
+#include <bccray/distributed.hpp>
+#include <bccray/mpi.hpp>
+#include <bccray/render_setup.hpp>
+#include <bccray/volume.hpp>
+
+using namespace bccray;
+
+namespace {
+
+int failures = 0;
+
+void check(bool ok, int worldRank, const std::string& what)
+{
+    if (!ok) {
+        std::printf("FAIL (world rank %d): %s\n", worldRank, what.c_str());
+        ++failures;
+    } else if (worldRank == 0) {
+        std::printf("ok: %s\n", what.c_str());
+    }
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    MPI_Init(&argc, &argv);
+    int worldRank = 0, worldSize = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &worldRank);
+    MPI_Comm_size(MPI_COMM_WORLD, &worldSize);
+    // The application's communicator: the even and the odd world ranks.
+    MPI_Comm comm;
+    MPI_Comm_split(MPI_COMM_WORLD, worldRank % 2, worldRank, &comm);
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    const Grid grid = worldRank % 2 == 0 ? Grid::BCC : Grid::CC;
+    const RenderMode mode = worldRank % 2 == 0 ? RenderMode::MIP : RenderMode::ISO;
+
+    auto vol = synthMarschnerLobb(grid, 20);
+    TransferFunction tf;
+    tf.points = {{0.0, {0, 0, 0, 0}}, {0.4, {0.2, 0.4, 0.9, 0.1}}, {1.0, {1, 0.9, 0.7, 0.8}}};
+    RenderSettings rs;
+    rs.width = 48;
+    rs.height = 40;
+    rs.mode = mode;
+    rs.background = glm::dvec3(0.1, 0.2, 0.3);
+    rs.camera = orbitCamera(*vol, OrbitView{});
+    const Scheme scheme = defaultScheme(grid);
+    auto whole = prepareFrame(*vol, tf, rs, scheme);
+    const RenderOutput single = renderCpu(*vol, *whole, scheme, 1);
+
+    auto ghost = ghostSamples(vol->lattice, scheme, rs);
+    auto d = decompose(vol->lattice, vol->boxMin, vol->boxMax, size, *ghost);
+    auto block = extractBlock(*vol, *d, rank);
+    auto frame = prepareBlockFrame(*block, *d, rank, tf, rs, scheme);
+    check(frame.ok(), worldRank, "a block frame on each rank");
+    const RenderOutput seg = renderCpu(*block, *frame, scheme, 1);
+    for (mpi::Method method : {mpi::Method::DirectSend, mpi::Method::Gather}) {
+        std::vector<glm::vec4> image(rank == 0 ? single.pixels.size() : 0);
+        auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method);
+        check(st.ok(), worldRank, std::string("composite ") + (method == mpi::Method::Gather ? "gather" : "direct send"));
+        if (rank == 0 && st) {
+            bool same = image.size() == single.pixels.size();
+            for (std::size_t i = 0; same && i < image.size(); ++i)
+                same = image[i] == single.pixels[i];
+            check(same, worldRank, std::string(modeName(mode)) + " on " + std::to_string(size) +
+                                       " ranks of a split communicator equals the single render bit for bit");
+        }
+    }
+
+    // One rank fails: every rank gets its error.
+    const Result<void> local = rank == size - 1 ? Result<void>(fail("disk on fire")) : Result<void>();
+    auto agreed = mpi::agree(comm, local);
+    check(!agreed.ok() && agreed.error() == "rank " + std::to_string(size - 1) + ": disk on fire", worldRank,
+          "agree: the failing rank's error on every rank");
+    check(mpi::agree(comm, Result<void>()).ok(), worldRank, "agree: success where every rank succeeded");
+    // A segment of the wrong size is refused on every rank, not left to hang a collective.
+    std::vector<glm::vec4> shortSeg(rank == 0 ? 3 : seg.pixels.size());
+    std::vector<glm::vec4> image(rank == 0 ? single.pixels.size() : 0);
+    auto bad = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, shortSeg, image);
+    check(!bad.ok() && bad.error().find("rank 0: the segment holds 3 pixels") == 0, worldRank,
+          "composite: a wrong segment refused on every rank (" + (bad.ok() ? std::string("ok") : bad.error()) + ")");
+
+    int all = 0;
+    MPI_Allreduce(&failures, &all, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+    MPI_Comm_free(&comm);
+    MPI_Finalize();
+    return all == 0 ? 0 : 1;
+}

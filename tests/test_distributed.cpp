@@ -1,0 +1,300 @@
+// Distributed rendering without MPI (<bccray/distributed.hpp>): a volume split into blocks, each
+// block rendered from its own samples and ghosts, the segments composited in visibility order,
+// against the single render of the whole volume. mip and iso: bit for bit; dvr: within the
+// bound docs/distributed.md derives (float reassociation; with early termination, 1 - ert more).
+// The MPI runs of the same are test_mpi's.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "distributed.hpp"
+#include "macrocells.hpp"
+#include "prefilter.hpp"
+#include "scenes.hpp"
+#include "support.hpp"
+
+using namespace bccray;
+
+namespace {
+
+// Renders every block of `d` of `whole` (unfiltered samples: a prefiltered scheme's blocks are
+// prefiltered on their own) and composites them; samples: the blocks' sample count.
+struct Composite
+{
+    RenderOutput image;
+    std::uint64_t samples = 0;
+};
+
+Composite renderBlocks(const Volume& whole, const Decomposition& d, const TransferFunction& tf, const RenderSettings& rs,
+                       Scheme scheme, VulkanSession* vk = nullptr)
+{
+    Composite c;
+    std::vector<RenderOutput> segs(d.blocks.size());
+    Frame any;
+    for (std::size_t b = 0; b < d.blocks.size(); ++b) {
+        auto vol = extractBlock(whole, d, int(b));
+        REQUIRE_MESSAGE(vol.ok(), vol.error());
+        if (schemeNeedsPrefilter(scheme)) {
+            auto coef = prefilterFor(*vol, scheme);
+            REQUIRE(coef.ok());
+            coef->minValue = vol->minValue;
+            coef->maxValue = vol->maxValue;
+            *vol = std::move(*coef);
+        }
+        auto frame = prepareBlockFrame(*vol, d, int(b), tf, rs, scheme);
+        REQUIRE_MESSAGE(frame.ok(), frame.error());
+        if (vk) {
+            auto gpu = renderVulkan(*vk, *vol, *frame);
+            REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+            test::checkValidationClean();
+            const RenderOutput cpu = renderCpu(*vol, *frame, scheme);
+            const test::ImageDiff g = test::compareImages(gpu->output, cpu);
+            CHECK_MESSAGE(g.maxFloat == 0.0f, "block " << b << ": vulkan != cpu by " << g.maxFloat << " at " << g.firstX << ","
+                                                    << g.firstY << ": gpu " << gpu->output.pixels[std::size_t(g.firstY * rs.width + g.firstX)].x << " "
+                                                    << gpu->output.pixels[std::size_t(g.firstY * rs.width + g.firstX)].w << " cpu "
+                                                    << cpu.pixels[std::size_t(g.firstY * rs.width + g.firstX)].x << " "
+                                                    << cpu.pixels[std::size_t(g.firstY * rs.width + g.firstX)].w);
+            segs[b] = std::move(gpu->output);
+        } else {
+            segs[b] = renderCpu(*vol, *frame, scheme);
+        }
+        c.samples += segs[b].totalSamples();
+        any = *frame;
+    }
+    std::vector<std::span<const glm::vec4>> order;
+    for (int b : visibilityOrder(d, rs.camera.eye))
+        order.emplace_back(segs[std::size_t(b)].pixels);
+    c.image.width = rs.width;
+    c.image.height = rs.height;
+    c.image.pixels.resize(std::size_t(rs.width) * std::size_t(rs.height));
+    c.image.samples.assign(c.image.pixels.size(), 0u);
+    c.image.leapt.assign(c.image.pixels.size(), 0u);
+    auto ok = compositeSegments(any, rs.background, order, c.image.pixels);
+    REQUIRE_MESSAGE(ok.ok(), ok.error());
+    return c;
+}
+
+RenderOutput renderWhole(const Volume& vol, const TransferFunction& tf, const RenderSettings& rs, Scheme scheme)
+{
+    Volume v = vol;
+    if (schemeNeedsPrefilter(scheme)) {
+        auto coef = prefilterFor(vol, scheme);
+        REQUIRE(coef.ok());
+        v = std::move(*coef);
+    }
+    auto frame = prepareFrame(v, tf, rs, scheme);
+    REQUIRE_MESSAGE(frame.ok(), frame.error());
+    return renderCpu(v, *frame, scheme);
+}
+
+RenderSettings settingsFor(const Volume& vol, RenderMode mode, Scheme scheme)
+{
+    RenderSettings rs;
+    rs.width = 40;
+    rs.height = 36;
+    rs.mode = mode;
+    rs.isoValue = 0.3;
+    rs.background = glm::dvec3(0.2, 0.3, 0.4);
+    rs.skipEmpty = false;
+    rs.ert = 2.0; // off: the dvr bound is the reassociation's alone
+    OrbitView ov;
+    ov.azimuthDeg = 35;
+    ov.elevationDeg = 28;
+    ov.distance = 2.6;
+    rs.camera = orbitCamera(vol, ov);
+    (void)scheme;
+    return rs;
+}
+
+Decomposition decomposed(const Volume& vol, const RenderSettings& rs, Scheme scheme, int blocks)
+{
+    auto g = ghostSamples(vol.lattice, scheme, rs);
+    REQUIRE_MESSAGE(g.ok(), g.error());
+    auto d = decompose(vol.lattice, vol.boxMin, vol.boxMax, blocks, *g);
+    REQUIRE_MESSAGE(d.ok(), d.error());
+    return *d;
+}
+
+// dvr: segments composited in float differ from the sample-by-sample sum by reassociation: each
+// of the n compositing steps of a ray rounds its colour and opacity once, within 2^-24 of values
+// at most 1, and the segments' recombination adds one step per block; docs/distributed.md bounds
+// the difference by 4 (n + blocks) 2^-24, n the ray's samples (refinements included).
+float dvrBound(const RenderOutput& whole, int blocks)
+{
+    const std::uint32_t n = whole.samples.empty() ? 0u : *std::max_element(whole.samples.begin(), whole.samples.end());
+    return 4.0f * float(n + std::uint32_t(blocks)) * 0x1p-24f;
+}
+
+} // namespace
+
+TEST_CASE("distributed: every scheme and mode, 1 to 8 blocks, equals the single render")
+{
+    const TransferFunction tf = test::airTransparent();
+    for (Grid grid : {Grid::CC, Grid::BCC}) {
+        const Volume vol = test::ballVolume(grid, 20);
+        for (Scheme scheme : allSchemes()) {
+            if (schemeGrid(scheme) != grid)
+                continue;
+            for (RenderMode mode : {RenderMode::DVR, RenderMode::MIP, RenderMode::ISO}) {
+                const RenderSettings rs = settingsFor(vol, mode, scheme);
+                const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
+                for (int blocks : {1, 2, 3, 5, 8}) {
+                    CAPTURE(interpName(scheme));
+                    CAPTURE(gridName(grid));
+                    CAPTURE(modeName(mode));
+                    CAPTURE(blocks);
+                    const Decomposition d = decomposed(vol, rs, scheme, blocks);
+                    REQUIRE(d.blocks.size() == std::size_t(blocks));
+                    const Composite c = renderBlocks(vol, d, tf, rs, scheme);
+                    const test::ImageDiff diff = test::compareImages(c.image, whole);
+                    if (schemeNeedsPrefilter(scheme) && blocks > 1) {
+                        // Each block's coefficients from its own samples: within the prefilter's decay.
+                        CHECK_MESSAGE(diff.maxFloat <= 1e-4f, "prefiltered blocks differ by " << diff.maxFloat);
+                    } else if (mode == RenderMode::DVR) {
+                        CHECK_MESSAGE(diff.maxFloat <= dvrBound(whole, blocks), "dvr segments differ by " << diff.maxFloat);
+                    } else {
+                        CHECK_MESSAGE(diff.maxFloat == 0.0f, modeName(mode) << " differs by " << diff.maxFloat << " "
+                                                                << test::writeDiffImage("distributed", c.image, whole));
+                    }
+                    CHECK(diff.max8 <= (mode == RenderMode::DVR || schemeNeedsPrefilter(scheme) ? 1 : 0));
+                    // Each sample of each ray is taken once: dvr (no refinement) and mip take
+                    // exactly the single render's samples (iso's blocks also open their first
+                    // interval and march on behind a hit).
+                    if (mode != RenderMode::ISO)
+                        CHECK(c.samples == whole.totalSamples());
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("distributed: early termination, skipping, refinement, lattice gradients, clipping and a camera inside")
+{
+    const TransferFunction tf = test::airTransparent(0.4); // opaque enough for ert to stop rays
+    for (Grid grid : {Grid::CC, Grid::BCC}) {
+        const Volume vol = test::ballVolume(grid, 24);
+        const Scheme scheme = defaultScheme(grid);
+        CAPTURE(gridName(grid));
+        SUBCASE("early termination: within 1 - ert")
+        {
+            RenderSettings rs = settingsFor(vol, RenderMode::DVR, scheme);
+            rs.ert = 0.95;
+            const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
+            for (int blocks : {2, 4, 8}) {
+                const Composite c = renderBlocks(vol, decomposed(vol, rs, scheme, blocks), tf, rs, scheme);
+                const test::ImageDiff diff = test::compareImages(c.image, whole);
+                CHECK(diff.maxFloat <= float(1.0 - rs.ert) + dvrBound(whole, blocks));
+                MESSAGE("ert 0.95, " << blocks << " blocks: largest difference " << diff.maxFloat);
+            }
+        }
+        SUBCASE("skipping leaves the composite unchanged")
+        {
+            for (RenderMode mode : {RenderMode::DVR, RenderMode::MIP, RenderMode::ISO}) {
+                RenderSettings rs = settingsFor(vol, mode, scheme);
+                const Decomposition d = decomposed(vol, rs, scheme, 4);
+                const Composite off = renderBlocks(vol, d, tf, rs, scheme);
+                rs.skipEmpty = true;
+                const Composite on = renderBlocks(vol, d, tf, rs, scheme);
+                CHECK(test::compareImages(on.image, off.image).maxFloat == 0.0f);
+                CHECK(on.samples < off.samples);
+            }
+        }
+        SUBCASE("refinement, lattice gradients, jitter")
+        {
+            RenderSettings rs = settingsFor(vol, RenderMode::DVR, scheme);
+            rs.adaptiveThreshold = 0.02;
+            rs.shading.gradients = Gradients::Lattice;
+            rs.jitterSeed = 7u;
+            if (planeLocked(scheme))
+                rs.jitterSeed.reset();
+            const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
+            const Composite c = renderBlocks(vol, decomposed(vol, rs, scheme, 5), tf, rs, scheme);
+            const float diff = test::compareImages(c.image, whole).maxFloat;
+            CHECK(diff <= dvrBound(whole, 5));
+            MESSAGE("refinement: largest difference " << diff << ", bound " << dvrBound(whole, 5));
+        }
+        SUBCASE("a clip box and a camera inside the volume")
+        {
+            for (RenderMode mode : {RenderMode::DVR, RenderMode::ISO}) {
+                RenderSettings rs = settingsFor(vol, mode, scheme);
+                rs.camera.eye = glm::dvec3(0.1, -0.3, 0.05);
+                rs.camera.center = glm::dvec3(0.3, 1.0, 0.2);
+                rs.camera.fovDeg = 70.0;
+                rs.clipBox = std::pair(glm::dvec3(-0.8, -0.9, -0.2), glm::dvec3(0.9, 0.7, 0.8));
+                const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
+                const Composite c = renderBlocks(vol, decomposed(vol, rs, scheme, 8), tf, rs, scheme);
+                const float bound = mode == RenderMode::DVR ? dvrBound(whole, 8) : 0.0f;
+                CHECK(test::compareImages(c.image, whole).maxFloat <= bound);
+            }
+        }
+    }
+}
+
+TEST_CASE("distributed: the blocks render alike on both backends")
+{
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    const TransferFunction tf = test::airTransparent();
+    for (Grid grid : {Grid::CC, Grid::BCC}) {
+        const Volume vol = test::ballVolume(grid, 20);
+        for (Scheme scheme : {defaultScheme(grid), grid == Grid::CC ? Scheme::CCCatmullRom : Scheme::BCCBoxSplineQI})
+            for (RenderMode mode : {RenderMode::DVR, RenderMode::MIP, RenderMode::ISO}) {
+                CAPTURE(interpName(scheme));
+                CAPTURE(modeName(mode));
+                RenderSettings rs = settingsFor(vol, mode, scheme);
+                rs.skipEmpty = true;
+                const Decomposition d = decomposed(vol, rs, scheme, 3);
+                const Composite gpu = renderBlocks(vol, d, tf, rs, scheme, vk);
+                const Composite cpu = renderBlocks(vol, d, tf, rs, scheme);
+                CHECK(test::compareImages(gpu.image, cpu.image).maxFloat == 0.0f);
+            }
+    }
+}
+
+TEST_CASE("distributed: decompositions cover the lattice once, and bad input is refused")
+{
+    auto lat = syntheticLattice(Grid::BCC, 16);
+    REQUIRE(lat.ok());
+    for (int blocks : {1, 2, 3, 7, 16, 64}) {
+        auto d = decompose(*lat, glm::dvec3(-1), glm::dvec3(1), blocks, glm::ivec3(3));
+        REQUIRE_MESSAGE(d.ok(), d.error());
+        CHECK(d->blocks.size() == std::size_t(blocks));
+        std::size_t owned = 0;
+        for (const Block& b : d->blocks) {
+            const glm::ivec3 n = b.hi - b.lo;
+            CHECK(n.x >= 1);
+            CHECK(n.y >= 1);
+            CHECK(n.z >= 2);
+            CHECK(b.storedLo.z % 2 == 0);
+            owned += std::size_t(n.x) * std::size_t(n.y) * std::size_t(n.z);
+        }
+        CHECK(owned == lat->sampleCount());
+        // Every eye sees every block once.
+        std::vector<int> order = visibilityOrder(*d, glm::dvec3(0.3, -4.0, 2.0));
+        std::sort(order.begin(), order.end());
+        for (int i = 0; i < blocks; ++i)
+            CHECK(order[std::size_t(i)] == i);
+    }
+    CHECK_FALSE(decompose(*lat, glm::dvec3(-1), glm::dvec3(1), 0, glm::ivec3(3)).ok());
+    CHECK_FALSE(decompose(*lat, glm::dvec3(-1), glm::dvec3(1), 5000, glm::ivec3(3)).ok());
+    Lattice small = *lat;
+    small.dims = glm::ivec3(3, 3, 4);
+    auto tooMany = decompose(small, glm::dvec3(-1), glm::dvec3(1), 19, glm::ivec3(3));
+    REQUIRE_FALSE(tooMany.ok());
+    CHECK(tooMany.error().find("too small") != std::string::npos);
+
+    const Volume vol = test::ballVolume(Grid::CC, 16);
+    RenderSettings rs = settingsFor(vol, RenderMode::DVR, Scheme::CCTrilinear);
+    const Decomposition d = decomposed(vol, rs, Scheme::CCTrilinear, 2);
+    auto b0 = extractBlock(vol, d, 0);
+    REQUIRE(b0.ok());
+    auto wrong = prepareBlockFrame(*b0, d, 1, test::airTransparent(), rs, Scheme::CCTrilinear);
+    REQUIRE_FALSE(wrong.ok());
+    CHECK(wrong.error().find("not block 1") != std::string::npos);
+    CHECK_FALSE(ghostSamples(vol.lattice, Scheme::BCCSheared, rs).ok());
+    rs.step = 0.0;
+    CHECK_FALSE(ghostSamples(vol.lattice, Scheme::CCTrilinear, rs).ok());
+}

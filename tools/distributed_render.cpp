@@ -1,0 +1,373 @@
+// bccray render --distributed: sort-last rendering over MPI (docs/distributed.md). Every rank
+// takes the same options, reads or synthesises only its block of the volume (with ghosts),
+// renders it on its backend and device, and the ranks composite; rank 0 writes the PNG. Every
+// step's outcome is agreed on (mpi::agree), so a rank that fails ends every rank with its error.
+#include "distributed_render.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "args.hpp"
+#include "common_options.hpp"
+#include "cpu_raycaster.hpp"
+#include "distributed.hpp"
+#include "image.hpp"
+#include "mpi.hpp"
+#include "prefilter.hpp"
+#include "resample.hpp"
+#include "scene.hpp"
+#include "vulkan_backend.hpp"
+
+namespace bccray::cli {
+
+namespace {
+
+double msSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// What a rank knows of the whole volume before reading any sample.
+struct Whole
+{
+    Lattice lattice;                     // what is rendered (BCC where a CC file is resampled)
+    glm::dvec3 boxMin{0.0}, boxMax{0.0};
+    std::optional<RawLayout> raw;        // a raw file
+    std::optional<Lattice> cc;           // a CC file resampled to `lattice` block by block
+    std::optional<ResampleFilter> filter;
+};
+
+Result<Whole> wholeVolume(const VolumeOptions& v)
+{
+    Whole w;
+    if (v.file.empty()) {
+        if (v.synth != "ml")
+            return fail("--distributed synthesises the Marschner-Lobb volume only");
+        auto g = v.grid.empty() ? Result<Grid>(Grid::BCC) : gridNamed(v.grid);
+        if (!g)
+            return g.failure();
+        auto lat = syntheticLattice(*g, v.res);
+        if (!lat)
+            return fail(lat.failure(), "--res");
+        w.lattice = *lat;
+        w.boxMin = glm::dvec3(-1.0);
+        w.boxMax = glm::dvec3(1.0);
+        return w;
+    }
+    if (!v.rawDims.empty()) {
+        auto raw = rawLayout(v);
+        if (!raw)
+            return raw.failure();
+        w.raw = *raw;
+    }
+    auto head = readVolumeHeader(v.file, w.raw);
+    if (!head)
+        return head.failure();
+    w.lattice = head->lattice;
+    w.boxMin = head->boxMin;
+    w.boxMax = head->boxMax;
+    if (v.grid.empty() || gridNamed(v.grid).value() == w.lattice.grid)
+        return w;
+    if (w.lattice.grid == Grid::BCC)
+        return fail(v.file + " is a BCC volume; bccray resamples CC to BCC only (drop --grid cc)");
+    auto bcc = bccLatticeFor(w.lattice);
+    if (!bcc)
+        return fail(bcc.failure(), v.file);
+    w.cc = w.lattice;
+    w.lattice = *bcc;
+    w.filter = *resampleFilterFromName(v.filter);
+    return w;
+}
+
+// The block's samples: Marschner-Lobb at the whole lattice's positions, or the block's part of
+// the file (nothing else of it is read), resampled to BCC from the CC part around it where asked.
+Result<Volume> loadBlock(const VolumeOptions& v, const Whole& w, const Decomposition& d, int b)
+{
+    const Block& k = d.blocks[std::size_t(b)];
+    const Lattice lat = blockLattice(d, b);
+    if (v.file.empty()) {
+        Volume vol;
+        vol.lattice = lat;
+        vol.boxMin = w.boxMin;
+        vol.boxMax = w.boxMax;
+        auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
+        const glm::ivec3 n = vol.lattice.dims;
+        for (int z = 0; z < n.z; ++z)
+            for (int y = 0; y < n.y; ++y)
+                for (int x = 0; x < n.x; ++x)
+                    data[vol.lattice.linearIndex(glm::ivec3(x, y, z))] =
+                        float(marschnerLobb(w.lattice.position(k.storedLo + glm::ivec3(x, y, z))));
+        vol.updateRange();
+        return vol;
+    }
+    const NonFinite policy = v.nonFinite == "zero" ? NonFinite::Zero : NonFinite::Reject;
+    if (!w.cc) {
+        auto vol = readVolumeBlock(v.file, w.raw, k.storedLo, k.storedHi);
+        if (!vol)
+            return vol.failure();
+        if (auto r = treatNonFinite(*vol, policy); !r)
+            return fail(r.failure(), v.file);
+        return vol;
+    }
+    // The CC samples around the block's BCC samples: the filter's 4 taps, and for the cubic
+    // B-spline the prefilter's margin (its coefficients then match the whole volume's within
+    // |z|^16 = 1.4e-9 of the samples, z = sqrt3 - 2: docs/distributed.md).
+    const Lattice& cc = *w.cc;
+    const int margin = 3 + (*w.filter == ResampleFilter::CubicBSpline ? 16 : 0);
+    const glm::dvec3 p0 = w.lattice.position(k.storedLo);
+    const glm::dvec3 p1 = w.lattice.position(k.storedHi - glm::ivec3(1)) + 0.5 * w.lattice.spacing;
+    glm::ivec3 lo, hi;
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = std::clamp(int(std::floor((p0[a] - cc.origin[a]) / cc.spacing[a])) - margin, 0, cc.dims[a] - 1);
+        hi[a] = std::clamp(int(std::ceil((p1[a] - cc.origin[a]) / cc.spacing[a])) + 1 + margin, lo[a] + 1, cc.dims[a]);
+    }
+    auto part = readVolumeBlock(v.file, w.raw, lo, hi);
+    if (!part)
+        return part.failure();
+    if (auto r = treatNonFinite(*part, policy); !r)
+        return fail(r.failure(), v.file);
+    auto bcc = resample(*part, lat, *w.filter);
+    if (!bcc)
+        return fail(bcc.failure(), v.file);
+    bcc->boxMin = w.boxMin;
+    bcc->boxMax = w.boxMax;
+    return bcc;
+}
+
+int finish(int code)
+{
+    MPI_Finalize();
+    return code;
+}
+
+} // namespace
+
+int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const DistributedOptions& dist)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    int initialised = 0;
+    MPI_Initialized(&initialised);
+    if (!initialised && MPI_Init(nullptr, nullptr) != MPI_SUCCESS)
+        return error(kExitFailure, "--distributed: MPI_Init failed");
+    MPI_Comm comm = MPI_COMM_WORLD;
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    // Errors: every rank agrees, rank 0 prints the one line.
+    auto stop = [&](int code, const Error& e) {
+        if (rank == 0)
+            error(code, e.message);
+        return finish(code);
+    };
+
+    // The options, checked alike on every rank.
+    Result<void> checked;
+    std::optional<RenderOptions> eff;
+    std::optional<Whole> whole;
+    Scheme scheme = Scheme::CCTrilinear;
+    RenderSettings rs;
+    TransferFunction tf;
+    std::optional<Decomposition> d;
+    std::optional<AtomicFile> file;
+    [&] {
+        auto e = effectiveOptions(cmd, cli);
+        if (!e) {
+            checked = e.failure();
+            return;
+        }
+        eff = *e;
+        if (!eff->saveScene.empty()) {
+            checked = fail("--save-scene is not written by --distributed renders");
+            return;
+        }
+        if (auto c = eff->backend.check(); !c) {
+            checked = c;
+            return;
+        }
+        auto w = wholeVolume(eff->volume);
+        if (!w) {
+            checked = w.failure();
+            return;
+        }
+        whole = *w;
+        auto s = eff->volume.scheme(whole->lattice.grid);
+        if (!s) {
+            checked = s.failure();
+            return;
+        }
+        scheme = *s;
+        auto t = loadTf(eff->tf);
+        if (!t) {
+            checked = t.failure();
+            return;
+        }
+        tf = *t;
+        Volume shape; // the box and lattice, no samples: what the settings need of the volume
+        shape.lattice = whole->lattice;
+        shape.boxMin = whole->boxMin;
+        shape.boxMax = whole->boxMax;
+        auto r = renderSettings(*eff, shape);
+        if (!r) {
+            checked = r.failure();
+            return;
+        }
+        rs = *r;
+        auto g = ghostSamples(whole->lattice, scheme, rs);
+        if (!g) {
+            checked = g.failure();
+            return;
+        }
+        auto dd = decompose(whole->lattice, whole->boxMin, whole->boxMax, size, *g);
+        if (!dd) {
+            checked = dd.failure();
+            return;
+        }
+        d = std::move(*dd);
+    }();
+    if (auto ok = mpi::agree(comm, checked); !ok)
+        return stop(kExitUsage, ok.failure());
+    Result<void> opened;
+    if (rank == 0) {
+        auto f = AtomicFile::open(eff->output);
+        if (f)
+            file.emplace(std::move(*f));
+        else
+            opened = f.failure();
+    }
+    if (auto ok = mpi::agree(comm, opened); !ok)
+        return stop(kExitUsage, ok.failure());
+
+    // This rank's block: read, prefiltered, prepared, rendered.
+    const auto tLoad = std::chrono::steady_clock::now();
+    Result<void> stepOk;
+    std::optional<Volume> vol;
+    auto block = [&]() -> Result<Volume> {
+        try {
+            auto v = loadBlock(eff->volume, *whole, *d, rank);
+            if (!v || !schemeNeedsPrefilter(scheme))
+                return v;
+            return prefilterFor(*v, scheme); // the block's coefficients (docs/distributed.md: the margin)
+        } catch (const std::bad_alloc&) {
+            return fail(ErrorCode::out_of_host_memory, "block " + std::to_string(rank) + ": out of memory");
+        }
+    }();
+    if (block)
+        vol = std::move(*block);
+    else
+        stepOk = block.failure();
+    if (auto ok = mpi::agree(comm, stepOk); !ok)
+        return stop(kExitFailure, ok.failure());
+    const double loadMs = msSince(tLoad);
+    auto frame = prepareBlockFrame(*vol, *d, rank, tf, rs, scheme);
+    if (auto ok = mpi::agree(comm, frame ? Result<void>() : Result<void>(frame.failure())); !ok)
+        return stop(kExitUsage, ok.failure());
+
+    const auto tRender = std::chrono::steady_clock::now();
+    RenderOutput seg;
+    std::string deviceName = "cpu";
+    std::unique_ptr<VulkanSession> session;
+    Result<void> rendered;
+    if (eff->backend.vulkan()) {
+        auto s = eff->backend.open();
+        if (s) {
+            session = std::move(*s);
+            deviceName = session->context->deviceName();
+            auto r = renderVulkan(*session, *vol, *frame, 1);
+            if (r)
+                seg = std::move(r->output);
+            else
+                rendered = r.failure();
+        } else {
+            rendered = s.failure();
+        }
+    } else {
+        seg = renderCpu(*vol, *frame, scheme, eff->backend.threads);
+    }
+    if (rendered && session)
+        if (int v = validationStatus(session.get(), "no image written"); v != kExitOk)
+            rendered = fail("the validation layer reported messages");
+    const double renderMs = msSince(tRender);
+    if (auto ok = mpi::agree(comm, rendered); !ok)
+        return stop(kExitFailure, ok.failure());
+
+    // Compositing, then the image at rank 0.
+    std::vector<glm::vec4> image(rank == 0 ? std::size_t(rs.width) * std::size_t(rs.height) : 0);
+    const mpi::Method method = dist.composite == "gather" ? mpi::Method::Gather : mpi::Method::DirectSend;
+    MPI_Barrier(comm); // the compositing time excludes waiting for the slowest render
+    auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method);
+    if (!st)
+        return stop(kExitFailure, st.failure());
+    Result<void> written;
+    if (rank == 0) {
+        if (auto w = writePng(*file, rs.width, rs.height, toRgba8(image)); !w)
+            written = w;
+        else if (auto c = file->commit(); !c)
+            written = c;
+    }
+    if (auto ok = mpi::agree(comm, written); !ok)
+        return stop(kExitFailure, ok.failure());
+
+    if (eff->stats) {
+        // Per rank: render and load times, samples, bytes; rank 0 prints the summary.
+        double mine[6] = {renderMs, loadMs, st->seconds * 1e3, st->exchangeSeconds * 1e3, double(st->bytesSent),
+                          double(seg.totalSamples())};
+        std::vector<double> all(rank == 0 ? 6 * std::size_t(size) : 0);
+        MPI_Gather(mine, 6, MPI_DOUBLE, rank == 0 ? all.data() : nullptr, 6, MPI_DOUBLE, 0, comm);
+        if (rank == 0) {
+            nlohmann::json j;
+            j["distributed"] = true;
+            j["ranks"] = size;
+            j["composite"] = dist.composite;
+            j["backend"] = eff->backend.backend;
+            j["device"] = deviceName;
+            j["grid"] = gridName(whole->lattice.grid);
+            j["interp"] = interpName(scheme);
+            j["mode"] = modeName(rs.mode);
+            j["width"] = rs.width;
+            j["height"] = rs.height;
+            j["dims"] = {whole->lattice.dims.x, whole->lattice.dims.y, whole->lattice.dims.z};
+            j["ghost"] = {d->ghost.x, d->ghost.y, d->ghost.z};
+            nlohmann::json per = nlohmann::json::array();
+            double renderMax = 0.0, compMax = 0.0, exMax = 0.0, bytes = 0.0, samples = 0.0;
+            std::uint64_t stored = 0;
+            for (int r = 0; r < size; ++r) {
+                const double* v = all.data() + 6 * r;
+                const Block& b = d->blocks[std::size_t(r)];
+                const glm::ivec3 n = b.storedHi - b.storedLo;
+                stored += std::uint64_t(n.x) * std::uint64_t(n.y) * std::uint64_t(n.z);
+                per.push_back({{"rank", r},
+                               {"render_ms", v[0]},
+                               {"load_ms", v[1]},
+                               {"composite_ms", v[2]},
+                               {"exchange_ms", v[3]},
+                               {"bytes_sent", v[4]},
+                               {"samples", v[5]},
+                               {"stored", {n.x, n.y, n.z}}});
+                renderMax = std::max(renderMax, v[0]);
+                compMax = std::max(compMax, v[2]);
+                exMax = std::max(exMax, v[3]);
+                bytes += v[4];
+                samples += v[5];
+            }
+            j["per_rank"] = per;
+            j["render_ms"] = renderMax; // the slowest rank's
+            j["composite_ms"] = compMax;
+            j["exchange_ms"] = exMax;
+            j["bytes_exchanged"] = bytes;
+            j["samples"] = samples;
+            j["stored_samples"] = stored;
+            j["lattice_samples"] = whole->lattice.sampleCount();
+            j["total_ms"] = msSince(t0);
+            std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+        }
+    }
+    return finish(kExitOk);
+}
+
+} // namespace bccray::cli
