@@ -88,6 +88,7 @@ inline vec4 CpuKernel::fetchQuadCC(int index, int dx, int dy)
 inline int CpuKernel::activeScheme() { return scheme; }
 inline bool CpuKernel::adaptiveEnabled() { return P.sampling.x > 0.0f; }
 inline int CpuKernel::stackAxis() { return P.shear.x; }
+inline bool CpuKernel::storedBlock() { return true; } // the general indexing: for a whole lattice the same
 inline int CpuKernel::renderMode() { return P.features.x; }
 inline bool CpuKernel::shadingEnabled() { return P.features.y != 0; }
 inline bool CpuKernel::preclassEnabled() { return P.features.z != 0; }

@@ -38,7 +38,7 @@ std::uint32_t Variant::key() const
            std::uint32_t(voxelType) << 4 | std::uint32_t(mode) << 6 | std::uint32_t(shading) << 8 |
            std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10 | std::uint32_t(skip) << 11 |
            std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15 | std::uint32_t(latticeGradients) << 20 |
-           std::uint32_t(packed) << 21;
+           std::uint32_t(packed) << 21 | std::uint32_t(block) << 22;
 }
 
 int Variant::featureSet() const
@@ -63,6 +63,8 @@ Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedN
     v.skip = P.macro.w > 0;
     v.bricks = bricks;
     v.brickShift = brickShift;
+    v.block = P.ownedMin.w > 0.0f || glm::ivec3(P.storageOrigin) != glm::ivec3(0) ||
+              glm::ivec3(P.storage) != glm::ivec3(P.lattice);
     return v;
 }
 
@@ -212,7 +214,8 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                                                     variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
                                                     variant.jitter ? 1 : 0, variant.skip ? 1 : 0,
                                                     variant.bricks, variant.brickShift,
-                                                    variant.latticeGradients ? 1 : 0, variant.packed ? 1 : 0};
+                                                    variant.latticeGradients ? 1 : 0, variant.packed ? 1 : 0,
+                                                    variant.block ? 1 : 0};
     VkSpecializationMapEntry entries[kConstantCount];
     for (std::uint32_t i = 0; i < kConstantCount; ++i)
         entries[i] = {i, std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
@@ -232,7 +235,7 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                           std::string(interpName(scheme)) + "." + kVoxelNames[variant.voxelType] + "." +
                           kModeNames[variant.mode] + ".axis" + std::to_string(variant.stackAxis) +
                           (variant.adaptive ? ".adaptive" : "") + (variant.fetchBound ? ".fetchbound" : "") +
-                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") + (variant.packed ? ".packed" : "") +
+                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") + (variant.packed ? ".packed" : "") + (variant.block ? ".block" : "") +
                           (variant.preclass ? ".preclass" : "") +
                           (variant.jitter ? ".jitter" : "") + (variant.skip ? ".skip" : "") +
                           (variant.bricks > 1 ? ".bricks" + std::to_string(variant.bricks) : "");

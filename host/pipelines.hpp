@@ -56,10 +56,11 @@ enum Constant : std::uint32_t
     kBrickShift = BCC_CONSTANT_BRICK_SHIFT,
     kLatticeGradients = BCC_CONSTANT_LATTICE_GRADIENTS,
     kPacked = BCC_CONSTANT_PACKED,
+    kBlock = BCC_CONSTANT_BLOCK,
     kConstantCount = BCC_CONSTANT_COUNT
 };
 static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 == kLatticeGradients &&
-                  kLatticeGradients + 1 == kPacked && kPacked + 1 == kConstantCount,
+                  kLatticeGradients + 1 == kPacked && kPacked + 1 == kBlock && kBlock + 1 == kConstantCount,
               "the constant ids are dense: the specialisation data is indexed by id");
 } // namespace iface
 
@@ -79,6 +80,7 @@ struct Variant
     int brickShift = 30;
     bool latticeGradients = false; // shading from the lattice gradients
     bool packed = false;           // CC trilinear reads the volume's packed neighbours
+    bool block = false;            // a block of the lattice (distributed rendering)
 
     std::uint32_t key() const;
     int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it

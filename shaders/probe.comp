@@ -33,6 +33,7 @@ vec4 fetchQuadCC(int index, int dx, int dy)
     return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
 }
 int stackAxis() { return P.shear.x; }
+bool storedBlock() { return false; } // probes read whole lattices (probeParams)
 
 void main()
 {

@@ -20,6 +20,7 @@ layout(constant_id = BCC_CONSTANT_JITTER) const bool kJitter = false;   // P.jit
 layout(constant_id = BCC_CONSTANT_SKIP) const bool kSkip = false;     // P.macro.w > 0
 layout(constant_id = BCC_CONSTANT_LATTICE_GRADIENTS) const bool kLatticeGradients = false; // P.features.y == 2
 layout(constant_id = BCC_CONSTANT_PACKED) const bool kPacked = false;   // the volume's packed neighbours
+layout(constant_id = BCC_CONSTANT_BLOCK) const bool kBlock = false;     // a block of the lattice (P.storage, P.ownedMin)
 // BCC_CONSTANT_VOXEL_TYPE, BCC_CONSTANT_BRICKS, BCC_CONSTANT_BRICK_SHIFT: the volume (bricks.glsl).
 
 #if !defined(BCC_MODE) || !defined(BCC_SHADING) || !defined(BCC_PRECLASS)
@@ -106,6 +107,7 @@ vec4 fetchQuadCC(int index, int dx, int dy)
 int activeScheme() { return BCC_SCHEME; }
 bool adaptiveEnabled() { return kAdaptive; }
 int stackAxis() { return kStackAxis; }
+bool storedBlock() { return kBlock; }
 int renderMode() { return kMode; }
 bool shadingEnabled() { return kShading; }
 bool preclassEnabled() { return kPreclass; }

@@ -147,7 +147,8 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_CONSTANT_BRICK_SHIFT 10 // int: log2 of the samples per brick, raycast and probe
 #define BCC_CONSTANT_LATTICE_GRADIENTS 11 // bool: shading from the lattice gradients (features.y == 2), raycast
 #define BCC_CONSTANT_PACKED 12      // bool: CC trilinear reads the packed neighbours (VolumeUpload::packedNeighbours), raycast
-#define BCC_CONSTANT_COUNT 13       // ids 0..BCC_CONSTANT_COUNT-1
+#define BCC_CONSTANT_BLOCK 13       // bool: a block of the lattice (distributed rendering: P.storage, P.ownedMin), raycast
+#define BCC_CONSTANT_COUNT 14       // ids 0..BCC_CONSTANT_COUNT-1
 
 // Workgroup sizes (local_size_x/y; the host divides the dispatch by them).
 #define BCC_RAYCAST_GROUP_SIZE 8  // raycast.comp and target.comp: 8x8 pixels

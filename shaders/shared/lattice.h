@@ -33,21 +33,37 @@ BCC_INLINE vec3 latticeAt(vec3 eye, vec3 dir, float t)
     return worldToLattice(p);
 }
 
+// The stored samples' first lattice index and row lengths: a block's (storedBlock()), or the
+// whole lattice's, origin 0.
+BCC_INLINE ivec3 storedOrigin()
+{
+    return storedBlock() ? ivec3(P.storageOrigin.x, P.storageOrigin.y, P.storageOrigin.z) : ivec3(0, 0, 0);
+}
+
+BCC_INLINE ivec2 storedRows()
+{
+    return storedBlock() ? ivec2(P.storage.x, P.storage.y) : ivec2(P.lattice.x, P.lattice.y);
+}
+
 BCC_INLINE float fetchCC(ivec3 c)
 {
-    int i = clamp(c.x, 0, P.lattice.x - 1) - P.storageOrigin.x;
-    int j = clamp(c.y, 0, P.lattice.y - 1) - P.storageOrigin.y;
-    int k = clamp(c.z, 0, P.lattice.z - 1) - P.storageOrigin.z;
-    return fetchVoxel((k * P.storage.y + j) * P.storage.x + i);
+    ivec3 o = storedOrigin();
+    ivec2 n = storedRows();
+    int i = clamp(c.x, 0, P.lattice.x - 1) - o.x;
+    int j = clamp(c.y, 0, P.lattice.y - 1) - o.y;
+    int k = clamp(c.z, 0, P.lattice.z - 1) - o.z;
+    return fetchVoxel((k * n.y + j) * n.x + i);
 }
 
 // h: a BCC point in half-unit lattice coordinates (all three of the same parity).
 BCC_INLINE float fetchBCC(ivec3 h)
 {
-    int k = clamp(h.z, 0, P.lattice.z - 1) - P.storageOrigin.z;
-    int i = clamp(h.x >> 1, 0, P.lattice.x - 1) - P.storageOrigin.x;
-    int j = clamp(h.y >> 1, 0, P.lattice.y - 1) - P.storageOrigin.y;
-    return fetchVoxel((k * P.storage.y + j) * P.storage.x + i);
+    ivec3 o = storedOrigin();
+    ivec2 n = storedRows();
+    int k = clamp(h.z, 0, P.lattice.z - 1) - o.z;
+    int i = clamp(h.x >> 1, 0, P.lattice.x - 1) - o.x;
+    int j = clamp(h.y >> 1, 0, P.lattice.y - 1) - o.y;
+    return fetchVoxel((k * n.y + j) * n.x + i);
 }
 
 // The point whose coordinate along `axis` is `along` and along the next two axes in cyclic order

@@ -582,7 +582,7 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
 BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
 {
     March m = tr.m;
-    if (mode == BCC_MODE_MIP && m.samples > 0u && P.ownedMin.w > 0.0f) {
+    if (mode == BCC_MODE_MIP && m.samples > 0u && storedBlock() && P.ownedMin.w > 0.0f) {
         // A block of a distributed render: its maximum, for the compositing to classify.
         RayResult seg;
         seg.color = vec4(tr.vMax, 0.0f, 0.0f, 1.0f);
@@ -711,7 +711,7 @@ BCC_INLINE RayResult castRay(int px, int py)
             kEnd = min(s.steps, sampleIndexAt(s, c.y));
         }
     }
-    if (P.ownedMin.w > 0.0f && r.tNear <= r.tFar) {
+    if (storedBlock() && P.ownedMin.w > 0.0f && r.tNear <= r.tFar) {
         // Distributed rendering: the owned samples; where the first is not the ray's first, the
         // one before it only opens its interval (iso, refinement), as in the whole ray's march.
         ivec2 o = ownedRange(r, s);

@@ -23,13 +23,14 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
     int x1 = clamp(c.x + 1, 0, P.lattice.x - 1);
     int y0 = clamp(c.y, 0, P.lattice.y - 1);
     int y1 = clamp(c.y + 1, 0, P.lattice.y - 1);
-    int z0 = clamp(c.z, 0, P.lattice.z - 1) - P.storageOrigin.z;
-    int z1 = clamp(c.z + 1, 0, P.lattice.z - 1) - P.storageOrigin.z;
+    ivec3 o = storedOrigin();
+    ivec2 n = storedRows();
+    int z0 = clamp(c.z, 0, P.lattice.z - 1) - o.z;
+    int z1 = clamp(c.z + 1, 0, P.lattice.z - 1) - o.z;
     int dx = x1 - x0;
-    int dy = (y1 - y0) * P.storage.x;
-    int row = (y0 - P.storageOrigin.y) * P.storage.x + x0 - P.storageOrigin.x;
-    vec4 a = fetchQuadCC(z0 * P.storage.y * P.storage.x + row, dx, dy);
-    vec4 b = fetchQuadCC(z1 * P.storage.y * P.storage.x + row, dx, dy);
+    int dy = (y1 - y0) * n.x;
+    vec4 a = fetchQuadCC((z0 * n.y + y0 - o.y) * n.x + x0 - o.x, dx, dy);
+    vec4 b = fetchQuadCC((z1 * n.y + y0 - o.y) * n.x + x0 - o.x, dx, dy);
     return itrilerp(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, t);
 }
 

@@ -32,6 +32,12 @@ float fetchVoxel(int index);
 // reads twice (recon_cc.h). Four fetchVoxel calls, or one texel of the packed neighbours.
 vec4 fetchQuadCC(int index, int dx, int dy);
 
+// Whether the stored samples are one block of the lattice (params.h: storage; distributed
+// rendering). Where not, they are the whole lattice and the block's indexing folds away (in the
+// render shader a specialisation constant; the CPU always takes the general path, which gives the
+// same indices for a whole lattice).
+bool storedBlock();
+
 // The stack axis 0..2 of the plane-locked and sheared schemes (P.shear.x; in the render shader a
 // specialisation constant, so that component indexing by it is static).
 int stackAxis();

@@ -90,8 +90,10 @@ struct Skip
 
 BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
 {
-    // The cell grid's coordinates: the lattice's, less the stored block's origin (params.h).
-    precise vec3 qe = (eye - xyz(P.latticeOrigin)) * xyz(P.latticeScale) - xyz(P.cellShift);
+    // The cell grid's coordinates: the lattice's, less a stored block's origin (params.h).
+    precise vec3 qe = (eye - xyz(P.latticeOrigin)) * xyz(P.latticeScale);
+    if (storedBlock())
+        qe = qe - xyz(P.cellShift);
     precise vec3 dqs = dir * xyz(P.latticeScale);
     Skip w;
     w.dda.cell = ivec3(0, 0, 0);
@@ -111,7 +113,7 @@ BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
 BCC_INLINE Skip walkTo(Skip w, vec3 eye, vec3 dir, float t)
 {
     if (!w.walking)
-        w.dda = ddaStart(latticeAt(eye, dir, t) - xyz(P.cellShift), w.qe, w.dq);
+        w.dda = ddaStart(storedBlock() ? latticeAt(eye, dir, t) - xyz(P.cellShift) : latticeAt(eye, dir, t), w.qe, w.dq);
     w.walking = true;
     for (int g = 0; g < w.guard && minComponent(w.dda.tNext) <= t; ++g)
         w.dda = ddaStep(w.dda, w.qe, w.dq);
