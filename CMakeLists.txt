@@ -382,6 +382,10 @@ if(BCCRAY_MPI)
   target_compile_definitions(bccray PRIVATE BCCRAY_HAVE_MPI=1)
 endif()
 if(BCCRAY_SANITIZE)
+  # The command's own code (options, scenes, reports; the rendering is the libraries', at the
+  # build's -O1) at -O0 under the sanitizers: its CLI11- and JSON-heavy files compile in 2/3 of
+  # the time (tools/scene.cpp: 23 s -> 15 s).
+  target_compile_options(bccray PRIVATE -O0)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
   target_link_options(bccray_keep_libraries_loaded INTERFACE -Wl,--export-dynamic-symbol=dlclose)

@@ -1,5 +1,6 @@
 #include "accuracy_command.hpp"
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <optional>
 #include <memory>

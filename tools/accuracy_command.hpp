@@ -2,7 +2,9 @@
 // Marschner-Lobb (docs/reference.md#error-protocol), as a Markdown table.
 #pragma once
 
-#include <CLI/CLI.hpp>
+namespace CLI {
+class App; // <CLI/CLI.hpp> only where options are declared: it costs each file that includes it 5-10 s
+}
 
 namespace bccray::cli {
 

@@ -1,5 +1,6 @@
 #include "bench_skipping.hpp"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
+namespace CLI {
+class App; // <CLI/CLI.hpp> only where options are declared: it costs each file that includes it 5-10 s
+}
 
 #include "io/volume_io.hpp"
 #include "render_setup.hpp"

@@ -1,5 +1,6 @@
 #include "probe_command.hpp"
 
+#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>

@@ -1,7 +1,9 @@
 // render_command.hpp - `bccray render`: one image of a volume to PNG.
 #pragma once
 
-#include <CLI/CLI.hpp>
+namespace CLI {
+class App; // <CLI/CLI.hpp> only where options are declared: it costs each file that includes it 5-10 s
+}
 
 namespace bccray::cli {
 

@@ -1,5 +1,6 @@
 #include "scene.hpp"
 
+#include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
 #include <cstdio>

@@ -22,7 +22,9 @@
 
 #include <string>
 
-#include <CLI/CLI.hpp>
+namespace CLI {
+class App; // <CLI/CLI.hpp> only where options are declared: it costs each file that includes it 5-10 s
+}
 #include <nlohmann/json.hpp>
 
 #include "common_options.hpp"

@@ -714,12 +714,18 @@ BCC_INLINE RayResult castRay(int px, int py)
     if (storedBlock() && P.ownedMin.w > 0.0f && r.tNear <= r.tFar) {
         // Distributed rendering: the owned samples; where the first is not the ray's first, the
         // one before it only opens its interval (iso, refinement), as in the whole ray's march.
+        // A ray that takes none of them evaluates nothing (the sample before an empty range may lie
+        // anywhere, outside the stored samples).
         ivec2 o = ownedRange(r, s);
-        if (o.x > k) {
-            k = o.x - back;
-            tr.opening = back > 0;
+        if (o.y <= max(o.x, k)) {
+            kEnd = k;
+        } else {
+            if (o.x > k) {
+                k = o.x - back;
+                tr.opening = back > 0;
+            }
+            kEnd = min(kEnd, o.y);
         }
-        kEnd = min(kEnd, o.y);
     }
     if (skip && mode != BCC_MODE_MIP && kEnd > k) {
         vec2 cx = slab(r.eye.x, r.dir.x, P.clipMin.x, P.clipMax.x);

@@ -9,6 +9,7 @@
 // image `bccray render` makes of the same scene.
 #include "view_command.hpp"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>

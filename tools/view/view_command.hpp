@@ -1,7 +1,9 @@
 // view_command.hpp - `bccray view`: the interactive viewer (docs/viewer.md).
 #pragma once
 
-#include <CLI/CLI.hpp>
+namespace CLI {
+class App; // <CLI/CLI.hpp> only where options are declared: it costs each file that includes it 5-10 s
+}
 
 namespace bccray::cli {
 
