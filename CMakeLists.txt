@@ -340,6 +340,20 @@ target_include_directories(bccray_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/
 target_link_libraries(bccray_host PUBLIC bccray_renderer bccray_io bccray_internal)
 
 # --- the bccray command ---
+# Code that does little arithmetic of its own - the command's options, scenes and reports, and
+# the tests that drive the command, the renderer or the readers (tests/CMakeLists.txt) - is
+# compiled at -O1 in optimised builds and at -O0 under the sanitizers: the rendering is the
+# libraries', at the build's own level. Its CLI11- and JSON-heavy files compile in two thirds of
+# the time (tools/scene.cpp: 13.1 s at -O3, 8.8 s at -O1; under ASan 23 s at -O1, 15 s at -O0),
+# and under the sanitizers nothing is optimised away from their view.
+function(bccray_light_code target)
+  if(BCCRAY_SANITIZE)
+    target_compile_options(${target} PRIVATE -O0)
+  elseif(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+    target_compile_options(${target} PRIVATE -O1)
+  endif()
+endfunction()
+
 # --- MPI: distributed rendering (<bccray/mpi.hpp>; bccray render --distributed) ---
 # On at top level (the command's --distributed); a subproject opts in.
 option(BCCRAY_MPI "Build distributed rendering over MPI (OpenMPI: libopenmpi-dev)" ${PROJECT_IS_TOP_LEVEL})
@@ -381,11 +395,8 @@ if(BCCRAY_MPI)
   target_link_libraries(bccray PRIVATE bccray_mpi)
   target_compile_definitions(bccray PRIVATE BCCRAY_HAVE_MPI=1)
 endif()
+bccray_light_code(bccray)
 if(BCCRAY_SANITIZE)
-  # The command's own code (options, scenes, reports; the rendering is the libraries', at the
-  # build's -O1) at -O0 under the sanitizers: its CLI11- and JSON-heavy files compile in 2/3 of
-  # the time (tools/scene.cpp: 23 s -> 15 s).
-  target_compile_options(bccray PRIVATE -O0)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
   target_link_options(bccray_keep_libraries_loaded INTERFACE -Wl,--export-dynamic-symbol=dlclose)

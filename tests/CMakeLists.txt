@@ -51,21 +51,21 @@ target_compile_definitions(bccray_test_support PUBLIC
   BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}"
   BCCRAY_EXE="$<TARGET_FILE:bccray>")
 
-# Under the sanitizers, tests whose own code does little arithmetic (they drive the command, the
-# renderer or the readers, which keep the build's -O1) compile at -O0: 35% less compile time
-# (test_cli.cpp: 23 s -> 13 s), and nothing optimised away from the sanitizers' view. These do
-# their oracles' arithmetic in the test and keep -O1:
+# Tests whose own code does little arithmetic (they drive the command, the renderer or the
+# readers) are light code (bccray_light_code, CMakeLists.txt: -O1, under the sanitizers -O0;
+# test_cli.cpp compiles in 5.7 s instead of 7.9 s at -O3, under ASan 13 s instead of 23 s). These
+# do their oracles' arithmetic in the test and keep the build's level:
 set(BCCRAY_ARITHMETIC_TESTS test_lattice test_kernels test_schemes test_schemes_hq test_box_spline test_resample
   test_stress)
-function(bccray_sanitizer_opt name)
-  if(BCCRAY_SANITIZE AND NOT name IN_LIST BCCRAY_ARITHMETIC_TESTS)
-    target_compile_options(${name} PRIVATE -O0)
+function(bccray_test_opt name)
+  if(NOT name IN_LIST BCCRAY_ARITHMETIC_TESTS)
+    bccray_light_code(${name})
   endif()
 endfunction()
 
 function(bccray_test name label)
   add_executable(${name} ${ARGN})
-  bccray_sanitizer_opt(${name})
+  bccray_test_opt(${name})
   target_link_libraries(${name} PRIVATE bccray_test_support nlohmann_json::nlohmann_json)
   if(BCCRAY_SANITIZE)
     target_link_libraries(${name} PRIVATE bccray_keep_libraries_loaded)
@@ -80,7 +80,7 @@ target_link_libraries(bccray_engine_test_main PUBLIC bccray_io doctest::doctest)
 target_compile_definitions(bccray_engine_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}")
 function(bccray_engine_test name label)
   add_executable(${name} ${ARGN})
-  bccray_sanitizer_opt(${name})
+  bccray_test_opt(${name})
   target_link_libraries(${name} PRIVATE bccray_engine_test_main)
   doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0 PROPERTIES LABELS "${label}")
   bccray_test_environment(${name} "${BCCRAY_SANITIZER_ENV}")

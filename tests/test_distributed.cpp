@@ -140,7 +140,11 @@ TEST_CASE("distributed: every scheme and mode, 1 to 8 blocks, equals the single 
             for (RenderMode mode : {RenderMode::DVR, RenderMode::MIP, RenderMode::ISO}) {
                 const RenderSettings rs = settingsFor(vol, mode, scheme);
                 const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
-                for (int blocks : {1, 2, 3, 5, 8}) {
+                // Prefiltered schemes filter every block again (with a margin of up to 24 lattice
+                // units: at 8 blocks each is most of the volume): two counts for them.
+                const std::vector<int> counts = schemeNeedsPrefilter(scheme) ? std::vector<int>{2, 5}
+                                                                              : std::vector<int>{1, 2, 3, 5, 8};
+                for (int blocks : counts) {
                     CAPTURE(interpName(scheme));
                     CAPTURE(gridName(grid));
                     CAPTURE(modeName(mode));

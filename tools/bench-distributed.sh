@@ -13,7 +13,7 @@ repeats=${3:-3}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-scene=(--res 64 --size 512x512 --backend cpu --threads 1)
+scene=(--res 64 --backend cpu --threads 1)
 {
   echo "| ranks | composite | image | render ms (slowest rank) | composite ms | in MPI ms | MB sent (all ranks) | stored samples / lattice |"
   echo "|---|---|---|---|---|---|---|---|"
