@@ -365,8 +365,8 @@ BCC_INLINE Positions samplePositions(Ray r, float jit)
 }
 
 // The index of the first sample at or after t (free-step: t = (nFirst + k + jit)*step;
-// plane-locked: q_A(t) crosses n*h, n = nFirst + k*sign(dq)), at most steps.
-// The index (as a float, unbounded) of the first sample at or past t.
+// plane-locked: q_A(t) crosses n*h, n = nFirst + k*sign(dq)), as a float and unbounded;
+// sampleIndexAt: at most steps.
 BCC_INLINE float sampleIndexOf(Positions s, float t)
 {
     float k;
