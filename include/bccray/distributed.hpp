@@ -7,7 +7,7 @@
 // What a block renders is what the whole lattice would, sample for sample: a block's frame keeps
 // the whole lattice's positions and clamps (its samples are read at index - storedLo,
 // shaders/shared/params.h: storage), the whole volume's rendered box and camera, and takes the
-// samples of each ray that lie in its owned box (shaders/shared/raymarch.h: ownedRange), so the
+// samples of each ray that lie in its owned box (shaders/shared/ray_range.h: ownedRange), so the
 // blocks of a decomposition take every sample of every ray exactly once. Per mode:
 //  - mip: each block's maximum; the largest is classified once: the single render's pixel, bit
 //    for bit.
