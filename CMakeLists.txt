@@ -140,6 +140,14 @@ if(NOT BCCRAY_SPIRV_FROM)
   add_executable(bccray_spirv_embed tools/gen/spirv_embed.cpp)
 endif()
 set(BCCRAY_SPIRV_DONT_INLINE reconBCCBoxSpline gradBCCBoxSpline)
+# In every render and probe module, the read of one sample stays a function: inlined, each of its
+# call sites (18 in a sheared module, 50 in a shaded one) carried the branches over eight bricks
+# and four voxel types, which only the pipeline's specialisation constants decide. Modules are
+# 25-45% smaller, spirv-opt takes 30% less time, the validation layer checks a pipeline in 20-40%
+# less time, and lavapipe builds one in 2.4% less (median; render time unchanged, docs/building.md).
+# fetchVoxel, the raycast's wrapper with pre-classification and lattice gradients, made lavapipe
+# 5% slower to build pipelines.
+set(BCCRAY_SPIRV_DONT_INLINE_ALL fetchSample)
 # One module: `defines` for glslang; ARGN: functions to keep from spirv-opt's inliner.
 function(bccray_spirv shader variant defines)
   set(out ${BCCRAY_GEN_DIR}/${shader}_${variant}.spv.h)
@@ -196,7 +204,7 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
   if(BCCRAY_SCHEME_BOX_${scheme})
     set(keep ${BCCRAY_SPIRV_DONT_INLINE})
   endif()
-  bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}" ${keep})
+  bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}" ${BCCRAY_SPIRV_DONT_INLINE_ALL} ${keep})
   string(APPEND BCCRAY_SPIRV_PROBE_CASES "    case ${index}: return bccray_spirv_probe_${scheme};\n")
   set(fs 0)
   foreach(features IN LISTS BCCRAY_FEATURE_SETS)
@@ -212,6 +220,7 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
     if(NOT shading AND NOT preclass AND NOT mode EQUAL BCCRAY_MODE_ISO)
       set(keepHere ${keep})
     endif()
+    list(APPEND keepHere ${BCCRAY_SPIRV_DONT_INLINE_ALL})
     bccray_spirv(raycast ${scheme}_f${fs}
       "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}" ${keepHere})
     math(EXPR caseIndex "${index} * 16 + ${fs}")

@@ -44,6 +44,14 @@ function(bccray_test_environment name env)
       "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES ENVIRONMENT [==[${env}]==])\nendif()\n")
   endif()
 endfunction()
+# ctest starts the tests of highest COST first. A clean clone has no timings from an earlier run
+# (Testing/Temporary/CTestCostData.txt), and the suite ran in declaration order, the longest cases
+# last: the suite's end waited on them. The executables with long cases name their longest (seconds
+# under ASan, the order is what matters) in bccray_test_cost.
+function(bccray_test_cost name cost)
+  file(APPEND ${BCCRAY_TEST_ENV_FILE}
+    "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES COST ${cost})\nendif()\n")
+endfunction()
 
 add_library(bccray_test_support STATIC test_main.cpp support.cpp scratch.cpp)
 target_link_libraries(bccray_test_support PUBLIC bccray_host doctest::doctest)
@@ -56,7 +64,7 @@ target_compile_definitions(bccray_test_support PUBLIC
 # test_cli.cpp compiles in 5.7 s instead of 7.9 s at -O3, under ASan 13 s instead of 23 s). These
 # do their oracles' arithmetic in the test and keep the build's level:
 set(BCCRAY_ARITHMETIC_TESTS test_lattice test_kernels test_schemes test_schemes_hq test_box_spline test_resample
-  test_stress)
+  test_stress test_stress_rays)
 function(bccray_test_opt name)
   if(NOT name IN_LIST BCCRAY_ARITHMETIC_TESTS)
     bccray_light_code(${name})
@@ -72,6 +80,22 @@ function(bccray_test name label)
   endif()
   doctest_discover_tests(${name} TEST_PREFIX "${name}/" ADD_LABELS 0 PROPERTIES LABELS "${label}")
   bccray_test_environment(${name} "${BCCRAY_TEST_ENV}")
+endfunction()
+# An executable whose test cases run in one process, as one ctest entry (its doctest output names
+# a failing case): for cases that render the same pipelines. Each process builds its pipelines
+# anew: lavapipe translates the SPIR-V (Mesa's shader cache keeps only the compiled code) and the
+# validation layer specialises and validates it, 0.1-1.7 s a pipeline, 2-3x that under ASan. The
+# ray stress cases render every scheme in the same modes: apart, 52 s of pipelines in the release
+# suite; in one process, 18 s.
+function(bccray_test_one_process name label cost)
+  add_executable(${name} ${ARGN})
+  bccray_test_opt(${name})
+  target_link_libraries(${name} PRIVATE bccray_test_support nlohmann_json::nlohmann_json)
+  if(BCCRAY_SANITIZE)
+    target_link_libraries(${name} PRIVATE bccray_keep_libraries_loaded)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${label}" ENVIRONMENT "${BCCRAY_TEST_ENV}" COST ${cost})
 endfunction()
 
 # Engine-only tests: no Vulkan, no shaders (they build without the SPIR-V).
@@ -133,7 +157,8 @@ bccray_engine_test(test_resample unit test_resample.cpp)
 bccray_engine_test(test_io unit test_io.cpp test_io_malformed.cpp)
 # Adversarial numerics (issue 7): points on and one ulp beside every cell boundary, extreme rays
 # and settings; BCCRAY_STRESS_LONG=1 (or --long) runs 10^6+ cases.
-bccray_test(test_stress stress test_stress_probe.cpp test_stress_rays.cpp)
+bccray_test(test_stress stress test_stress_probe.cpp)
+bccray_test_one_process(test_stress_rays stress 150 test_stress_rays.cpp)
 target_link_libraries(test_io PRIVATE BZip2::BZip2) # writes bzip2 NRRD data
 # Embedding (issue 8): an application on its own Vulkan objects (embed/), built against the
 # installed package and with bccray as a subdirectory, renders the pixels `bccray render` does.
@@ -180,6 +205,12 @@ if(NOT BCCRAY_SANITIZE AND NOT BCCRAY_FUZZ AND (BCCRAY_INSTALL OR NOT DEFINED BC
   set_tests_properties(embed/image_equals_render PROPERTIES FIXTURES_REQUIRED "embed_installed;embed_subdirectory"
     ENVIRONMENT "${BCCRAY_TEST_ENV}")
 endif()
+# The executables with cases of 10 s or more under ASan, their longest (clean-clone CI, 2 cores).
+foreach(cost IN ITEMS test_conformance:65 test_distributed:59 test_skipping:59 test_features:53 test_box_spline:27
+    test_cli:20 test_view:15 test_renderer_api:13 test_soak:13 test_stress:11 test_resample:11)
+  string(REPLACE ":" ";" cost ${cost})
+  bccray_test_cost(${cost})
+endforeach()
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${BCCRAY_TEST_ENV_FILE})
 
 # The embedding guide's snippet (docs/embedding.md, the ```cpp block after the marker
