@@ -85,8 +85,8 @@ endfunction()
 # a failing case): for cases that render the same pipelines. Each process builds its pipelines
 # anew: lavapipe translates the SPIR-V (Mesa's shader cache keeps only the compiled code) and the
 # validation layer specialises and validates it, 0.1-1.7 s a pipeline, 2-3x that under ASan. The
-# ray stress cases render every scheme in the same modes: apart, 52 s of pipelines in the release
-# suite; in one process, 18 s.
+# ray stress cases render every scheme in the same modes: under ASan, 206 s apart, 102 s in one
+# process. (The conformance and skipping cases share fewer: 214 s apart, 207 s together.)
 function(bccray_test_one_process name label cost)
   add_executable(${name} ${ARGN})
   bccray_test_opt(${name})
@@ -206,8 +206,8 @@ if(NOT BCCRAY_SANITIZE AND NOT BCCRAY_FUZZ AND (BCCRAY_INSTALL OR NOT DEFINED BC
     ENVIRONMENT "${BCCRAY_TEST_ENV}")
 endif()
 # The executables with cases of 10 s or more under ASan, their longest (clean-clone CI, 2 cores).
-foreach(cost IN ITEMS test_conformance:65 test_distributed:59 test_skipping:59 test_features:53 test_box_spline:27
-    test_cli:20 test_view:15 test_renderer_api:13 test_soak:13 test_stress:11 test_resample:11)
+foreach(cost IN ITEMS test_conformance:44 test_distributed:58 test_skipping:46 test_features:38 test_box_spline:24
+    test_cli:25 test_view:13 test_renderer_api:12 test_soak:14 test_stress:11 test_resample:9)
   string(REPLACE ":" ";" cost ${cost})
   bccray_test_cost(${cost})
 endforeach()
