@@ -141,12 +141,12 @@ if(NOT BCCRAY_SPIRV_FROM)
 endif()
 set(BCCRAY_SPIRV_DONT_INLINE reconBCCBoxSpline gradBCCBoxSpline)
 # In every render and probe module, the read of one sample stays a function: inlined, each of its
-# call sites (18 in a sheared module, 50 in a shaded one) carried the branches over eight bricks
-# and four voxel types, which only the pipeline's specialisation constants decide. Modules are
-# 25-45% smaller, spirv-opt takes 30% less time, the validation layer checks a pipeline in 20-40%
-# less time, and lavapipe builds one in 2.4% less (median; render time unchanged, docs/building.md).
-# fetchVoxel, the raycast's wrapper with pre-classification and lattice gradients, made lavapipe
-# 5% slower to build pipelines.
+# call sites (16 in an unshaded sheared module, 48 in a shaded one) carried the branches over eight
+# bricks and four voxel types, which only the pipeline's specialisation constants decide. Modules
+# are 25-45% smaller, spirv-opt takes 30% less time, the validation layer checks a pipeline in
+# 20-40% less time, and lavapipe builds one in 2.4% less (median; render time unchanged,
+# docs/building.md). fetchVoxel, the raycast's wrapper with pre-classification and lattice
+# gradients, made lavapipe 5% slower to build pipelines.
 set(BCCRAY_SPIRV_DONT_INLINE_ALL fetchSample)
 # One module: `defines` for glslang; ARGN: functions to keep from spirv-opt's inliner.
 function(bccray_spirv shader variant defines)

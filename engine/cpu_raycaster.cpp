@@ -178,33 +178,44 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
     out.pixels.resize(std::size_t(out.width) * std::size_t(out.height));
     out.samples.resize(out.pixels.size());
     out.leapt.resize(out.pixels.size());
-    const int nt = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    // A thread per core, each with at least kRaysPerThread rays: a small image (the tests render
+    // thousands of them) is cast on the calling thread, without starting any (a thread's start and
+    // end cost more than a few hundred rays under ASan). Each ray's result depends on that ray
+    // alone, so the image does not depend on the thread count.
+    constexpr std::size_t kRaysPerThread = 1024;
+    const int cores = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    const int nt = int(std::min<std::size_t>(std::size_t(cores),
+                                             std::max<std::size_t>(1, out.pixels.size() / kRaysPerThread)));
     // Shading from the lattice gradients: built here, once per render (the Vulkan backend keeps
     // them with the volume); the ground truth shades with differences of the function itself.
     const bool lattice = !analytic && frame.params.features.y == BCC_SHADING_LATTICE;
     const LatticeGradients gradients = lattice ? latticeGradients(vol, threads) : LatticeGradients{};
-    std::vector<std::thread> pool;
     // Interleaved rows balance the load: the volume's projection is rarely uniform.
-    for (int t = 0; t < nt; ++t) {
-        pool.emplace_back([&, t] {
-            sh::CpuKernel k = makeKernel(vol, frame, scheme, lattice ? &gradients : nullptr);
-            k.analytic = analytic;
-            if (analytic) {
-                if (k.P.features.y == BCC_SHADING_LATTICE)
-                    k.P.features.y = BCC_SHADING_RECONSTRUCTION;
-                k.P.features.z = 0; // the function has no lattice samples to pre-classify
-                k.P.macro.w = 0;    // nor macrocells: the volume's emptiness says nothing about it
+    auto castRows = [&](int t) {
+        sh::CpuKernel k = makeKernel(vol, frame, scheme, lattice ? &gradients : nullptr);
+        k.analytic = analytic;
+        if (analytic) {
+            if (k.P.features.y == BCC_SHADING_LATTICE)
+                k.P.features.y = BCC_SHADING_RECONSTRUCTION;
+            k.P.features.z = 0; // the function has no lattice samples to pre-classify
+            k.P.macro.w = 0;    // nor macrocells: the volume's emptiness says nothing about it
+        }
+        for (int y = t; y < out.height; y += nt)
+            for (int x = 0; x < out.width; ++x) {
+                const sh::CpuKernel::RayResult r = k.castRay(x, y);
+                const std::size_t i = std::size_t(y) * std::size_t(out.width) + std::size_t(x);
+                out.pixels[i] = r.color;
+                out.samples[i] = r.samples;
+                out.leapt[i] = r.leapt;
             }
-            for (int y = t; y < out.height; y += nt)
-                for (int x = 0; x < out.width; ++x) {
-                    const sh::CpuKernel::RayResult r = k.castRay(x, y);
-                    const std::size_t i = std::size_t(y) * std::size_t(out.width) + std::size_t(x);
-                    out.pixels[i] = r.color;
-                    out.samples[i] = r.samples;
-                    out.leapt[i] = r.leapt;
-                }
-        });
+    };
+    if (nt == 1) {
+        castRows(0);
+        return out;
     }
+    std::vector<std::thread> pool;
+    for (int t = 0; t < nt; ++t)
+        pool.emplace_back(castRows, t);
     for (auto& th : pool)
         th.join();
     return out;
@@ -227,18 +238,22 @@ std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, S
     const std::size_t n = worldPoints.size();
     const std::size_t nt = std::min<std::size_t>(
         std::max<std::size_t>(1, n / 4096), threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency()));
-    std::vector<std::thread> pool;
-    for (std::size_t t = 0; t < nt; ++t) {
-        pool.emplace_back([&, t] {
-            sh::CpuKernel k;
-            k.P = params;
-            k.voxels = vol.bytes();
-            k.voxelType = voxelCode(vol.type());
-            k.scheme = int(scheme);
-            for (std::size_t i = t * n / nt; i < (t + 1) * n / nt; ++i)
-                values[i] = k.sampleVolume(worldPoints[i]);
-        });
+    auto probeChunk = [&](std::size_t t) {
+        sh::CpuKernel k;
+        k.P = params;
+        k.voxels = vol.bytes();
+        k.voxelType = voxelCode(vol.type());
+        k.scheme = int(scheme);
+        for (std::size_t i = t * n / nt; i < (t + 1) * n / nt; ++i)
+            values[i] = k.sampleVolume(worldPoints[i]);
+    };
+    if (nt == 1) {
+        probeChunk(0); // on the calling thread
+        return values;
     }
+    std::vector<std::thread> pool;
+    for (std::size_t t = 0; t < nt; ++t)
+        pool.emplace_back(probeChunk, t);
     for (auto& th : pool)
         th.join();
     return values;

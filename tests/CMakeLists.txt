@@ -25,7 +25,7 @@ if(BCCRAY_SANITIZE)
   # which is the one matched; the full unwinder (fast_unwind_on_malloc=0) deadlocks in
   # lavapipe's threads.
   set(BCCRAY_SANITIZER_ENV
-    "ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
+    "ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:allocator_release_to_os_interval_ms=-1"
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
     "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
   list(APPEND BCCRAY_TEST_ENV ${BCCRAY_SANITIZER_ENV})
@@ -53,11 +53,14 @@ function(bccray_test_cost name cost)
     "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES COST ${cost})\nendif()\n")
 endfunction()
 
-add_library(bccray_test_support STATIC test_main.cpp support.cpp scratch.cpp)
-target_link_libraries(bccray_test_support PUBLIC bccray_host doctest::doctest)
-target_compile_definitions(bccray_test_support PUBLIC
-  BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}"
-  BCCRAY_EXE="$<TARGET_FILE:bccray>")
+# doctest's main and the scratch files, compiled once for every test executable (doctest's
+# implementation takes 5.5 s to compile).
+add_library(bccray_test_main STATIC test_main.cpp scratch.cpp)
+target_link_libraries(bccray_test_main PUBLIC doctest::doctest)
+target_compile_definitions(bccray_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}")
+add_library(bccray_test_support STATIC support.cpp)
+target_link_libraries(bccray_test_support PUBLIC bccray_test_main bccray_host)
+target_compile_definitions(bccray_test_support PUBLIC BCCRAY_EXE="$<TARGET_FILE:bccray>")
 
 # Tests whose own code does little arithmetic (they drive the command, the renderer or the
 # readers) are light code (bccray_light_code, CMakeLists.txt: -O1, under the sanitizers -O0;
@@ -99,9 +102,8 @@ function(bccray_test_one_process name label cost)
 endfunction()
 
 # Engine-only tests: no Vulkan, no shaders (they build without the SPIR-V).
-add_library(bccray_engine_test_main STATIC test_main.cpp scratch.cpp)
-target_link_libraries(bccray_engine_test_main PUBLIC bccray_io doctest::doctest)
-target_compile_definitions(bccray_engine_test_main PUBLIC BCCRAY_TEST_OUTPUT_DIR="${BCCRAY_TEST_OUTPUT_DIR}")
+add_library(bccray_engine_test_main INTERFACE)
+target_link_libraries(bccray_engine_test_main INTERFACE bccray_test_main bccray_io)
 function(bccray_engine_test name label)
   add_executable(${name} ${ARGN})
   bccray_test_opt(${name})
