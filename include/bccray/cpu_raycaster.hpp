@@ -22,7 +22,8 @@ struct RenderOutput
     std::uint64_t totalLeapt() const;
 };
 
-// Renders `frame` (from prepareFrame) with `scheme`; threads = 0 uses every core.
+// Renders `frame` (from prepareFrame) with `scheme` on `threads` threads (0: every core), at most one
+// per 1024 rays: a small image is cast on the calling thread. The image does not depend on them.
 RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads = 0);
 
 // Ground truth: the same raymarch with the function `f` evaluated (in double) at every sample
