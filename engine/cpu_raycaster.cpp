@@ -179,9 +179,8 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
     out.samples.resize(out.pixels.size());
     out.leapt.resize(out.pixels.size());
     // A thread per core, each with at least kRaysPerThread rays: a small image (the tests render
-    // thousands of them) is cast on the calling thread, without starting any (a thread's start and
-    // end cost more than a few hundred rays under ASan). Each ray's result depends on that ray
-    // alone, so the image does not depend on the thread count.
+    // thousands of them, some of one pixel) is cast on the calling thread, without starting any.
+    // Each ray's result depends on that ray alone, so the image does not depend on the thread count.
     constexpr std::size_t kRaysPerThread = 1024;
     const int cores = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
     const int nt = int(std::min<std::size_t>(std::size_t(cores),

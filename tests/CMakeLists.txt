@@ -207,7 +207,7 @@ if(NOT BCCRAY_SANITIZE AND NOT BCCRAY_FUZZ AND (BCCRAY_INSTALL OR NOT DEFINED BC
   set_tests_properties(embed/image_equals_render PROPERTIES FIXTURES_REQUIRED "embed_installed;embed_subdirectory"
     ENVIRONMENT "${BCCRAY_TEST_ENV}")
 endif()
-# The executables with cases of 10 s or more under ASan, their longest (clean-clone CI, 2 cores).
+# The executables with cases of 10 s or more under ASan: their longest, in seconds (2 cores).
 foreach(cost IN ITEMS test_conformance:44 test_distributed:58 test_skipping:46 test_features:38 test_box_spline:24
     test_cli:25 test_view:13 test_renderer_api:12 test_soak:14 test_stress:11 test_resample:9)
   string(REPLACE ":" ";" cost ${cost})
