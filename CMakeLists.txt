@@ -405,6 +405,11 @@ if(BCCRAY_MPI)
   target_compile_definitions(bccray PRIVATE BCCRAY_HAVE_MPI=1)
 endif()
 bccray_light_code(bccray)
+# The command's files include the same heavy headers: parsed once, into a precompiled header
+# (tools/scene.cpp: 10.2 s -> 8.3 s; under the sanitizers 5 s of its 17-24 s is parsing).
+target_precompile_headers(bccray PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <vulkan/vulkan.h> <glm/glm.hpp>
+  <algorithm> <chrono> <cmath> <cstdio> <filesystem> <fstream> <map> <memory> <optional> <sstream> <string>
+  <vector>)
 if(BCCRAY_SANITIZE)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)
