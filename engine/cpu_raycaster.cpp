@@ -80,9 +80,9 @@ inline float CpuKernel::fetchVoxel(int index)
     return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
 }
 
-inline vec4 CpuKernel::fetchQuadCC(int index, int dx, int dy)
+inline vec4 CpuKernel::fetchQuad(int index, int db, int dc)
 {
-    return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
+    return vec4(fetchVoxel(index), fetchVoxel(index + db), fetchVoxel(index + dc), fetchVoxel(index + db + dc));
 }
 
 inline int CpuKernel::activeScheme() { return scheme; }

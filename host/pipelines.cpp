@@ -46,6 +46,15 @@ int Variant::featureSet() const
     return sh::featureSetOf(mode, shading, preclass);
 }
 
+// The schemes whose reconstruction reads quads through fetchQuad (shaders/shared/recon_cc.h,
+// recon_bcc.h): CC trilinear, and on BCC sheared trilinear and the plane schemes, whose quads lie in
+// planes of the view's stack.
+bool schemeReadsPackedNeighbours(Scheme s)
+{
+    return s == Scheme::CCTrilinear || s == Scheme::BCCSheared || s == Scheme::BCCBilinear ||
+           s == Scheme::BCCBilinearMid;
+}
+
 Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours)
 {
     const sh::RenderParams& P = frame.params;
@@ -57,7 +66,7 @@ Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedN
     v.mode = P.features.x;
     v.shading = P.features.y != BCC_SHADING_NONE;
     v.latticeGradients = P.features.y == BCC_SHADING_LATTICE;
-    v.packed = packedNeighbours && frame.scheme == Scheme::CCTrilinear; // the one scheme that reads them
+    v.packed = packedNeighbours && schemeReadsPackedNeighbours(frame.scheme);
     v.preclass = P.features.z != 0;
     v.jitter = P.jitter.x != 0;
     v.skip = P.macro.w > 0;

@@ -64,6 +64,10 @@ static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 ==
               "the constant ids are dense: the specialisation data is indexed by id");
 } // namespace iface
 
+// Whether the scheme reads the packed neighbours (VolumeUpload::packedNeighbours) where the volume
+// has them: those that read quads through fetchQuad.
+bool schemeReadsPackedNeighbours(Scheme s);
+
 // A pipeline variant: the values of the specialisation constants, one field of bits each.
 struct Variant
 {
@@ -79,7 +83,7 @@ struct Variant
     int bricks = 1;
     int brickShift = 30;
     bool latticeGradients = false; // shading from the lattice gradients
-    bool packed = false;           // CC trilinear reads the volume's packed neighbours
+    bool packed = false;           // the scheme reads the volume's packed neighbours (fetchQuad)
     bool block = false;            // a block of the lattice (distributed rendering)
 
     std::uint32_t key() const;

@@ -35,7 +35,8 @@ struct VolumeData
     // The lattice gradients (VolumeUpload::latticeGradients): RGBA16F texels, one per sample.
     GpuBuffer gradients, gradientStaging;
     VkBufferView gradientView = VK_NULL_HANDLE;
-    // The packed neighbours (VolumeUpload::packedNeighbours, CC): RGBA texels of the voxel width.
+    // The packed neighbours (VolumeUpload::packedNeighbours): RGBA texels of the voxel width, one
+    // copy on CC, one per stack axis on BCC (upload.cpp: packNeighbourQuads).
     GpuBuffer packed, packedStaging;
     VkBufferView packedView = VK_NULL_HANDLE;
     Lattice lattice;

@@ -2,6 +2,7 @@
 // into the application's command buffer or submitted by the helper.
 #include <algorithm>
 #include <cstring>
+#include <span>
 #include <string>
 
 #include <bccray/gradients.hpp>
@@ -50,33 +51,62 @@ Result<void> Renderer::Impl::submitAndWait(VkQueue queue, const std::function<vo
     }));
 }
 
+std::uint64_t packedNeighbourBytes(const Volume& vol)
+{
+    const std::uint64_t width = vol.sampleCount() ? vol.byteSize() / vol.sampleCount() : 0;
+    const glm::u64vec3 n(vol.lattice.dims);
+    if (vol.lattice.grid == Grid::CC)
+        return 4 * width * n.x * n.y * n.z;
+    return 3 * 4 * width * n.x * n.y * (n.z + 1); // a copy per stack axis, each with a plane below
+}
+
 namespace {
 
-// Per CC sample (x, y, z), its word and those of (x+1, y), (x, y+1), (x+1, y+1) in plane z, the +1
-// clamped to the lattice: four words of the sample's width (shaders/raycast.comp: fetchQuadCC).
+// The packed neighbours (shaders/raycast.comp: fetchQuad): per stored sample (x, y, z), its word
+// and those of the samples one step b, one step c and both steps from it, each coordinate clamped
+// to the stored samples: four words of the sample's width. A CC volume has one copy, b = (1, 0, 0)
+// and c = (0, 1, 0) (the 2x2 quad of plane z). A BCC volume has one per stack axis a, in the order
+// 0, 1, 2, where b and c are the next points of the sample's coset along the two axes after a
+// (shaders/shared/lattice.h: fetchQuadBCC): storage steps of one along x or y and of two planes
+// along z. Each BCC copy begins with a plane z = -1, clamped like the others: the quads of the
+// points just below the lattice, which read planes 0 and 1 where a step of two planes would read
+// planes 0 and 2.
 std::vector<unsigned char> packNeighbourQuads(const Volume& vol)
 {
     const int nx = vol.lattice.dims.x, ny = vol.lattice.dims.y, nz = vol.lattice.dims.z;
     const std::size_t width = vol.byteSize() / vol.sampleCount();
     const auto* src = static_cast<const unsigned char*>(vol.bytes());
-    std::vector<unsigned char> out(4 * vol.byteSize());
+    struct Steps
+    {
+        glm::ivec3 b, c;
+    };
+    const Steps cc[1] = {{{1, 0, 0}, {0, 1, 0}}};
+    const Steps bcc[3] = {{{0, 1, 0}, {0, 0, 2}}, {{0, 0, 2}, {1, 0, 0}}, {{1, 0, 0}, {0, 1, 0}}};
+    const bool isCC = vol.lattice.grid == Grid::CC;
+    const std::span<const Steps> copies = isCC ? std::span<const Steps>(cc) : std::span<const Steps>(bcc);
+    const int z0 = isCC ? 0 : -1;
+    std::vector<unsigned char> out(packedNeighbourBytes(vol));
+    const glm::ivec3 last(nx - 1, ny - 1, nz - 1);
+    auto at = [&](glm::ivec3 p) {
+        p = glm::clamp(p, glm::ivec3(0), last);
+        return (std::size_t(p.z) * std::size_t(ny) + std::size_t(p.y)) * std::size_t(nx) + std::size_t(p.x);
+    };
     std::size_t o = 0;
-    for (int z = 0; z < nz; ++z)
-        for (int y = 0; y < ny; ++y)
-            for (int x = 0; x < nx; ++x) {
-                const std::size_t row0 = (std::size_t(z) * std::size_t(ny) + std::size_t(y)) * std::size_t(nx);
-                const std::size_t row1 = (std::size_t(z) * std::size_t(ny) + std::size_t(std::min(y + 1, ny - 1))) *
-                                         std::size_t(nx);
-                const std::size_t x1 = std::size_t(std::min(x + 1, nx - 1));
-                for (std::size_t s : {row0 + std::size_t(x), row0 + x1, row1 + std::size_t(x), row1 + x1}) {
-                    std::memcpy(&out[o], src + s * width, width);
-                    o += width;
+    for (const Steps& st : copies)
+        for (int z = z0; z < nz; ++z)
+            for (int y = 0; y < ny; ++y)
+                for (int x = 0; x < nx; ++x) {
+                    const glm::ivec3 p(x, y, z);
+                    for (std::size_t s : {at(p), at(p + st.b), at(p + st.c), at(p + st.b + st.c)}) {
+                        std::memcpy(&out[o], src + s * width, width);
+                        o += width;
+                    }
                 }
-            }
     return out;
 }
 
 } // namespace
+
 
 Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const VolumeUpload& upload)
 {
@@ -111,16 +141,17 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
                     "volume has " + std::to_string(count) + " samples, more than " + std::to_string(BCC_MAX_BRICKS) +
                         " texel buffers of " + std::to_string(per) + " (this device's maxTexelBufferElements is " +
                         std::to_string(dev.props.limits.maxTexelBufferElements) + ") hold");
-    const bool packNeighbours = upload.packedNeighbours && vol.lattice.grid == Grid::CC;
+    const bool packNeighbours = upload.packedNeighbours;
+    const std::uint64_t packedCount = packedNeighbourBytes(vol) / (4 * width); // texels
     const VkFormat packedFormat = width == 1 ? VK_FORMAT_R8G8B8A8_UINT
                                   : width == 2 ? VK_FORMAT_R16G16B16A16_UINT
                                                : VK_FORMAT_R32G32B32A32_UINT;
-    // A second texel buffer of `count` texels in `fmt` (packed neighbours, lattice gradients): one
-    // buffer, so the volume must fit one, in a format the device reads.
-    auto secondBuffer = [&](VkFormat fmt, const std::string& what) -> Result<void> {
-        if (count > dev.props.limits.maxTexelBufferElements)
-            return fail(ErrorCode::unsupported, what + " of " + std::to_string(count) +
-                                                    " samples exceed one texel buffer (this device's maxTexelBufferElements is " +
+    // A second texel buffer of `texels` texels in `fmt` (packed neighbours, lattice gradients): one
+    // buffer, so they must fit one, in a format the device reads.
+    auto secondBuffer = [&](VkFormat fmt, const std::string& what, std::uint64_t texels) -> Result<void> {
+        if (texels > dev.props.limits.maxTexelBufferElements)
+            return fail(ErrorCode::unsupported, what + " of " + std::to_string(texels) +
+                                                    " texels exceed one texel buffer (this device's maxTexelBufferElements is " +
                                                     std::to_string(dev.props.limits.maxTexelBufferElements) + ")");
         VkFormatProperties fp2{};
         dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, fmt, &fp2);
@@ -130,10 +161,10 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
         return {};
     };
     if (packNeighbours)
-        if (auto e = secondBuffer(packedFormat, "packed neighbours"); !e)
+        if (auto e = secondBuffer(packedFormat, "packed neighbours", packedCount); !e)
             return e.failure();
     if (upload.latticeGradients)
-        if (auto e = secondBuffer(VK_FORMAT_R16G16B16A16_SFLOAT, "lattice gradients"); !e)
+        if (auto e = secondBuffer(VK_FORMAT_R16G16B16A16_SFLOAT, "lattice gradients", count); !e)
             return e.failure();
     // From here on destroyVolume() releases whatever was made.
     VolumeData& v = volumes[++nextId];

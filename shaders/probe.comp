@@ -28,9 +28,9 @@ layout(std430, set = 0, binding = BCC_PROBE_BINDING_VALUES) writeonly buffer Val
 #include "shared/schemes.h"
 
 float fetchVoxel(int index) { return fetchSample(index); }
-vec4 fetchQuadCC(int index, int dx, int dy)
+vec4 fetchQuad(int index, int db, int dc)
 {
-    return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
+    return vec4(fetchVoxel(index), fetchVoxel(index + db), fetchVoxel(index + dc), fetchVoxel(index + db + dc));
 }
 int stackAxis() { return P.shear.x; }
 bool storedBlock() { return false; } // probes read whole lattices (probeParams)

@@ -57,9 +57,12 @@ layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_COUNTS) writeonly buffer C
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_CELLS) readonly buffer CellBuffer { float cells[]; };
 // Per lattice sample: its gradient, xyz (engine/gradients.hpp), as RGBA16F texels.
 layout(set = 0, binding = BCC_RAYCAST_BINDING_GRADIENTS) uniform samplerBuffer gradients;
-// CC packed neighbours (VolumeUpload::packedNeighbours): per sample (x, y, z) the words of
-// (x, y), (x+1, y), (x, y+1), (x+1, y+1) in plane z, the +1 clamped to the lattice; RGBA8, RGBA16
-// or RGBA32 UINT as the voxel type. One texel fetch instead of four per trilinear plane.
+// Packed neighbours (VolumeUpload::packedNeighbours): per stored sample the words of the quad that
+// fetchQuad reads from it, each neighbour clamped to the stored samples; RGBA8, RGBA16 or RGBA32
+// UINT as the voxel type. CC: (x, y), (x+1, y), (x, y+1), (x+1, y+1) in plane z. BCC: the copy for
+// the view's stack axis, the next points of the sample's coset along the two axes after it
+// (lattice.h: fetchQuadBCC), after a plane for the points below the lattice. One texel fetch
+// instead of four per quad.
 layout(set = 0, binding = BCC_RAYCAST_BINDING_PACKED) uniform usamplerBuffer packed;
 
 // What the shared code needs from here (prototypes: a missing or mis-typed definition below fails
@@ -89,19 +92,34 @@ float fetchVoxel(int index)
     return v;
 }
 
-vec4 fetchQuadCC(int index, int dx, int dy)
+// BCC: where the packed copy of the view's stack axis begins (a copy per axis; set in main).
+int gPackedBase = 0;
+const bool kPackedCC = BCC_SCHEME == BCC_SCHEME_CC_TRILINEAR;
+
+vec4 fetchQuad(int index, int db, int dc)
 {
     if (kPacked && gChannel < 0) {
-        // The texel holds the +1 neighbours wherever they exist; a corner clamped onto its own
-        // sample (dx or dy 0 below the lattice's first sample) takes that sample's word.
-        uvec4 w = texelFetch(packed, index);
+        int at = index;
+        if (!kPackedCC) {
+            // Each BCC copy begins with one plane below the lattice (host/upload.cpp:
+            // packNeighbourQuads), so that the quads of the points just below it, whose step of two
+            // planes along z the border cuts short (plane 0 and plane 1), have a texel too: a quad
+            // from plane 0 whose z step is one plane is that plane's.
+            ivec2 n = storedRows();
+            int plane = n.x * n.y;
+            int zStep = kStackAxis == 0 ? dc : (kStackAxis == 1 ? db : 0);
+            at = gPackedBase + index + ((zStep == plane && index < plane) ? 0 : plane);
+        }
+        // The texel holds the neighbours wherever they exist; a corner clamped onto its own
+        // sample (db or dc 0) takes that sample's word.
+        uvec4 w = texelFetch(packed, at);
         float f00 = decodeVoxel(w.x, kVoxelType);
-        float f10 = dx == 0 ? f00 : decodeVoxel(w.y, kVoxelType);
-        float f01 = dy == 0 ? f00 : decodeVoxel(w.z, kVoxelType);
-        float f11 = dx == 0 ? f01 : (dy == 0 ? f10 : decodeVoxel(w.w, kVoxelType));
+        float f10 = db == 0 ? f00 : decodeVoxel(w.y, kVoxelType);
+        float f01 = dc == 0 ? f00 : decodeVoxel(w.z, kVoxelType);
+        float f11 = db == 0 ? f01 : (dc == 0 ? f10 : decodeVoxel(w.w, kVoxelType));
         return vec4(f00, f10, f01, f11);
     }
-    return vec4(fetchVoxel(index), fetchVoxel(index + dx), fetchVoxel(index + dy), fetchVoxel(index + dx + dy));
+    return vec4(fetchVoxel(index), fetchVoxel(index + db), fetchVoxel(index + dc), fetchVoxel(index + db + dc));
 }
 
 int activeScheme() { return BCC_SCHEME; }
@@ -121,6 +139,8 @@ float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }
 void main()
 {
     P = Pin;
+    if (kPacked && !kPackedCC)
+        gPackedBase = kStackAxis * (P.storage.x * P.storage.y * (P.storage.z + 1));
 #if BCC_RAYCAST_GROUP_SIZE != 8
 #error "the pixel order below is for 8x8 workgroups"
 #endif

@@ -1,8 +1,12 @@
-// Packed neighbours (VolumeUpload::packedNeighbours, `--fetch packed`): CC trilinear reads each
-// plane's 2x2 corners from one texel. The values are the samples themselves, so the images must
-// equal the texel path's and the CPU's bit for bit: every voxel type (word widths 1, 2, 4), every
-// render mode and feature that reconstructs through trilinear, views that clamp at every border
-// (a camera inside the volume, along an axis, far away), and volumes split into bricks.
+// Packed neighbours (VolumeUpload::packedNeighbours, `--fetch packed`): CC trilinear, BCC sheared
+// trilinear and the BCC plane schemes read each 2x2 quad of a plane from one texel (BCC: from the
+// copy for the view's stack axis). The values are the samples themselves, so the images must equal
+// the texel path's and the CPU's bit for bit: every voxel type (word widths 1, 2, 4), every render
+// mode and feature that reconstructs through the quads, views with each stack axis and views that
+// clamp at every border (a rendered box beyond the samples, a camera inside the volume, along an
+// axis, far away: on BCC a quad from just below the first plane, whose step of two planes the
+// border cuts short, reads the texel of the copy's plane below the lattice), and volumes split
+// into bricks.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -15,10 +19,10 @@ using namespace bccray;
 
 namespace {
 
-// ML on CC in voxel type t: floats as they are, integers scaled to their range.
-Volume mlOfType(int N, VoxelType t)
+// ML on `grid` in voxel type t: floats as they are, integers scaled to their range.
+Volume mlOfType(Grid grid, int N, VoxelType t)
 {
-    auto ml = synthMarschnerLobb(Grid::CC, N);
+    auto ml = synthMarschnerLobb(grid, N);
     REQUIRE(ml.ok());
     if (t == VoxelType::Float32)
         return *ml;
@@ -52,7 +56,7 @@ TransferFunction rampFor(const Volume& v)
 
 } // namespace
 
-TEST_CASE("fetch: packed neighbours render CC trilinear exactly as the texel path and the CPU")
+TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly as the texel path and the CPU")
 {
     VulkanSession* vk = test::vulkan();
     if (!vk)
@@ -76,71 +80,104 @@ TEST_CASE("fetch: packed neighbours render CC trilinear exactly as the texel pat
         const char* name;
         glm::dvec3 eye, up;
     };
+    // Each stack axis (the axis closest to the view direction), a camera inside that sees every
+    // border below the first sample, and one so far away that positions round coarsely.
     const View views[] = {
         {"orbit", glm::dvec3(2.2, -1.7, 1.4), glm::dvec3(0, 0, 1)},
         {"axis-x", glm::dvec3(-3.0, 0.0, 0.0), glm::dvec3(0, 0, 1)},
+        {"axis-y", glm::dvec3(0.3, 3.0, -0.4), glm::dvec3(0, 0, 1)},
+        {"axis-z", glm::dvec3(0.2, -0.4, -3.0), glm::dvec3(0, 1, 0)},
         {"inside", glm::dvec3(0.31, -0.23, 0.17), glm::dvec3(0, 0, 1)}, // clamps below 0 on every axis
         {"far", glm::dvec3(4.0e5, 3.0e5, 2.0e5), glm::dvec3(0, 0, 1)},
     };
     const bool before = vk->packedNeighbours;
     const std::uint64_t bricksBefore = vk->maxBrickSamples;
-    for (VoxelType t : {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Int16, VoxelType::Float32}) {
-        CAPTURE(std::string(voxelTypeName(t)));
-        const Volume vol = mlOfType(16, t);
-        const TransferFunction tf = rampFor(vol);
-        for (const Setting& st : settings)
-            for (const View& v : views) {
-                // Every setting and view on uint8; the other word widths on the plain and shaded
-                // dvr from outside and inside (the decoding and the clamps are what differ).
-                const bool wide = t != VoxelType::UInt8;
-                if (wide && (st.mode != RenderMode::DVR || st.lattice || st.preclassify ||
-                             !(std::string(v.name) == "orbit" || std::string(v.name) == "inside")))
-                    continue;
-                CAPTURE(std::string(st.name));
-                CAPTURE(std::string(v.name));
-                RenderSettings rs;
-                rs.width = 33;
-                rs.height = 27;
-                rs.camera.eye = v.eye;
-                rs.camera.up = v.up;
-                rs.mode = st.mode;
-                rs.shading.enabled = st.shading;
-                rs.shading.gradients = st.lattice ? Gradients::Lattice : Gradients::Reconstruction;
-                rs.preclassify = st.preclassify;
-                rs.isoValue = 0.5 * (vol.minValue + vol.maxValue);
-                auto frame = prepareFrame(vol, tf, rs, Scheme::CCTrilinear);
-                REQUIRE_MESSAGE(frame.ok(), frame.error());
-                const RenderOutput cpu = renderCpu(vol, *frame, Scheme::CCTrilinear);
-                vk->packedNeighbours = false;
-                auto texel = renderVulkan(*vk, vol, *frame);
-                vk->packedNeighbours = true;
-                // Bricks split the texel path's volume; the packed copy stays one texel buffer.
-                vk->maxBrickSamples = t == VoxelType::UInt16 ? 2048 : 0; // 8 bricks
-                auto packed = renderVulkan(*vk, vol, *frame);
-                vk->packedNeighbours = before;
-                vk->maxBrickSamples = bricksBefore;
-                REQUIRE_MESSAGE(texel.ok(), texel.error());
-                REQUIRE_MESSAGE(packed.ok(), packed.error());
-                CHECK_FALSE(texel->packed);
-                CHECK(packed->packed);
-                test::checkValidationClean();
-                const test::ImageDiff a = test::compareImages(packed->output, texel->output);
-                const test::ImageDiff b = test::compareImages(packed->output, cpu);
-                CHECK(a.maxFloat == 0.0f);
-                CHECK(a.samplesEqual);
-                CHECK(b.maxFloat == 0.0f);
-                CHECK(b.samplesEqual);
-            }
+    for (Scheme s : {Scheme::CCTrilinear, Scheme::BCCSheared, Scheme::BCCBilinear, Scheme::BCCBilinearMid}) {
+        CAPTURE(std::string(interpName(s)));
+        const Grid grid = schemeGrid(s);
+        // CC trilinear in every voxel type, BCC sheared in one of each word width (uint16 split
+        // into bricks), the plane schemes on uint8.
+        const bool gridDefault = s == defaultScheme(grid);
+        for (VoxelType t : {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Int16, VoxelType::Float32}) {
+            if ((!gridDefault && t != VoxelType::UInt8) || (grid == Grid::BCC && t == VoxelType::Int16))
+                continue;
+            CAPTURE(std::string(voxelTypeName(t)));
+            Volume vol = mlOfType(grid, 16, t);
+            // The rendered box a cube side (CC: a voxel) beyond the samples on every side, so that
+            // rays also sample where every border clamps: on BCC the points just below the first
+            // plane (ML's own box lies inside its lattice).
+            vol.boxMin = vol.lattice.position(glm::ivec3(0)) - vol.lattice.spacing;
+            vol.boxMax = vol.lattice.position(vol.lattice.dims - 1) + vol.lattice.spacing;
+            const TransferFunction tf = rampFor(vol);
+            for (const Setting& st : settings)
+                for (const View& v : views) {
+                    const std::string view = v.name;
+                    // What differs between the cases is what each covers (pipelines are most of
+                    // the test's time): on uint8, every setting of each grid's default scheme
+                    // from outside, along an axis and inside, and the plain dvr from every view
+                    // (CC's packing does not depend on the stack axis: its views are the orbit,
+                    // along x, inside and far); the other word widths on the plain and shaded
+                    // dvr from outside and inside (the decoding and the clamps are what
+                    // differ); the plane schemes on the plain dvr from outside, along y and
+                    // inside.
+                    const bool plain = st.mode == RenderMode::DVR && !st.shading;
+                    const bool shadedDvr = st.mode == RenderMode::DVR && st.shading && !st.lattice && !st.preclassify;
+                    const bool axisView = grid == Grid::CC ? view == "axis-x" : view == "axis-z";
+                    if (grid == Grid::CC && (view == "axis-y" || view == "axis-z"))
+                        continue;
+                    if (t != VoxelType::UInt8 && !((plain || shadedDvr) && (view == "orbit" || view == "inside")))
+                        continue;
+                    if (gridDefault && !plain && !(view == "orbit" || view == "inside" || axisView))
+                        continue;
+                    if (!gridDefault && !(plain && (view == "orbit" || view == "axis-y" || view == "inside")))
+                        continue;
+                    CAPTURE(std::string(st.name));
+                    CAPTURE(view);
+                    RenderSettings rs;
+                    rs.width = 33;
+                    rs.height = 27;
+                    rs.camera.eye = v.eye;
+                    rs.camera.up = v.up;
+                    rs.mode = st.mode;
+                    rs.shading.enabled = st.shading;
+                    rs.shading.gradients = st.lattice ? Gradients::Lattice : Gradients::Reconstruction;
+                    rs.preclassify = st.preclassify;
+                    rs.isoValue = 0.5 * (vol.minValue + vol.maxValue);
+                    auto frame = prepareFrame(vol, tf, rs, s);
+                    REQUIRE_MESSAGE(frame.ok(), frame.error());
+                    const RenderOutput cpu = renderCpu(vol, *frame, s);
+                    vk->packedNeighbours = false;
+                    auto texel = renderVulkan(*vk, vol, *frame);
+                    vk->packedNeighbours = true;
+                    // Bricks split the texel path's volume; the packed copies stay one texel buffer.
+                    vk->maxBrickSamples = t == VoxelType::UInt16 ? 2048 : 0; // bricks of 2048 samples
+                    auto packed = renderVulkan(*vk, vol, *frame);
+                    vk->packedNeighbours = before;
+                    vk->maxBrickSamples = bricksBefore;
+                    REQUIRE_MESSAGE(texel.ok(), texel.error());
+                    REQUIRE_MESSAGE(packed.ok(), packed.error());
+                    CHECK_FALSE(texel->packed);
+                    CHECK(packed->packed);
+                    test::checkValidationClean();
+                    const test::ImageDiff a = test::compareImages(packed->output, texel->output);
+                    const test::ImageDiff b = test::compareImages(packed->output, cpu);
+                    CHECK(a.maxFloat == 0.0f);
+                    CHECK(a.samplesEqual);
+                    CHECK(b.maxFloat == 0.0f);
+                    CHECK(b.samplesEqual);
+                }
+        }
     }
 }
 
-TEST_CASE("fetch: packed neighbours are ignored on BCC and by the other CC schemes")
+TEST_CASE("fetch: the schemes that read no quads render packed volumes as the CPU does")
 {
     VulkanSession* vk = test::vulkan();
     if (!vk)
         return;
     const bool before = vk->packedNeighbours;
-    for (Scheme s : {Scheme::CCCatmullRom, Scheme::CCNearest, Scheme::BCCSheared}) {
+    for (Scheme s : {Scheme::CCCatmullRom, Scheme::CCNearest, Scheme::CCBilinear, Scheme::BCCBarycentric,
+                     Scheme::BCCTrilinear}) {
         CAPTURE(interpName(s));
         auto vol = synthMarschnerLobb(schemeGrid(s), 12);
         REQUIRE(vol.ok());
@@ -153,9 +190,43 @@ TEST_CASE("fetch: packed neighbours are ignored on BCC and by the other CC schem
         auto gpu = renderVulkan(*vk, *vol, *frame);
         vk->packedNeighbours = before;
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
-        CHECK(gpu->packed == (schemeGrid(s) == Grid::CC)); // uploaded for CC, read by trilinear only
+        CHECK(gpu->packed); // uploaded, and not read
         const test::ImageDiff d = test::compareImages(gpu->output, renderCpu(*vol, *frame, s));
         CHECK(d.maxFloat == 0.0f);
         test::checkValidationClean();
     }
+}
+
+TEST_CASE("fetch: packedNeighbourBytes is what the upload adds")
+{
+    auto cc = synthMarschnerLobb(Grid::CC, 8);
+    auto bcc = synthMarschnerLobb(Grid::BCC, 8);
+    REQUIRE(cc.ok());
+    REQUIRE(bcc.ok());
+    // float32 samples: 4 words of 4 bytes per texel; BCC 3 copies of one plane more.
+    const glm::ivec3 n = bcc->lattice.dims;
+    CHECK(packedNeighbourBytes(*cc) == 4 * cc->byteSize());
+    CHECK(packedNeighbourBytes(*bcc) == std::uint64_t(3 * 16 * n.x * n.y * (n.z + 1)));
+    VulkanSession* vk = test::vulkan();
+    if (!vk)
+        return;
+    for (const Volume* v : {&*cc, &*bcc}) {
+        CAPTURE(int(v->lattice.grid));
+        VolumeUpload plain{.queue = vk->context->queue()};
+        VolumeUpload packed{.queue = vk->context->queue(), .packedNeighbours = true};
+        auto a = vk->renderer->createVolume(*v, plain);
+        auto b = vk->renderer->createVolume(*v, packed);
+        REQUIRE_MESSAGE(a.ok(), a.error());
+        REQUIRE_MESSAGE(b.ok(), b.error());
+        auto ia = vk->renderer->volumeInfo(*a);
+        auto ib = vk->renderer->volumeInfo(*b);
+        REQUIRE(ia.ok());
+        REQUIRE(ib.ok());
+        // Allocations round up to the device's alignment.
+        CHECK(ib->deviceBytes >= ia->deviceBytes + packedNeighbourBytes(*v));
+        CHECK(ib->deviceBytes <= ia->deviceBytes + packedNeighbourBytes(*v) + 4096);
+        vk->renderer->destroyVolume(*a);
+        vk->renderer->destroyVolume(*b);
+    }
+    test::checkValidationClean();
 }

@@ -177,9 +177,10 @@ void BackendOptions::add(CLI::App& cmd)
         ->capture_default_str();
     cmd.add_flag("--validate", validate, "Enable the Khronos validation layer; exit 3 on any message");
     cmd.add_option("--fetch", fetch,
-                   "Vulkan volume reads: texel (one texel per sample), packed (CC: each sample's 2x2 in-plane "
-                   "neighbours in one texel, 4x the memory; trilinear reads 2 texels instead of 8, the same "
-                   "image), or auto (packed where the copy takes at most 1 GiB)")
+                   "Vulkan volume reads: texel (one texel per sample), packed (each sample's 2x2 in-plane "
+                   "neighbours in one texel, 4x the memory on CC, 12x on BCC (a copy per stack axis); CC "
+                   "trilinear and BCC sheared read 2 texels instead of 8, the same image), or auto (packed "
+                   "where the copies take at most 1 GiB)")
         ->check(CLI::IsMember({"auto", "texel", "packed"}))
         ->capture_default_str();
     cmd.add_flag("--no-cache", noCache,

@@ -134,11 +134,19 @@ struct VolumeUpload
     // volume (8 bytes per sample, one texel buffer): frames that shade with Gradients::Lattice need
     // them.
     bool latticeGradients = false;
-    // CC volumes: also keep each sample's 2x2 neighbours in its plane in one texel (4x the
-    // samples' memory, one texel buffer), so that trilinear interpolation reads 2 texels instead
-    // of 8 (the same values: images are unchanged). Ignored on BCC.
+    // Also keep each sample's neighbours in its plane in one texel, so that an interpolation reads
+    // a 2x2 quad of a plane in one fetch (the same values: images are unchanged). CC: the 2x2 quad
+    // in its z plane (4x the samples' memory), read by trilinear: 2 texels instead of 8. BCC: the
+    // quad of the next points of its coset in the planes of each stack axis (12x the samples'
+    // memory, packedNeighbourBytes), read by sheared trilinear (2 texels instead of 8) and the
+    // plane schemes. All in one texel buffer, which must hold them (maxTexelBufferElements).
     bool packedNeighbours = false;
 };
+
+// The device memory that VolumeUpload::packedNeighbours adds for `vol`, in bytes: 4 times the
+// samples' bytes on CC; on BCC 12 times, and a plane more per copy. What an application weighs
+// before asking for them.
+std::uint64_t packedNeighbourBytes(const Volume& vol);
 
 // Where recordRender leaves the image, besides the frame's own rgba32f buffer that readback()
 // reads. An image: a 2D storage image view of the frame's size in one of the three formats,

@@ -121,7 +121,7 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_RAYCAST_BINDING_COUNTS 4  // uint per pixel: samples, then (after all pixels) cells leapt
 #define BCC_RAYCAST_BINDING_CELLS 5   // float per macrocell (engine/macrocells.hpp)
 #define BCC_RAYCAST_BINDING_GRADIENTS 6 // the lattice gradients, RGBA16F texels (engine/gradients.hpp)
-#define BCC_RAYCAST_BINDING_PACKED 7  // CC packed neighbours: the 2x2 samples of each, RGBA texels (raycast.comp)
+#define BCC_RAYCAST_BINDING_PACKED 7  // packed neighbours: each sample's 2x2 quad of a plane, RGBA texels (raycast.comp)
 #define BCC_RAYCAST_BINDING_BRICKS 8  // bricks 1..BCC_MAX_BRICKS-1
 // shaders/probe.comp
 #define BCC_PROBE_BINDING_POINTS 2  // vec4 per point (world xyz)
@@ -146,7 +146,7 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_CONSTANT_BRICKS 9       // int 1..BCC_MAX_BRICKS: the volume's bricks, raycast and probe
 #define BCC_CONSTANT_BRICK_SHIFT 10 // int: log2 of the samples per brick, raycast and probe
 #define BCC_CONSTANT_LATTICE_GRADIENTS 11 // bool: shading from the lattice gradients (features.y == 2), raycast
-#define BCC_CONSTANT_PACKED 12      // bool: CC trilinear reads the packed neighbours (VolumeUpload::packedNeighbours), raycast
+#define BCC_CONSTANT_PACKED 12      // bool: the scheme reads the packed neighbours (VolumeUpload::packedNeighbours), raycast
 #define BCC_CONSTANT_BLOCK 13       // bool: a block of the lattice (distributed rendering: P.storage, P.ownedMin), raycast
 #define BCC_CONSTANT_COUNT 14       // ids 0..BCC_CONSTANT_COUNT-1
 

@@ -55,15 +55,21 @@ BCC_INLINE float fetchCC(ivec3 c)
     return fetchVoxel((k * n.y + j) * n.x + i);
 }
 
-// h: a BCC point in half-unit lattice coordinates (all three of the same parity).
-BCC_INLINE float fetchBCC(ivec3 h)
+// The stored index of h, a BCC point in half-unit lattice coordinates (all three of the same
+// parity), clamped to the lattice.
+BCC_INLINE int bccIndex(ivec3 h)
 {
     ivec3 o = storedOrigin();
     ivec2 n = storedRows();
     int k = clamp(h.z, 0, P.lattice.z - 1) - o.z;
     int i = clamp(h.x >> 1, 0, P.lattice.x - 1) - o.x;
     int j = clamp(h.y >> 1, 0, P.lattice.y - 1) - o.y;
-    return fetchVoxel((k * n.y + j) * n.x + i);
+    return (k * n.y + j) * n.x + i;
+}
+
+BCC_INLINE float fetchBCC(ivec3 h)
+{
+    return fetchVoxel(bccIndex(h));
 }
 
 // The point whose coordinate along `axis` is `along` and along the next two axes in cyclic order
@@ -78,6 +84,22 @@ BCC_INLINE ivec3 unpermute(int axis, int along, int nextB, int nextC)
     h[b] = nextB;
     h[c] = nextC;
     return h;
+}
+
+// The BCC points h, h + 2 e_b, h + 2 e_c and h + 2 e_b + 2 e_c, where b and c are the two axes
+// after `axis` in cyclic order: a 2x2 quad of a plane of the stack along `axis` (a 2D CC grid of
+// spacing 2), as fetchBCC reads each, from one fetchQuad (recon_interface.h). Clamping is per
+// coordinate, so the fourth index is the first plus both deltas.
+BCC_INLINE vec4 fetchQuadBCC(int axis, ivec3 h)
+{
+    int b = axis == 2 ? 0 : axis + 1;
+    int c = axis == 0 ? 2 : axis - 1;
+    ivec3 hb = h;
+    ivec3 hc = h;
+    hb[b] = hb[b] + 2;
+    hc[c] = hc[c] + 2;
+    int i00 = bccIndex(h);
+    return fetchQuad(i00, bccIndex(hb) - i00, bccIndex(hc) - i00);
 }
 
 #endif

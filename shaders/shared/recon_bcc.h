@@ -32,11 +32,8 @@ BCC_INLINE float bccPlaneBilinear(int axis, int m, float qb, float qc)
     precise float tv = v - fv;
     int b0 = 2 * int(fu) + o;
     int c0 = 2 * int(fv) + o;
-    float v00 = fetchBCC(unpermute(axis, m, b0, c0));
-    float v10 = fetchBCC(unpermute(axis, m, b0 + 2, c0));
-    float v01 = fetchBCC(unpermute(axis, m, b0, c0 + 2));
-    float v11 = fetchBCC(unpermute(axis, m, b0 + 2, c0 + 2));
-    return ibilerp(v00, v10, v01, v11, tu, tv);
+    vec4 f = fetchQuadBCC(axis, unpermute(axis, m, b0, c0));
+    return ibilerp(f.x, f.y, f.z, f.w, tu, tv);
 }
 
 // Planes of the stack along `axis` (paper section 3.1; plane spacing a/2): bilinear in the two
@@ -167,18 +164,13 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     int c0 = 2 * iv + sc * iw;
     int b1 = b0 + sb;
     int c1 = c0 + sc;
-    float v000 = fetchBCC(unpermute(a, iw, b0, c0));
-    float v001 = fetchBCC(unpermute(a, iw + 1, b1, c1));
-    float v100 = fetchBCC(unpermute(a, iw, b0 + 2, c0));
-    float v101 = fetchBCC(unpermute(a, iw + 1, b1 + 2, c1));
-    float v010 = fetchBCC(unpermute(a, iw, b0, c0 + 2));
-    float v011 = fetchBCC(unpermute(a, iw + 1, b1, c1 + 2));
-    float v110 = fetchBCC(unpermute(a, iw, b0 + 2, c0 + 2));
-    float v111 = fetchBCC(unpermute(a, iw + 1, b1 + 2, c1 + 2));
-    precise float e00 = ilerp(v000, v001, tw);
-    precise float e10 = ilerp(v100, v101, tw);
-    precise float e01 = ilerp(v010, v011, tw);
-    precise float e11 = ilerp(v110, v111, tw);
+    // The two planes' quads (corners 00, 10, 01, 11 in u, v), one fetchQuadBCC each.
+    vec4 p0 = fetchQuadBCC(a, unpermute(a, iw, b0, c0));
+    vec4 p1 = fetchQuadBCC(a, unpermute(a, iw + 1, b1, c1));
+    precise float e00 = ilerp(p0.x, p1.x, tw);
+    precise float e10 = ilerp(p0.y, p1.y, tw);
+    precise float e01 = ilerp(p0.z, p1.z, tw);
+    precise float e11 = ilerp(p0.w, p1.w, tw);
     return ibilerp(e00, e10, e01, e11, tu, tv);
 }
 

@@ -13,7 +13,7 @@ BCC_INLINE float reconCCNearest(vec3 q)
 
 // Trilinear: the tensor product of three linear interpolations, x first, then y, then z. The
 // corners' clamped coordinates and row offsets are computed once per axis (what fetchCC computes
-// per corner: the same indices), and each plane's four corners come from one fetchQuadCC.
+// per corner: the same indices), and each plane's four corners come from one fetchQuad.
 BCC_INLINE float reconCCTrilinear(vec3 q)
 {
     vec3 f = floor(q);
@@ -29,8 +29,8 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
     int z1 = clamp(c.z + 1, 0, P.lattice.z - 1) - o.z;
     int dx = x1 - x0;
     int dy = (y1 - y0) * n.x;
-    vec4 a = fetchQuadCC((z0 * n.y + y0 - o.y) * n.x + x0 - o.x, dx, dy);
-    vec4 b = fetchQuadCC((z1 * n.y + y0 - o.y) * n.x + x0 - o.x, dx, dy);
+    vec4 a = fetchQuad((z0 * n.y + y0 - o.y) * n.x + x0 - o.x, dx, dy);
+    vec4 b = fetchQuad((z1 * n.y + y0 - o.y) * n.x + x0 - o.x, dx, dy);
     return itrilerp(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, t);
 }
 

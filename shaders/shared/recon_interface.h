@@ -27,10 +27,12 @@
 // first): the decoded voxel, or under pre-classification the channel selectChannel() chose.
 float fetchVoxel(int index);
 
-// The samples at index, index + dx and index + dy and index + dx + dy (dx 0 or 1, dy 0 or the row
-// length nx), as fetchVoxel returns them: the 2x2 quad of a CC plane that trilinear interpolation
-// reads twice (recon_cc.h). Four fetchVoxel calls, or one texel of the packed neighbours.
-vec4 fetchQuadCC(int index, int dx, int dy);
+// The samples at index, index + db, index + dc and index + db + dc, as fetchVoxel returns them: a
+// quad of a plane that an interpolation reads at once (CC trilinear: db 0 or 1, dc 0 or the row
+// length; BCC sheared and planes: the next points of the same coset along the plane's two axes,
+// lattice.h: fetchQuadBCC; a delta is 0 where the border clamps the neighbour onto the sample).
+// Four fetchVoxel calls, or one texel of the packed neighbours (shaders/raycast.comp).
+vec4 fetchQuad(int index, int db, int dc);
 
 // Whether the stored samples are one block of the lattice (params.h: storage; distributed
 // rendering). Where not, they are the whole lattice and the block's indexing folds away (in the

@@ -326,8 +326,7 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
         up.queue = (*ctx)->queue();
         up.latticeGradients = gradients;
         up.packedNeighbours = o.backend.fetch == "packed" ||
-                              (o.backend.fetch == "auto" && vol.lattice.grid == Grid::CC &&
-                               4 * vol.byteSize() <= (std::size_t(1) << 30));
+                              (o.backend.fetch == "auto" && packedNeighbourBytes(vol) <= (std::uint64_t(1) << 30));
         auto v = r.createVolume(vol, up);
         if (!v)
             return v.failure();

@@ -63,7 +63,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     }
     if (!gv)
         return gv.failure();
-    out.packed = upload.packedNeighbours && vol.lattice.grid == Grid::CC; // BCC volumes are never packed
+    out.packed = upload.packedNeighbours;
     const double volumeMs = msSince(t0);
     auto tp = std::chrono::steady_clock::now();
     if (auto p = r.preparePipeline(*gv, frame); !p) {

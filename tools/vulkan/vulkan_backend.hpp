@@ -18,12 +18,12 @@ struct VulkanSession
     std::unique_ptr<Submitter> submitter;
     std::uint64_t maxBrickSamples = 0; // Renderer::createVolume's (tests force small bricks)
     bool packedNeighbours = false;     // VolumeUpload::packedNeighbours for the volumes it renders
-    bool packedAuto = false;           // ... for CC volumes whose packed copy takes at most 1 GiB
+    bool packedAuto = false;           // ... for volumes whose packed copies take at most 1 GiB
 
     // Whether a volume of `vol`'s size is uploaded with packed neighbours.
     bool packs(const Volume& vol) const
     {
-        return packedNeighbours || (packedAuto && vol.lattice.grid == Grid::CC && 4 * vol.byteSize() <= (std::size_t(1) << 30));
+        return packedNeighbours || (packedAuto && packedNeighbourBytes(vol) <= (std::uint64_t(1) << 30));
     }
 
     static Result<VulkanSession> open(const ContextOptions& opts, const RendererOptions& rendererOptions = {});
