@@ -328,6 +328,10 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
         up.packedNeighbours = o.backend.fetch == "packed" ||
                               (o.backend.fetch == "auto" && packedNeighbourBytes(vol) <= (std::uint64_t(1) << 30));
         auto v = r.createVolume(vol, up);
+        if (!v && up.packedNeighbours && o.backend.fetch == "auto" && v.failure().code == ErrorCode::unsupported) {
+            up.packedNeighbours = false; // auto: the device cannot hold the packed copies
+            v = r.createVolume(vol, up);
+        }
         if (!v)
             return v.failure();
         gpuVolume = *v;
