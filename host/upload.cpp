@@ -107,7 +107,6 @@ std::vector<unsigned char> packNeighbourQuads(const Volume& vol)
 
 } // namespace
 
-
 Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const VolumeUpload& upload)
 {
     const std::uint64_t count = vol.sampleCount();
