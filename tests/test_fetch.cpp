@@ -1,11 +1,11 @@
 // Packed neighbours (VolumeUpload::packedNeighbours, `--fetch packed`): CC trilinear, BCC sheared
 // trilinear and the BCC plane schemes read each 2x2 quad of a plane from one texel (BCC: from the
 // copy for the view's stack axis). The values are the samples themselves, so the images must equal
-// the texel path's and the CPU's bit for bit: every voxel type (word widths 1, 2, 4), every render
-// mode and feature that reconstructs through the quads, views with each stack axis and views that
-// clamp at every border (a rendered box beyond the samples, a camera inside the volume, along an
-// axis, far away: on BCC a quad from just below the first plane, whose step of two planes the
-// border cuts short, reads the texel of the copy's plane below the lattice), and volumes split
+// the CPU's (and so the texel path's) bit for bit: every voxel type (word widths 1, 2, 4), every
+// render mode and feature that reconstructs through the quads, views with each stack axis and
+// views that clamp at every border (a rendered box beyond the samples, a camera inside the volume,
+// along an axis, far away: on BCC a quad from just below the first plane, whose step of two planes
+// the border cuts short, reads the texel of the copy's plane below the lattice), and volumes split
 // into bricks.
 #include <doctest/doctest.h>
 
@@ -56,7 +56,7 @@ TransferFunction rampFor(const Volume& v)
 
 } // namespace
 
-TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly as the texel path and the CPU")
+TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly as the CPU")
 {
     VulkanSession* vk = test::vulkan();
     if (!vk)
@@ -146,25 +146,22 @@ TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly
                     auto frame = prepareFrame(vol, tf, rs, s);
                     REQUIRE_MESSAGE(frame.ok(), frame.error());
                     const RenderOutput cpu = renderCpu(vol, *frame, s);
-                    vk->packedNeighbours = false;
-                    auto texel = renderVulkan(*vk, vol, *frame);
                     vk->packedNeighbours = true;
-                    // Bricks split the texel path's volume; the packed copies stay one texel buffer.
+                    // Bricks split the volume (what pre-classification and the lattice gradients
+                    // read); the packed copies stay one texel buffer.
                     vk->maxBrickSamples = t == VoxelType::UInt16 ? 2048 : 0; // bricks of 2048 samples
                     auto packed = renderVulkan(*vk, vol, *frame);
                     vk->packedNeighbours = before;
                     vk->maxBrickSamples = bricksBefore;
-                    REQUIRE_MESSAGE(texel.ok(), texel.error());
                     REQUIRE_MESSAGE(packed.ok(), packed.error());
-                    CHECK_FALSE(texel->packed);
                     CHECK(packed->packed);
                     test::checkValidationClean();
-                    const test::ImageDiff a = test::compareImages(packed->output, texel->output);
-                    const test::ImageDiff b = test::compareImages(packed->output, cpu);
-                    CHECK(a.maxFloat == 0.0f);
-                    CHECK(a.samplesEqual);
-                    CHECK(b.maxFloat == 0.0f);
-                    CHECK(b.samplesEqual);
+                    // The CPU reads every sample one by one: equal to it bit for bit, the packed
+                    // path equals the texel path too (test_conformance and test_features hold that
+                    // one to the CPU).
+                    const test::ImageDiff d = test::compareImages(packed->output, cpu);
+                    CHECK(d.maxFloat == 0.0f);
+                    CHECK(d.samplesEqual);
                 }
         }
     }
