@@ -530,17 +530,24 @@ TEST_CASE("a 512^3 uint16 volume (256 MiB) renders on the device and matches the
     vol.lattice.spacing = glm::dvec3(2.0 / 511.0);
     vol.boxMin = glm::dvec3(-1.0);
     vol.boxMax = glm::dvec3(1.0);
-    vol.allocate(VoxelType::UInt16);
+    vol.allocate(VoxelType::UInt16); // zeros
     auto& words = std::get<std::vector<std::uint16_t>>(vol.samples);
+    // The ball, with a fine integer texture that only the full resolution resolves; zero outside
+    // it (radius 0.55), so only the rows that meet it are filled (under the sanitizers, filling
+    // all 2^27 samples took most of this test's time).
+    auto coord = [&](int i) { return vol.lattice.origin.x + vol.lattice.spacing.x * double(i); };
     for (int k = 0; k < 512; ++k)
-        for (int j = 0; j < 512; ++j)
+        for (int j = 0; j < 512; ++j) {
+            const double y = coord(j), z = coord(k);
+            if (y * y + z * z >= 0.55 * 0.55 + 1e-9) // a margin for ball()'s own rounding
+                continue;
             for (int i = 0; i < 512; ++i) {
                 const glm::dvec3 p = vol.lattice.position({i, j, k});
-                // The ball, with a fine integer texture that only the full resolution resolves.
                 const double v = ball(p) * 50000.0;
                 words[vol.lattice.linearIndex({i, j, k})] =
                     std::uint16_t(v > 0.0 ? std::lround(v) + ((i ^ j ^ k) & 255) : 0);
             }
+        }
     vol.updateRange();
     REQUIRE(vol.byteSize() == std::size_t(256) << 20);
 
