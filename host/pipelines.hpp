@@ -64,10 +64,6 @@ static_assert(kMode == 4 && kPreclass == 6 && kJitter == 7 && kBrickShift + 1 ==
               "the constant ids are dense: the specialisation data is indexed by id");
 } // namespace iface
 
-// Whether the scheme reads the packed neighbours (VolumeUpload::packedNeighbours) where the volume
-// has them: those that read quads through fetchQuad.
-bool schemeReadsPackedNeighbours(Scheme s);
-
 // A pipeline variant: the values of the specialisation constants, one field of bits each.
 struct Variant
 {

@@ -1,8 +1,9 @@
 // Volumes: bricks in device memory, written directly or through staging copies that are recorded
 // into the application's command buffer or submitted by the helper.
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
-#include <span>
+#include <functional>
 #include <string>
 
 #include <bccray/gradients.hpp>
@@ -62,6 +63,48 @@ std::uint64_t packedNeighbourBytes(const Volume& vol)
 
 namespace {
 
+// One copy of packNeighbourQuads, words of W bytes, planes z0..nz-1: per texel the words at the
+// sample and one step b, one step c and both steps from it, each coordinate clamped to the samples.
+// (Fixed-size copies: the compiler makes each a load and a store.)
+template <std::size_t W>
+unsigned char* packCopy(const unsigned char* src, unsigned char* out, glm::ivec3 n, int z0, glm::ivec3 b, glm::ivec3 c)
+{
+    auto row = [&](int y, int z) {
+        return src + W * ((std::size_t(std::clamp(z, 0, n.z - 1)) * std::size_t(n.y) +
+                           std::size_t(std::clamp(y, 0, n.y - 1))) * std::size_t(n.x));
+    };
+    for (int z = z0; z < n.z; ++z)
+        for (int y = 0; y < n.y; ++y) {
+            const unsigned char* r00 = row(y, z);
+            const unsigned char* r10 = row(y + b.y, z + b.z);
+            const unsigned char* r01 = row(y + c.y, z + c.z);
+            const unsigned char* r11 = row(y + b.y + c.y, z + b.z + c.z);
+            for (int x = 0; x < n.x; ++x) {
+                std::memcpy(out, r00 + W * std::size_t(x), W);
+                std::memcpy(out + W, r10 + W * std::size_t(std::min(x + b.x, n.x - 1)), W);
+                std::memcpy(out + 2 * W, r01 + W * std::size_t(std::min(x + c.x, n.x - 1)), W);
+                std::memcpy(out + 3 * W, r11 + W * std::size_t(std::min(x + b.x + c.x, n.x - 1)), W);
+                out += 4 * W;
+            }
+        }
+    return out;
+}
+
+template <std::size_t W>
+void packCopies(const Volume& vol, unsigned char* out)
+{
+    // (b, c) per copy: CC's one, BCC's per stack axis 0, 1, 2.
+    static const glm::ivec3 cc[1][2] = {{{1, 0, 0}, {0, 1, 0}}};
+    static const glm::ivec3 bcc[3][2] = {{{0, 1, 0}, {0, 0, 2}}, {{0, 0, 2}, {1, 0, 0}}, {{1, 0, 0}, {0, 1, 0}}};
+    const bool isCC = vol.lattice.grid == Grid::CC;
+    const auto* src = static_cast<const unsigned char*>(vol.bytes());
+    unsigned char* o = out;
+    for (int i = 0; i < (isCC ? 1 : 3); ++i) {
+        const glm::ivec3* st = isCC ? cc[i] : bcc[i];
+        o = packCopy<W>(src, o, vol.lattice.dims, isCC ? 0 : -1, st[0], st[1]);
+    }
+}
+
 // The packed neighbours (shaders/raycast.comp: fetchQuad): per stored sample (x, y, z), its word
 // and those of the samples one step b, one step c and both steps from it, each coordinate clamped
 // to the stored samples: four words of the sample's width. A CC volume has one copy, b = (1, 0, 0)
@@ -71,38 +114,14 @@ namespace {
 // along z. Each BCC copy begins with a plane z = -1, clamped like the others: the quads of the
 // points just below the lattice, which read planes 0 and 1 where a step of two planes would read
 // planes 0 and 2.
-std::vector<unsigned char> packNeighbourQuads(const Volume& vol)
+// Writes packedNeighbourBytes(vol) bytes to out.
+void packNeighbourQuads(const Volume& vol, unsigned char* out)
 {
-    const int nx = vol.lattice.dims.x, ny = vol.lattice.dims.y, nz = vol.lattice.dims.z;
-    const std::size_t width = vol.byteSize() / vol.sampleCount();
-    const auto* src = static_cast<const unsigned char*>(vol.bytes());
-    struct Steps
-    {
-        glm::ivec3 b, c;
-    };
-    const Steps cc[1] = {{{1, 0, 0}, {0, 1, 0}}};
-    const Steps bcc[3] = {{{0, 1, 0}, {0, 0, 2}}, {{0, 0, 2}, {1, 0, 0}}, {{1, 0, 0}, {0, 1, 0}}};
-    const bool isCC = vol.lattice.grid == Grid::CC;
-    const std::span<const Steps> copies = isCC ? std::span<const Steps>(cc) : std::span<const Steps>(bcc);
-    const int z0 = isCC ? 0 : -1;
-    std::vector<unsigned char> out(packedNeighbourBytes(vol));
-    const glm::ivec3 last(nx - 1, ny - 1, nz - 1);
-    auto at = [&](glm::ivec3 p) {
-        p = glm::clamp(p, glm::ivec3(0), last);
-        return (std::size_t(p.z) * std::size_t(ny) + std::size_t(p.y)) * std::size_t(nx) + std::size_t(p.x);
-    };
-    std::size_t o = 0;
-    for (const Steps& st : copies)
-        for (int z = z0; z < nz; ++z)
-            for (int y = 0; y < ny; ++y)
-                for (int x = 0; x < nx; ++x) {
-                    const glm::ivec3 p(x, y, z);
-                    for (std::size_t s : {at(p), at(p + st.b), at(p + st.c), at(p + st.b + st.c)}) {
-                        std::memcpy(&out[o], src + s * width, width);
-                        o += width;
-                    }
-                }
-    return out;
+    switch (vol.byteSize() / vol.sampleCount()) {
+    case 1: packCopies<1>(vol, out); break;
+    case 2: packCopies<2>(vol, out); break;
+    default: packCopies<4>(vol, out); break;
+    }
 }
 
 } // namespace
@@ -176,10 +195,10 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
         destroyVolume(v);
         return why;
     };
-    // One texel buffer of `size` bytes from src (through a staging copy where volumes are staged),
-    // and its view.
-    auto texels = [&](const std::string& label, const void* src, VkDeviceSize size, VkFormat fmt, GpuBuffer& buffer,
-                      GpuBuffer& staging, VkBufferView& view) -> Result<void> {
+    // One texel buffer of `size` bytes that fill writes (into the mapped buffer, or a staging copy
+    // where volumes are staged: written once, in place), and its view.
+    auto texels = [&](const std::string& label, const std::function<void(unsigned char*)>& fill, VkDeviceSize size,
+                      VkFormat fmt, GpuBuffer& buffer, GpuBuffer& staging, VkBufferView& view) -> Result<void> {
         auto buf = mem.createBuffer(reg, v.id, size, label.c_str(),
                                     VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                         (mem.staged() ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
@@ -196,7 +215,7 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
             staging = *st;
             dst = st->mapped;
         }
-        std::memcpy(dst, src, size);
+        fill(static_cast<unsigned char*>(dst));
         VkBufferViewCreateInfo vci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
         vci.buffer = buf->buffer;
         vci.format = fmt;
@@ -214,22 +233,25 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
     for (std::uint64_t b = 0; b < brickCount; ++b) {
         const std::uint64_t first = b * per;
         const std::uint64_t n = std::min(per, count - first);
-        if (auto e = texels("bccray.volume.brick" + std::to_string(b), src + first * width, n * width, format,
-                            v.bricks[b], v.staging[b], v.views[b]);
+        auto copy = [&](unsigned char* dst) { std::memcpy(dst, src + first * width, n * width); };
+        if (auto e = texels("bccray.volume.brick" + std::to_string(b), copy, n * width, format, v.bricks[b],
+                            v.staging[b], v.views[b]);
             !e)
             return fails(e.failure());
     }
     if (packNeighbours) {
-        const std::vector<unsigned char> quads = packNeighbourQuads(vol);
-        if (auto e = texels("bccray.volume.packed", quads.data(), quads.size(), packedFormat, v.packed,
+        auto pack = [&](unsigned char* dst) { packNeighbourQuads(vol, dst); };
+        if (auto e = texels("bccray.volume.packed", pack, packedNeighbourBytes(vol), packedFormat, v.packed,
                             v.packedStaging, v.packedView);
             !e)
             return fails(e.failure());
     }
     if (upload.latticeGradients) {
         const LatticeGradients g = latticeGradients(vol);
-        if (auto e = texels("bccray.volume.gradients", g.halves.data(), g.halves.size() * sizeof(std::uint16_t),
-                            VK_FORMAT_R16G16B16A16_SFLOAT, v.gradients, v.gradientStaging, v.gradientView);
+        const std::size_t gradientBytes = g.halves.size() * sizeof(std::uint16_t);
+        auto copy = [&](unsigned char* dst) { std::memcpy(dst, g.halves.data(), gradientBytes); };
+        if (auto e = texels("bccray.volume.gradients", copy, gradientBytes, VK_FORMAT_R16G16B16A16_SFLOAT, v.gradients,
+                            v.gradientStaging, v.gradientView);
             !e)
             return fails(e.failure());
     }

@@ -94,6 +94,7 @@ TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly
     const std::uint64_t bricksBefore = vk->maxBrickSamples;
     for (Scheme s : {Scheme::CCTrilinear, Scheme::BCCSheared, Scheme::BCCBilinear, Scheme::BCCBilinearMid}) {
         CAPTURE(std::string(interpName(s)));
+        CHECK(schemeReadsPackedNeighbours(s));
         const Grid grid = schemeGrid(s);
         // CC trilinear in every voxel type, BCC sheared in one of each word width (uint16 split
         // into bricks), the plane schemes on uint8.
@@ -176,6 +177,7 @@ TEST_CASE("fetch: the schemes that read no quads render packed volumes as the CP
     for (Scheme s : {Scheme::CCCatmullRom, Scheme::CCNearest, Scheme::CCBilinear, Scheme::BCCBarycentric,
                      Scheme::BCCTrilinear}) {
         CAPTURE(interpName(s));
+        CHECK_FALSE(schemeReadsPackedNeighbours(s));
         auto vol = synthMarschnerLobb(schemeGrid(s), 12);
         REQUIRE(vol.ok());
         RenderSettings rs;

@@ -180,7 +180,7 @@ void BackendOptions::add(CLI::App& cmd)
                    "Vulkan volume reads: texel (one texel per sample), packed (each sample's 2x2 in-plane "
                    "neighbours in one texel, 4x the memory on CC, 12x on BCC (a copy per stack axis); CC "
                    "trilinear and BCC sheared read 2 texels instead of 8, the same image), or auto (packed "
-                   "where the copies take at most 1 GiB)")
+                   "where the scheme reads them and the copies take at most 1 GiB)")
         ->check(CLI::IsMember({"auto", "texel", "packed"}))
         ->capture_default_str();
     cmd.add_flag("--no-cache", noCache,

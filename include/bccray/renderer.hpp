@@ -147,6 +147,9 @@ struct VolumeUpload
 // samples' bytes on CC; on BCC 12 times, and a plane more per copy. What an application weighs
 // before asking for them.
 std::uint64_t packedNeighbourBytes(const Volume& vol);
+// Whether frames of scheme s read the packed neighbours where the volume has them: CC trilinear,
+// BCC sheared, bilinear and bilinear-mid (the others read one texel per sample).
+bool schemeReadsPackedNeighbours(Scheme s);
 
 // Where recordRender leaves the image, besides the frame's own rgba32f buffer that readback()
 // reads. An image: a 2D storage image view of the frame's size in one of the three formats,

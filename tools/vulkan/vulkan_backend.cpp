@@ -55,7 +55,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     VolumeUpload upload{.queue = s.context->queue(),
                         .maxBrickSamples = s.maxBrickSamples,
                         .latticeGradients = frame.params.features.y == BCC_SHADING_LATTICE,
-                        .packedNeighbours = s.packs(vol)};
+                        .packedNeighbours = s.packs(vol, frame.scheme)};
     auto gv = r.createVolume(vol, upload);
     if (!gv && upload.packedNeighbours && !s.packedNeighbours && gv.failure().code == ErrorCode::unsupported) {
         upload.packedNeighbours = false; // auto: the device cannot hold the packed copy

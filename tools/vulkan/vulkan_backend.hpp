@@ -18,12 +18,14 @@ struct VulkanSession
     std::unique_ptr<Submitter> submitter;
     std::uint64_t maxBrickSamples = 0; // Renderer::createVolume's (tests force small bricks)
     bool packedNeighbours = false;     // VolumeUpload::packedNeighbours for the volumes it renders
-    bool packedAuto = false;           // ... for volumes whose packed copies take at most 1 GiB
+    bool packedAuto = false;           // ... for volumes whose packed copies take at most 1 GiB,
+                                       // rendered by a scheme that reads them
 
-    // Whether a volume of `vol`'s size is uploaded with packed neighbours.
-    bool packs(const Volume& vol) const
+    // Whether `vol` is uploaded with packed neighbours for a render with scheme s.
+    bool packs(const Volume& vol, Scheme s) const
     {
-        return packedNeighbours || (packedAuto && packedNeighbourBytes(vol) <= (std::uint64_t(1) << 30));
+        return packedNeighbours || (packedAuto && schemeReadsPackedNeighbours(s) &&
+                                    packedNeighbourBytes(vol) <= (std::uint64_t(1) << 30));
     }
 
     static Result<VulkanSession> open(const ContextOptions& opts, const RendererOptions& rendererOptions = {});
