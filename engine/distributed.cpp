@@ -285,7 +285,7 @@ Result<Frame> prepareBlockFrame(const Volume& block, const Decomposition& d, int
     P.storage = glm::ivec4(block.lattice.dims, 0);
     P.storageOrigin = glm::ivec4(k.storedLo, 0);
     const glm::ivec3 shift = d.lattice.grid == Grid::BCC ? k.storedLo * glm::ivec3(2, 2, 1) : k.storedLo;
-    P.cellShift = glm::vec4(glm::vec3(shift), 0.0f);
+    P.cellShift = glm::vec4(glm::vec3(shift), P.cellShift.w);
     P.ownedMin = v4(k.ownedMin, 1.0f);
     P.ownedMax = v4(k.ownedMax, 0.0f);
     return frame;

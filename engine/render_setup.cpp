@@ -252,6 +252,9 @@ sh::RenderParams probeParams(const Volume& vol, ShearFrame shear)
 
 // dvr and iso skip only where at least one macrocell in this many can be skipped.
 constexpr std::size_t kMinSkippable = 20;
+// dvr and iso march through gaps of skippable cells between occupied ones that are at most this
+// many samples wide (shared/skipping.h: crossCubes; docs/design.md#empty-space-skipping).
+constexpr double kShortGapSamples = 16.0;
 
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
                            Scheme scheme, const MacrocellGrid* cells)
@@ -477,6 +480,12 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
                     P.clipMax[a] = float(std::max(lo, hi));
                 }
                 info = macrocellDistances(info, cells->cells);
+                // Short gaps: as many cells in a row as kShortGapSamples samples span, a cell
+                // taken at its widest along the lattice's axes (0 at fine steps: every gap leapt).
+                double widest = 0.0;
+                for (int a = 0; a < 3; ++a)
+                    widest = std::max(widest, double(cells->cellSize) / scale[a]);
+                P.cellShift.w = float(std::floor(kShortGapSamples * fr.stepWorld / widest));
             }
             fr.cells = std::move(info);
         }

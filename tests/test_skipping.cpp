@@ -450,6 +450,102 @@ TEST_CASE("skipping leaves every image unchanged: BCC schemes")
     imagesUnchanged(Grid::BCC);
 }
 
+// Two slabs of faint data across x with a gap of skippable cells between them: cells 3 .. 2 + n
+// along x. One cell (n = 1, at distance 1 from both slabs): where 16 samples span a cell, a
+// segment marches on through the gap instead of leaping it (params.cellShift.w >= 1,
+// shaders/shared/skipping.h: crossCubes), with more samples and fewer cells leapt than the same
+// frame leaping it; at a fine step the frame leaps it. Three cells (the middle one at distance 2):
+// the segment ends where it entered the gap, as when leaping. The same image as leaping and as no
+// skipping, on both backends.
+TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, leapt where they are wide")
+{
+    VulkanSession* vk = test::vulkan();
+    for (Scheme scheme : {Scheme::CCTrilinear, Scheme::BCCSheared})
+        for (int n : {1, 3}) {
+            CAPTURE(interpName(scheme));
+            CAPTURE(n);
+            const Grid grid = schemeGrid(scheme);
+            auto lat = syntheticLattice(grid, 32);
+            REQUIRE(lat.ok());
+            Volume vol;
+            vol.lattice = *lat;
+            vol.boxMin = glm::dvec3(-1.0);
+            vol.boxMax = glm::dvec3(1.0);
+            const int cs = macrocellSize(grid);
+            const glm::ivec2 m = macrocellMargins(scheme);
+            // Air wherever the gap's cells read (widened by the margins, and a unit more).
+            const double air0 = 3.0 * cs - m.x - 1.0, air1 = (3.0 + n) * cs + m.y + 1.0;
+            const double scale = vol.lattice.latticeScale().x, origin = vol.lattice.origin.x;
+            auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
+            for (std::size_t i = 0; i < data.size(); ++i) {
+                const glm::dvec3 p = vol.lattice.position(vol.lattice.indexOf(i));
+                const double q = (p.x - origin) * scale;
+                data[i] = q < air0 || q > air1 ? 0.1f : 0.0f;
+            }
+            vol.updateRange();
+            const MacrocellGrid cells = buildMacrocells(vol, scheme);
+            REQUIRE(cells.cells.x > 4 + n);
+            RenderSettings rs;
+            rs.width = rs.height = 24;
+            rs.ert = 2.0;
+            rs.camera.eye = {-3.5, 0.4, 0.3};
+            rs.camera.up = {0, 0, 1};
+            auto on = prepareFrame(vol, airTransparent(), rs, scheme, &cells);
+            REQUIRE_MESSAGE(on.ok(), on.error());
+            REQUIRE(on->params.macro.w > 0);
+            CHECK(on->params.cellShift.w >= 1.0f);
+            CHECK(on->params.cellShift.w < 3.0f);
+            // The construction: the gap's cells skippable (at distance 1, 2, 1 for n = 3), the
+            // cells either side occupied.
+            for (int z = 0; z < cells.cells.z; ++z)
+                for (int y = 0; y < cells.cells.y; ++y) {
+                    const std::size_t row =
+                        (std::size_t(z) * std::size_t(cells.cells.y) + std::size_t(y)) * std::size_t(cells.cells.x);
+                    REQUIRE(on->cells[row + 2] > 0.0f);
+                    for (int k = 0; k < n; ++k)
+                        REQUIRE(on->cells[row + 3 + std::size_t(k)] == (k == 1 ? -2.0f : -1.0f));
+                    REQUIRE(on->cells[row + 3 + std::size_t(n)] > 0.0f);
+                }
+            Frame leap = *on;
+            leap.params.cellShift.w = 0.0f;
+            rs.skipEmpty = false;
+            auto off = prepareFrame(vol, airTransparent(), rs, scheme);
+            REQUIRE(off.ok());
+            const RenderOutput a = renderCpu(vol, *on, scheme);
+            const RenderOutput b = renderCpu(vol, leap, scheme);
+            const RenderOutput c = renderCpu(vol, *off, scheme);
+            CHECK(test::compareImages(a, c).maxFloat == 0.0f);
+            CHECK(test::compareImages(b, c).maxFloat == 0.0f);
+            CHECK(b.totalSamples() < c.totalSamples());
+            if (n == 1) {
+                CHECK(a.totalSamples() > b.totalSamples());
+                CHECK(a.totalLeapt() < b.totalLeapt());
+            } else {
+                CHECK(a.samples == b.samples);
+                CHECK(a.leapt == b.leapt);
+            }
+            if (vk) {
+                for (const auto* f : {&*on, &leap}) {
+                    auto gpu = renderVulkan(*vk, vol, *f);
+                    REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+                    test::checkValidationClean();
+                    const test::ImageDiff g = test::compareImages(gpu->output, f == &leap ? b : a);
+                    CHECK(g.maxFloat == 0.0f);
+                    CHECK(g.samplesEqual);
+                }
+            }
+            // A fine step: 16 samples do not span a cell, and the frame leaps the gap (plane-locked
+            // schemes step from plane to plane, a cell's width in planes apart).
+            if (planeLocked(scheme))
+                continue;
+            rs.skipEmpty = true;
+            rs.step = 0.1;
+            auto fine = prepareFrame(vol, airTransparent(), rs, scheme, &cells);
+            REQUIRE(fine.ok());
+            CHECK(fine->params.cellShift.w == 0.0f);
+        }
+}
+
 TEST_CASE("bricks: a volume split into several texel buffers renders and probes as one")
 {
     VulkanSession* vk = test::vulkan();

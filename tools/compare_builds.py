@@ -3,12 +3,14 @@
 shaded (docs/building.md: what the shader build rules cost at run time).
 
     tools/compare_builds.py OLD/bccray NEW/bccray [--rounds 5] [--size 256x256] [--res 64]
-        [--schemes a,b] [--shadings none,phong] [--args "--mode mip"] [--out FILE.md]
+        [--schemes a,b] [--shadings none,phong] [--args "--mode mip"] [--scene FILE.json] [--out FILE.md]
 
 Each round renders every configuration once with each binary, in alternating order, with the
 pipeline cache off (--no-cache), so pipeline_ms is a fresh lavapipe compile. The ratio NEW/OLD is
 taken per round (paired), and the table gives the median ratio over the rounds and both binaries'
 median times. Both binaries must render the same image (the PNGs are compared byte for byte).
+The scene is ML at --res unless --scene names a scene file (e.g. examples/colin27-cc.json); the
+grid, scheme, size and shading flags override the file's.
 """
 import argparse
 import json
@@ -24,7 +26,8 @@ BCC = ["sheared", "nearest", "bilinear", "bilinear-mid", "trilinear", "barycentr
 
 
 def render(exe, grid, interp, shading, args, png):
-    cmd = [exe, "render", "--synth", "ml", "--res", str(args.res), "--grid", grid, "--interp", interp,
+    scene = ["--scene", args.scene] if args.scene else ["--synth", "ml", "--res", str(args.res)]
+    cmd = [exe, "render"] + scene + ["--grid", grid, "--interp", interp,
            "--size", args.size, "--shading", shading, "--no-cache", "--stats", "--repeat", str(args.repeat),
            "-o", png] + args.args.split()
     out = subprocess.run(cmd, capture_output=True, text=True)
@@ -46,6 +49,7 @@ def main():
     p.add_argument("--schemes", default="", help="grid:interp,... (default: every scheme)")
     p.add_argument("--shadings", default="none,phong", help="shading models to compare")
     p.add_argument("--args", default="", help="more render flags for every run (e.g. \"--mode mip\")")
+    p.add_argument("--scene", default="", help="a scene file to render instead of ML at --res")
     p.add_argument("--out", default="")
     args = p.parse_args()
     configs = [("cc", s) for s in CC] + [("bcc", s) for s in BCC]
@@ -79,8 +83,9 @@ def main():
     pr = [r[5] for r in rows]
     rr = [r[8] for r in rows]
     lines.append("")
-    lines.append("pipeline ratio: median %.3f, max %.3f; render ratio: median %.3f, max %.3f (%d rounds, %s, ML %d)"
-                 % (statistics.median(pr), max(pr), statistics.median(rr), max(rr), args.rounds, args.size, args.res))
+    lines.append("pipeline ratio: median %.3f, max %.3f; render ratio: median %.3f, max %.3f (%d rounds, %s, %s)"
+                 % (statistics.median(pr), max(pr), statistics.median(rr), max(rr), args.rounds, args.size,
+                    args.scene or "ML %d" % args.res))
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:

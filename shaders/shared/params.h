@@ -76,7 +76,8 @@ struct RenderParams
     ivec4 storage;       // xyz: the stored samples' dimensions (= lattice.xyz for a whole lattice); w: 0
     ivec4 storageOrigin; // xyz: the lattice index of stored sample 0 (0 for a whole lattice); w: 0
     vec4 cellShift;      // xyz: the macrocell grid's origin in lattice units (the stored block's
-                         // first sample; 0 for a whole lattice); w: 0
+                         // first sample; 0 for a whole lattice); w: the most skippable cells in a
+                         // row that a segment marches through (short gaps: skipping.h, crossCubes)
     vec4 ownedMin;       // distributed rendering: the world box whose samples this render takes
     vec4 ownedMax;       // (shared/raymarch.h: ownedRange; +-3e38 where unbounded); ownedMin.w: 1
                          // when on, else 0 (then mip writes its maximum, not its colour)

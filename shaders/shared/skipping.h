@@ -225,14 +225,36 @@ BCC_INLINE ivec3 cellAhead(vec3 q, ivec3 from, vec3 dq)
 // cells leaves their samples out; a run across occupied ones tells the segment how far to march
 // without a break. Each step moves at least one cell forward along one axis and none back, so at
 // most the sum of the cell counts are made; the leaps count in w.leapt.
+// Short gaps: a run of occupied cells goes on through up to P.cellShift.w skippable cells in a
+// row at distance 1 (engine/render_setup.cpp: as many as 16 samples span) when an occupied cell
+// follows them, and the segment marches through them; where none follows, the run ends where it
+// entered the first of them, as it would otherwise. Leaping such a gap saves a few samples, while
+// ending the segment there makes the other rays of the SIMD row wait for this one's walk, and this
+// one idle while they finish their segments (docs/design.md#empty-space-skipping). The gap's
+// samples are transparent, so the image is the same.
 BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
 {
     bool skippable = v < 0.0f;
     float tEnd = t;
     ivec3 cell = c;
     float entry = v;
-    for (int g = 0; g < w.guard && (entry < 0.0f) == skippable; ++g) {
-        CubeExit e = cubeExit(cell, int(skippable ? -entry : entry) - 1, w.qe, w.dq, w.invDq);
+    // run: the short-gap cells crossed since the last occupied one; tBack, cellBack: where the
+    // first of them was entered.
+    int most = int(P.cellShift.w);
+    int run = 0;
+    float tBack = t;
+    ivec3 cellBack = c;
+    for (int g = 0; g < w.guard && (skippable ? entry < 0.0f : (entry >= 0.0f || (run < most && entry >= -1.0f))); ++g) {
+        if (!skippable && entry < 0.0f) {
+            if (run == 0) {
+                tBack = tEnd;
+                cellBack = cell;
+            }
+            run += 1;
+        } else {
+            run = 0;
+        }
+        CubeExit e = cubeExit(cell, int(abs(entry)) - 1, w.qe, w.dq, w.invDq);
         if (skippable)
             w.leapt += 1u;
         tEnd = max(tEnd, e.t);
@@ -242,6 +264,10 @@ BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
         n[e.axis] = e.next[e.axis];
         cell = n;
         entry = cellAt(cell);
+    }
+    if (run > 0) {
+        tEnd = tBack;
+        cell = cellBack;
     }
     w.dda.cell = cell;
     w.t = tEnd;
