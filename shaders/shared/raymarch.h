@@ -394,6 +394,19 @@ struct Sample
     vec3 q;
 };
 
+// Where sample k of the ray lies: its t, as sampleOf computes it.
+BCC_INLINE float sampleT(Positions s, int k)
+{
+    precise float n = s.nFirst + float(k) * s.nDir;
+    if (s.planes) {
+        precise float qa = n * s.h;
+        float t = (qa - s.qEye) / s.dq;
+        return t;
+    }
+    precise float tj = (n + s.jit) * P.boxMin.w;
+    return tj;
+}
+
 BCC_INLINE Sample sampleOf(Ray r, Positions s, int k, bool needQ)
 {
     precise float n = s.nFirst + float(k) * s.nDir;
@@ -611,10 +624,10 @@ BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
 #include "ray_range.h"
 
 // The ray of pixel (px, py), marched in segments: one segment of all its samples, or with
-// skipping, segments between the skippable runs (the first sample alone starts the walk). With
-// skipping, dvr and iso march only where the ray crosses the box of the occupied cells
-// (P.clipMin, P.clipMax), from `back` samples before it to the first sample past it: every sample
-// outside lies in a skippable cell.
+// skipping, segments between the skippable runs (the walk starts where the first sample lies;
+// taking that sample alone first cost Colin27 4-6% unshaded). With skipping, dvr and iso march
+// only where the ray crosses the box of the occupied cells (P.clipMin, P.clipMax), from `back`
+// samples before it to the first sample past it: every sample outside lies in a skippable cell.
 BCC_INLINE RayResult castRay(int px, int py)
 {
     Ray r = rayOfPixel(px, py);
@@ -679,11 +692,13 @@ BCC_INLINE RayResult castRay(int px, int py)
     bool first = true;
     while (k < kEnd && !tr.done) {
         int kStop = kEnd;
-        if (skip && first) {
-            kStop = k + 1; // the first sample starts the walk
+        if (skip) {
+            // The walk starts at the first sample's position, as if a sample before it lay there.
+            Trace at = tr;
+            if (first)
+                at.tPrev = sampleT(s, k);
             first = false;
-        } else if (skip) {
-            Segment seg = nextSegment(w, r, s, k, tr, back, mode);
+            Segment seg = nextSegment(w, r, s, k, at, back, mode);
             w = seg.walk;
             if (seg.leave)
                 break;
