@@ -624,6 +624,10 @@ def main():
             ratios = [a["median_s"] / b["median_s"] for a, b in zip(c["rounds"], ref["rounds"])]
             c["ratio_to_vtk_fixedpoint"] = statistics.median(ratios)
             c["ratios_per_round"] = ratios
+            # The fastest renders' ratio: load from outside the run only adds time, and it slows
+            # the two renderers unequally (VTK's threads more), so this is the steadier figure.
+            c["fastest_ratio_to_vtk_fixedpoint"] = (min(r["min_s"] for r in c["rounds"]) /
+                                                    min(r["min_s"] for r in ref["rounds"]))
             c["median_s"] = statistics.median(r["median_s"] for r in c["rounds"])
             c["min_s"] = min(r["min_s"] for r in c["rounds"])
             c["max_s"] = max(r["max_s"] for r in c["rounds"])
@@ -692,16 +696,19 @@ def write_report(args, env, scenes, configs, kept, schemes):
     L.append(f"Times in seconds per {scenes[0]['size'][0]}×{scenes[0]['size'][1]} frame: VTK, wall time of `Render()`; bccray, `render_ms` (GPU "
              "timestamps of the dispatch). Median over rounds of each round's median of "
              f"{args.repeat}; min–max over all renders; × VTK: median over rounds of the paired ratio "
-             "to VTK FixedPoint on the same scene and shading (below 1: faster). RMSE: the 8-bit RGB "
-             "image against VTK FixedPoint's (0–255).")
+             "to VTK FixedPoint on the same scene and shading (below 1: faster); fastest × VTK: the "
+             "ratio of the two fastest renders (load from outside the run only adds time, and slows "
+             "VTK's threads more than lavapipe's). RMSE: the 8-bit RGB image against VTK FixedPoint's "
+             "(0–255).")
     L.append("")
-    L.append("| scene | shading | renderer / scheme | median s | min–max s | × VTK FixedPoint | RMSE vs VTK | bccray command s |")
-    L.append("|---|---|---|---|---|---|---|---|")
+    L.append("| scene | shading | renderer / scheme | median s | min–max s | × VTK FixedPoint | fastest × VTK | RMSE vs VTK | bccray command s |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
     for c in configs:
         d = c.get("diff_to_vtk_fixedpoint")
         L.append(f"| {c['scene']['title']} | {'Phong' if c['shaded'] else 'none'} | {c['label']} | "
                  f"{fmt_s(c['median_s'])} | {fmt_s(c['min_s'])}–{fmt_s(c['max_s'])} | "
-                 f"{c['ratio_to_vtk_fixedpoint']:.2f} | {'—' if d is None else format(d['rmse'], '.1f')} | "
+                 f"{c['ratio_to_vtk_fixedpoint']:.2f} | {c['fastest_ratio_to_vtk_fixedpoint']:.2f} | "
+                 f"{'—' if d is None else format(d['rmse'], '.1f')} | "
                  f"{fmt_s(c['command_wall_s']) if 'command_wall_s' in c else '—'} |")
     L.append("")
     L.append("bccray command s: the wall time of the whole `bccray render` (process start, volume load and, "
