@@ -116,7 +116,7 @@ bccray_test(test_lattice unit test_lattice.cpp)
 bccray_test(test_kernels unit test_kernels.cpp)
 bccray_test(test_conformance vulkan test_conformance.cpp)
 bccray_test(test_features vulkan test_features.cpp test_gradients.cpp test_fetch.cpp)
-bccray_test(test_skipping vulkan test_skipping.cpp test_clipping.cpp)
+bccray_test(test_skipping vulkan test_skipping.cpp test_macrocells.cpp test_clipping.cpp)
 bccray_test(test_distributed vulkan test_distributed.cpp)
 # MPI runs of the command (issue 21): not under the sanitizers, whose leak checker reports
 # OpenMPI's own allocations at exit.
