@@ -14,6 +14,17 @@ option(BCCRAY_BUILD_TOOLS "Build the bccray command (needs CLI11, Teem, nifticli
 option(BCCRAY_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(BCCRAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (tools/sanitize.sh)" OFF)
 option(BCCRAY_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; tools/fuzz.sh)" OFF)
+# Unity builds (CMake's UNITY_BUILD, batches of 8 files): the files of a target include the same
+# heavy headers (CLI11, nlohmann-json, Vulkan, doctest) and instantiate the same templates, which
+# cost more than their own code; a batch parses and instantiates them once. The sanitizer build
+# compiles in 197 s instead of 319 s (2 cores), the command's files in the release build in 24 s
+# instead of 95 s. An edit then recompiles its file's batch (OFF: file by file, for a development
+# tree). The images cannot change: the CPU code rounds the same whatever is inlined
+# (-ffp-contract=off, no fast math, SSE arithmetic), which the tests check bit for bit.
+option(BCCRAY_UNITY_BUILD "Compile each target's files in unity batches" ON)
+if(BCCRAY_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
 # The shaders compile to the same SPIR-V in every configuration, and the sanitizer and fuzzing
 # builds are extra builds beside a normal one: they can take its headers instead of compiling
 # them again (minutes). The directory must be up to date with shaders/ (a finished build's).
@@ -405,11 +416,13 @@ if(BCCRAY_MPI)
   target_compile_definitions(bccray PRIVATE BCCRAY_HAVE_MPI=1)
 endif()
 bccray_light_code(bccray)
-# The command's files include the same heavy headers: parsed once, into a precompiled header
-# (tools/scene.cpp: 10.2 s -> 8.3 s; under the sanitizers 5 s of its 17-24 s is parsing).
-target_precompile_headers(bccray PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <vulkan/vulkan.h> <glm/glm.hpp>
-  <algorithm> <chrono> <cmath> <cstdio> <filesystem> <fstream> <map> <memory> <optional> <sstream> <string>
-  <vector>)
+if(NOT BCCRAY_UNITY_BUILD)
+  # File by file, the command's heavy headers are parsed once, into a precompiled header
+  # (tools/scene.cpp: 10.2 s -> 8.3 s). In unity batches it does not pay (24 s against 37 s).
+  target_precompile_headers(bccray PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <vulkan/vulkan.h> <glm/glm.hpp>
+    <algorithm> <chrono> <cmath> <cstdio> <filesystem> <fstream> <map> <memory> <optional> <sstream> <string>
+    <vector>)
+endif()
 if(BCCRAY_SANITIZE)
   # Executables that open Vulkan keep its libraries loaded for LeakSanitizer's stacks.
   add_library(bccray_keep_libraries_loaded OBJECT tests/keep_libraries_loaded.cpp)

@@ -191,4 +191,21 @@ glm::dvec3 mlGradient(glm::dvec3 p)
     return glm::dvec3(gr * p.x, gr * p.y, -(std::numbers::pi / 2.0) * std::cos(std::numbers::pi * p.z / 2.0) * norm);
 }
 
+AngleStats angleStats(std::vector<double> deg)
+{
+    std::sort(deg.begin(), deg.end());
+    AngleStats s;
+    for (double d : deg)
+        s.mean += d;
+    s.mean /= double(deg.size());
+    s.p95 = deg[std::size_t(0.95 * double(deg.size() - 1))];
+    return s;
+}
+
+double Lcg::uniform01()
+{
+    state = state * 1664525u + 1013904223u;
+    return double(state >> 8) / double(1u << 24);
+}
+
 } // namespace bccray::test

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "cpu_raycaster.hpp"
 #include "scratch.hpp"
@@ -37,6 +39,20 @@ ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b);
 
 // d/dp of marschnerLobb (<bccray/volume.hpp>), analytic.
 glm::dvec3 mlGradient(glm::dvec3 p);
+
+// Mean and 95th percentile of angles (degrees), e.g. between normals and ML's analytic ones.
+struct AngleStats
+{
+    double mean = 0.0, p95 = 0.0;
+};
+AngleStats angleStats(std::vector<double> deg);
+
+// A seeded linear congruential generator: the same points on every machine and run.
+struct Lcg
+{
+    std::uint32_t state = 0;
+    double uniform01(); // in [0, 1), 24 bits
+};
 
 // Writes a | b | 16*|a-b| side by side to the test output directory; returns the path.
 std::string writeDiffImage(const std::string& name, const RenderOutput& a, const RenderOutput& b);

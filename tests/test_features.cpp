@@ -100,13 +100,6 @@ bool bitIdentical(const RenderOutput& a, const RenderOutput& b)
     return test::compareImages(a, b).maxFloat == 0.0f && a.samples == b.samples;
 }
 
-std::uint32_t g_lcg = 0;
-double uniform01()
-{
-    g_lcg = g_lcg * 1664525u + 1013904223u;
-    return double(g_lcg >> 8) / double(1u << 24);
-}
-
 } // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -262,12 +255,7 @@ TEST_CASE("features: uint8, uint16 and int16 volumes render as the same integers
 
 namespace {
 
-struct AngleStats
-{
-    double mean = 0.0, p95 = 0.0;
-};
-
-AngleStats normalAngles(Scheme scheme, int N, const std::vector<glm::dvec3>& pts)
+test::AngleStats normalAngles(Scheme scheme, int N, const std::vector<glm::dvec3>& pts)
 {
     auto samples = synthMarschnerLobb(schemeGrid(scheme), N);
     REQUIRE(samples.ok());
@@ -282,13 +270,7 @@ AngleStats normalAngles(Scheme scheme, int N, const std::vector<glm::dvec3>& pts
         const double c = glm::dot(g, a) / (glm::length(g) * glm::length(a));
         deg.push_back(std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi);
     }
-    std::sort(deg.begin(), deg.end());
-    AngleStats s;
-    for (double d : deg)
-        s.mean += d;
-    s.mean /= double(deg.size());
-    s.p95 = deg[std::size_t(0.95 * double(deg.size() - 1))];
-    return s;
+    return test::angleStats(std::move(deg));
 }
 
 } // namespace
@@ -296,9 +278,9 @@ AngleStats normalAngles(Scheme scheme, int N, const std::vector<glm::dvec3>& pts
 TEST_CASE("features: shading normals follow ML's analytic gradient, better with resolution")
 {
     // The analytic gradient itself, against central differences of marschnerLobb in double.
-    g_lcg = 777u;
+    test::Lcg rng{777u};
     for (int i = 0; i < 200; ++i) {
-        const glm::dvec3 p(uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8);
+        const glm::dvec3 p(rng.uniform01() * 1.6 - 0.8, rng.uniform01() * 1.6 - 0.8, rng.uniform01() * 1.6 - 0.8);
         const double hd = 1e-6;
         const glm::dvec3 fd((marschnerLobb(p + glm::dvec3(hd, 0, 0)) - marschnerLobb(p - glm::dvec3(hd, 0, 0))) / (2 * hd),
                             (marschnerLobb(p + glm::dvec3(0, hd, 0)) - marschnerLobb(p - glm::dvec3(0, hd, 0))) / (2 * hd),
@@ -308,10 +290,10 @@ TEST_CASE("features: shading normals follow ML's analytic gradient, better with 
 
     // 4000 random points in [-0.8, 0.8]^3; keep the 2000 of larger |grad f| (flat regions have no
     // meaningful normal, and shading there is faint anyway).
-    g_lcg = 2024u;
+    rng = test::Lcg{2024u};
     std::vector<glm::dvec3> cand;
     for (int i = 0; i < 4000; ++i)
-        cand.emplace_back(uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8);
+        cand.emplace_back(rng.uniform01() * 1.6 - 0.8, rng.uniform01() * 1.6 - 0.8, rng.uniform01() * 1.6 - 0.8);
     std::vector<double> mags;
     for (const auto& p : cand)
         mags.push_back(glm::length(test::mlGradient(p)));
@@ -349,8 +331,8 @@ TEST_CASE("features: shading normals follow ML's analytic gradient, better with 
     };
     for (const Bound& b : bounds) {
         CAPTURE(interpName(b.scheme));
-        const AngleStats s32 = normalAngles(b.scheme, 32, pts);
-        const AngleStats s64 = normalAngles(b.scheme, 64, pts);
+        const test::AngleStats s32 = normalAngles(b.scheme, 32, pts);
+        const test::AngleStats s64 = normalAngles(b.scheme, 64, pts);
         MESSAGE(gridName(schemeGrid(b.scheme)) << " " << interpName(b.scheme) << ": normal angle error N=32 mean "
                                                << s32.mean << " deg, p95 " << s32.p95 << " deg; N=64 mean " << s64.mean
                                                << " deg, p95 " << s64.p95 << " deg");

@@ -45,29 +45,6 @@ bool interior(const Lattice& lat, glm::ivec3 idx)
            idx.z < lat.dims.z - 2;
 }
 
-struct AngleStats
-{
-    double mean = 0.0, p95 = 0.0;
-};
-
-AngleStats anglesOf(std::vector<double> deg)
-{
-    std::sort(deg.begin(), deg.end());
-    AngleStats s;
-    for (double d : deg)
-        s.mean += d;
-    s.mean /= double(deg.size());
-    s.p95 = deg[std::size_t(0.95 * double(deg.size() - 1))];
-    return s;
-}
-
-std::uint32_t g_lcg = 0;
-double uniform01()
-{
-    g_lcg = g_lcg * 1664525u + 1013904223u;
-    return double(g_lcg >> 8) / double(1u << 24);
-}
-
 double psnr8(const RenderOutput& a, const RenderOutput& b, int& max8)
 {
     double se = 0.0;
@@ -141,10 +118,10 @@ TEST_CASE("gradients: lattice normals follow ML's analytic gradient more closely
 {
     // The points of test_features.cpp's normal test: 4000 random points in [-0.8, 0.8]^3, the 2000
     // of larger |grad f| kept.
-    g_lcg = 2024u;
+    test::Lcg rng{2024u};
     std::vector<glm::dvec3> cand;
     for (int i = 0; i < 4000; ++i)
-        cand.emplace_back(uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8, uniform01() * 1.6 - 0.8);
+        cand.emplace_back(rng.uniform01() * 1.6 - 0.8, rng.uniform01() * 1.6 - 0.8, rng.uniform01() * 1.6 - 0.8);
     std::vector<double> mags;
     for (const auto& p : cand)
         mags.push_back(glm::length(test::mlGradient(p)));
@@ -187,7 +164,7 @@ TEST_CASE("gradients: lattice normals follow ML's analytic gradient more closely
             lat.push_back(angle(glm::dvec3(gradientCpu(*vol, b.scheme, glm::vec3(p), {}, &lg))));
             rec.push_back(angle(glm::dvec3(gradientCpu(*vol, b.scheme, glm::vec3(p)))));
         }
-        const AngleStats sl = anglesOf(lat), sr = anglesOf(rec);
+        const test::AngleStats sl = test::angleStats(lat), sr = test::angleStats(rec);
         MESSAGE(gridName(schemeGrid(b.scheme)) << " " << interpName(b.scheme) << ": normal angle error at N=64, lattice "
                                                << sl.mean << " / " << sl.p95 << " deg (mean / p95), reconstruction "
                                                << sr.mean << " / " << sr.p95 << " deg");

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common_options.hpp"
 #include "image.hpp"
 
 namespace bccray::cli {
@@ -53,13 +54,6 @@ std::string csvField(const std::string& s)
     return q + "\"";
 }
 
-std::string fmt(const char* f, double v)
-{
-    char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
-    return buf;
-}
-
 std::string csv(const std::vector<BenchRow>& rows)
 {
     std::ostringstream o;
@@ -76,7 +70,7 @@ std::string csv(const std::vector<BenchRow>& rows)
     return o.str();
 }
 
-std::string json(const BenchMeta& m, const std::vector<BenchRow>& rows)
+std::string resultsJson(const BenchMeta& m, const std::vector<BenchRow>& rows)
 {
     nlohmann::json j;
     j["meta"] = {{"device", m.device},   {"width", m.width},   {"height", m.height},
@@ -384,7 +378,7 @@ Result<void> writeBenchReport(const std::string& dir, const BenchMeta& meta, con
 {
     if (auto e = saveText(dir + "/results.csv", csv(rows)); !e)
         return e;
-    if (auto e = saveText(dir + "/results.json", json(meta, rows)); !e)
+    if (auto e = saveText(dir + "/results.json", resultsJson(meta, rows)); !e)
         return e;
     if (auto e = saveText(dir + "/tables.md", tables(meta, rows)); !e)
         return e;

@@ -50,13 +50,6 @@ struct Row
     TransparencyCount empty; // of the samples without skipping (dvr, CPU count)
 };
 
-std::string fmt(const char* f, double v)
-{
-    char b[64];
-    std::snprintf(b, sizeof(b), f, v);
-    return b;
-}
-
 void compare(const RenderOutput& a, const RenderOutput& b, Row& row)
 {
     const auto a8 = toRgba8(a.pixels), b8 = toRgba8(b.pixels);

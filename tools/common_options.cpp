@@ -228,6 +228,18 @@ std::string pipelineCacheDir()
     return ec ? std::string() : dir.string();
 }
 
+double msSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string fmt(const char* format, double v)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return buf;
+}
+
 Timing summarize(std::vector<double> ms)
 {
     Timing t;

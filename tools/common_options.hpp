@@ -2,6 +2,7 @@
 // (--synth, --res, --grid, --interp) and the backend (--backend, --device, --validate).
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -100,6 +101,12 @@ struct Timing
     double median = 0.0, min = 0.0, max = 0.0;
 };
 Timing summarize(std::vector<double> ms);
+
+// Milliseconds from t0 to now (steady clock).
+double msSince(std::chrono::steady_clock::time_point t0);
+
+// One number through a printf format ("%.2f"), for tables.
+std::string fmt(const char* format, double v);
 
 // After Vulkan work: kExitValidation with a message if the layer reported anything, else kExitOk.
 int validationStatus(const VulkanSession* s, const char* what);

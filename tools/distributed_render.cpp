@@ -28,11 +28,6 @@ namespace bccray::cli {
 
 namespace {
 
-double msSince(std::chrono::steady_clock::time_point t0)
-{
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // What a rank knows of the whole volume before reading any sample.
 struct Whole
 {

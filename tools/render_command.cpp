@@ -22,11 +22,6 @@ namespace bccray::cli {
 
 namespace {
 
-double msSince(std::chrono::steady_clock::time_point t0)
-{
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
 int runRender(const RenderOptions& cli, const CLI::App& cmd)
 {
     const auto t0 = std::chrono::steady_clock::now();
