@@ -21,7 +21,7 @@
 #define BCC_VOXEL_FLOAT32 3
 
 // Shading (RenderParams.features.y): off, Blinn-Phong with the gradient of the reconstruction
-// (raymarch.h: gradientAt), or with the gradient volume (the lattice gradients, engine/gradients.hpp)
+// (composite.h: gradientAt), or with the gradient volume (the lattice gradients, engine/gradients.hpp)
 // reconstructed by the scheme.
 #define BCC_SHADING_NONE 0
 #define BCC_SHADING_RECONSTRUCTION 1

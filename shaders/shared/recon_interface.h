@@ -8,7 +8,7 @@
 // params.h): a storage-buffer member in a shader, a data member of the CPU kernel.
 //
 // The function headers of shaders/shared/ (the ones without a namespace: lattice.h, recon_*.h,
-// schemes.h, classify.h, raymarch.h) include what they need, in any order, once (include guards):
+// schemes.h, classify.h, composite.h, raymarch.h) include what they need, in any order, once (include guards):
 // the CPU includes them inside one class body, so that `P` and these functions are its members.
 // prelude.h and params.h are namespace-level C++; a C++ includer includes them (or a header that
 // does) before that class, which the check below enforces.

@@ -60,7 +60,7 @@ BCC_INLINE float reconstructScheme(int s_, vec3 q)
 }
 
 // Schemes with an analytic gradient (the box spline's derivative pieces); the others shade with
-// central differences (raymarch.h: gradientAt).
+// central differences (composite.h: gradientAt).
 BCC_INLINE bool schemeHasGradient(int s_)
 {
     const int s = BCC_PIPELINE_SCHEME(s_);
