@@ -51,6 +51,8 @@ def main():
     p.add_argument("--args", default="", help="more render flags for every run (e.g. \"--mode mip\")")
     p.add_argument("--scene", default="", help="a scene file to render instead of ML at --res")
     p.add_argument("--out", default="")
+    p.add_argument("--images-may-differ", action="store_true",
+                   help="time a change that is meant to change the images (they are then only reported)")
     args = p.parse_args()
     configs = [("cc", s) for s in CC] + [("bcc", s) for s in BCC]
     if args.schemes:
@@ -67,7 +69,10 @@ def main():
                         samples[which].append(render(exe, grid, interp, shading, args,
                                                      os.path.join(tmp, which + ".png")))
                     if samples["old"][-1][2] != samples["new"][-1][2]:
-                        sys.exit(f"compare_builds: {grid} {interp} {shading}: the images differ")
+                        if not args.images_may_differ:
+                            sys.exit(f"compare_builds: {grid} {interp} {shading}: the images differ")
+                        if r == 0:
+                            print(f"compare_builds: {grid} {interp} {shading}: the images differ (allowed)")
                 pr = [n[0] / o[0] for o, n in zip(samples["old"], samples["new"])]
                 rr = [n[1] / o[1] for o, n in zip(samples["old"], samples["new"])]
                 med = lambda w, i: statistics.median(s[i] for s in samples[w])
