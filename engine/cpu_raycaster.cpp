@@ -1,6 +1,7 @@
 #include "cpu_raycaster.hpp"
 
 #include <bccray/gradients.hpp>
+#include "shared/voxel.h"
 
 #include <algorithm>
 #include <thread>
@@ -23,7 +24,7 @@ public:
     double (*analytic)(glm::dvec3) = nullptr; // ground truth instead of the scheme (free-step only)
     int channel = -1; // pre-classification and lattice gradients: see selectChannel()
     int channelLevel = 0;
-    const std::uint16_t* gradients = nullptr; // the lattice gradients (<bccray/gradients.hpp>), 4 per sample
+    const std::uint32_t* gradients = nullptr; // the lattice gradients (<bccray/gradients.hpp>), a word per sample
 
     float rawVoxel(int index) const
     {
@@ -75,7 +76,7 @@ inline void CpuKernel::selectChannel(int c, int level)
 inline float CpuKernel::fetchVoxel(int index)
 {
     if (channel >= BCC_CHANNEL_GRADIENT)
-        return halfToFloat(gradients[4 * std::size_t(index) + std::size_t(channel - BCC_CHANNEL_GRADIENT)]);
+        return decodeGradient(gradients[std::size_t(index)], channel - BCC_CHANNEL_GRADIENT);
     const float v = rawVoxel(index);
     return channel >= 0 ? classifiedChannel(v, channel, channelLevel) : v;
 }
@@ -126,7 +127,7 @@ sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme,
                          const LatticeGradients* gradients = nullptr)
 {
     sh::CpuKernel k;
-    k.gradients = gradients ? gradients->halves.data() : nullptr;
+    k.gradients = gradients ? gradients->words.data() : nullptr;
     k.P = frame.params;
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());
@@ -301,7 +302,7 @@ glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, Sh
     k.scheme = int(scheme);
     if (lattice) {
         k.P.features.y = BCC_SHADING_LATTICE;
-        k.gradients = lattice->halves.data();
+        k.gradients = lattice->words.data();
         return k.gradientAt(k.worldToLattice(worldPoint)) * float(lattice->scale);
     }
     return k.gradientAt(k.worldToLattice(worldPoint));

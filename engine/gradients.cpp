@@ -6,6 +6,8 @@
 
 #include <glm/gtc/packing.hpp>
 
+#include "shared/voxel.h"
+
 #include "parallel.hpp"
 
 namespace bccray {
@@ -79,18 +81,50 @@ LatticeGradients latticeGradients(const Volume& vol, int threads)
     for (const glm::dvec3& d : g)
         top = std::max({top, std::abs(d.x), std::abs(d.y), std::abs(d.z)});
     LatticeGradients out;
-    out.scale = std::isfinite(top) ? top : 0.0;
-    out.halves.assign(4 * g.size(), 0);
-    if (!(out.scale > 0.0))
+    out.words.assign(g.size(), 0u);
+    if (!(top > 0.0) || !std::isfinite(top))
         return out;
+    // The divisor: the power of two at or above the largest component. Dividing by it is exact, and
+    // the words' mantissas do not depend on it: a block of a distributed render, whose largest
+    // component may be smaller, holds the same mantissas as the whole volume, only other exponents,
+    // and the shading normal (normalised) is the same.
+    int x = 0;
+    std::frexp(top, &x);
+    out.scale = std::ldexp(1.0, x);
     const double inv = 1.0 / out.scale;
     parallelFor(int(std::min<std::size_t>(g.size(), 1u << 30) + 4095) / 4096, threadCount(threads), [&](int block) {
         const std::size_t end = std::min(g.size(), std::size_t(block + 1) * 4096);
         for (std::size_t s = std::size_t(block) * 4096; s < end; ++s)
-            for (int c = 0; c < 3; ++c)
-                out.halves[4 * s + std::size_t(c)] = glm::packHalf1x16(float(g[s][c] * inv));
+            out.words[s] = encodeGradient(g[s] * inv);
     });
     return out;
+}
+
+std::uint32_t encodeGradient(glm::dvec3 g)
+{
+    const double top = std::max({std::abs(g.x), std::abs(g.y), std::abs(g.z)});
+    if (!(top > 0.0) || !std::isfinite(top))
+        return 0u;
+    // The exponent that puts the largest mantissa in [128, 256): top = f 2^x, f in [0.5, 1), and
+    // m = top 2^(38 - e) = f 2^8 for e = x + 30 (top = 1: e = 31, m = 128). Below 2^-31 the
+    // exponent stops at 0 and the mantissas keep fewer bits; rounding up to 256 takes the next one.
+    int x = 0;
+    std::frexp(top, &x);
+    int e = std::clamp(x + 30, 0, 31);
+    auto mantissa = [&](double v) { return std::lround(std::ldexp(v, 38 - e)); };
+    if (e < 31 && mantissa(top) > 255)
+        ++e;
+    std::uint32_t w = std::uint32_t(e) << 27;
+    for (int c = 0; c < 3; ++c) {
+        const long m = std::clamp(mantissa(g[c]), -255L, 255L);
+        w |= (std::uint32_t(m) & 0x1FFu) << (9 * c);
+    }
+    return w;
+}
+
+float gradientComponent(std::uint32_t word, int c)
+{
+    return sh::decodeGradient(word, c);
 }
 
 float halfToFloat(std::uint16_t h)

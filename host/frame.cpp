@@ -231,10 +231,10 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         bufs[kRaycastCells] = f.cells.buffer;
         VkBufferView views[kRaycastBindings] = {};
         views[kRaycastTransfer] = f.tfView;
-        // A volume without lattice gradients binds the table's view there (a float texel buffer
-        // too): only pipelines that shade with them read the binding.
-        views[kRaycastGradients] = vol.gradientView ? vol.gradientView : f.tfView;
-        views[kRaycastPacked] = vol.packedView ? vol.packedView : vol.views[0]; // likewise, an unsigned one
+        // A volume without lattice gradients or packed neighbours binds its first brick's view
+        // there (an unsigned texel buffer too): only pipelines that read them read the binding.
+        views[kRaycastGradients] = vol.gradientView ? vol.gradientView : vol.views[0];
+        views[kRaycastPacked] = vol.packedView ? vol.packedView : vol.views[0];
         pipes.writeKernelSet(pipes.raycast, f.set.set, bufs, views,
                              std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)));
         f.volume = vol.id;

@@ -32,7 +32,7 @@ struct VolumeData
     std::array<GpuBuffer, BCC_MAX_BRICKS> staging{};
     int brickCount = 0;
     int brickShift = 30;
-    // The lattice gradients (VolumeUpload::latticeGradients): RGBA16F texels, one per sample.
+    // The lattice gradients (VolumeUpload::latticeGradients): R32_UINT texels, one per sample.
     GpuBuffer gradients, gradientStaging;
     VkBufferView gradientView = VK_NULL_HANDLE;
     // The packed neighbours (VolumeUpload::packedNeighbours): RGBA texels of the voxel width, one

@@ -182,7 +182,7 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
         if (auto e = secondBuffer(packedFormat, "packed neighbours", packedCount); !e)
             return e.failure();
     if (upload.latticeGradients)
-        if (auto e = secondBuffer(VK_FORMAT_R16G16B16A16_SFLOAT, "lattice gradients", count); !e)
+        if (auto e = secondBuffer(VK_FORMAT_R32_UINT, "lattice gradients", count); !e)
             return e.failure();
     // From here on destroyVolume() releases whatever was made.
     VolumeData& v = volumes[++nextId];
@@ -248,9 +248,9 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
     }
     if (upload.latticeGradients) {
         const LatticeGradients g = latticeGradients(vol);
-        const std::size_t gradientBytes = g.halves.size() * sizeof(std::uint16_t);
-        auto copy = [&](unsigned char* dst) { std::memcpy(dst, g.halves.data(), gradientBytes); };
-        if (auto e = texels("bccray.volume.gradients", copy, gradientBytes, VK_FORMAT_R16G16B16A16_SFLOAT, v.gradients,
+        const std::size_t gradientBytes = g.words.size() * sizeof(std::uint32_t);
+        auto copy = [&](unsigned char* dst) { std::memcpy(dst, g.words.data(), gradientBytes); };
+        if (auto e = texels("bccray.volume.gradients", copy, gradientBytes, VK_FORMAT_R32_UINT, v.gradients,
                             v.gradientStaging, v.gradientView);
             !e)
             return fails(e.failure());

@@ -55,8 +55,10 @@ layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_PIXELS) writeonly buffer I
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_COUNTS) writeonly buffer CountBuffer { uint counts[]; };
 // Per macrocell: what empty-space skipping tests (engine/macrocells.hpp).
 layout(std430, set = 0, binding = BCC_RAYCAST_BINDING_CELLS) readonly buffer CellBuffer { float cells[]; };
-// Per lattice sample: its gradient, xyz (engine/gradients.hpp), as RGBA16F texels.
-layout(set = 0, binding = BCC_RAYCAST_BINDING_GRADIENTS) uniform samplerBuffer gradients;
+// Per lattice sample: its gradient, xyz in one word (engine/gradients.hpp; voxel.h: decodeGradient),
+// R32_UINT texels: lavapipe reads a 32-bit texel of 8 lanes with one gather, an RGBA16F texel lane
+// by lane.
+layout(set = 0, binding = BCC_RAYCAST_BINDING_GRADIENTS) uniform usamplerBuffer gradients;
 // Packed neighbours (VolumeUpload::packedNeighbours): per stored sample the words of the quad that
 // fetchQuad reads from it, each neighbour clamped to the stored samples; RGBA8, RGBA16 or RGBA32
 // UINT as the voxel type. CC: (x, y), (x+1, y), (x, y+1), (x+1, y+1) in plane z. BCC: the copy for
@@ -85,7 +87,7 @@ void selectChannel(int c, int level)
 float fetchVoxel(int index)
 {
     if (kLatticeGradients && gChannel >= BCC_CHANNEL_GRADIENT)
-        return texelFetch(gradients, index)[gChannel - BCC_CHANNEL_GRADIENT];
+        return decodeGradient(texelFetch(gradients, index).x, gChannel - BCC_CHANNEL_GRADIENT);
     float v = fetchSample(index);
     if (kPreclass && gChannel >= 0)
         return classifiedChannel(v, gChannel, gChannelLevel);

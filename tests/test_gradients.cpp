@@ -80,6 +80,40 @@ TEST_CASE("gradients: halfToFloat decodes every half exactly")
     }
 }
 
+TEST_CASE("gradients: a gradient's word decodes exactly, and rounds to the nearest of its exponent")
+{
+    // Every exponent and mantissa: m * 2^(e - 38), sign-extended, each component on its own.
+    for (std::uint32_t e = 0; e < 32; ++e)
+        for (int m = -256; m < 256; ++m)
+            for (int c = 0; c < 3; ++c) {
+                const std::uint32_t w = e << 27 | (std::uint32_t(m) & 0x1FFu) << (9 * c);
+                const float want = std::ldexp(float(m), int(e) - 38);
+                if (gradientComponent(w, c) != want || gradientComponent(w, (c + 1) % 3) != 0.0f)
+                    FAIL_CHECK("word " << w << " component " << c << " decodes to " << gradientComponent(w, c)
+                                       << ", expected " << want);
+            }
+    // Encoding: the largest component keeps a mantissa in [128, 255], each is the nearest multiple
+    // of its word's unit 2^(e - 39), so within half of it.
+    test::Lcg rng{99u};
+    for (int i = 0; i < 20000; ++i) {
+        const double s = std::ldexp(1.0, -int(rng.uniform01() * 30.0)); // magnitudes 1 .. 2^-30
+        const glm::dvec3 g((rng.uniform01() * 2.0 - 1.0) * s, (rng.uniform01() * 2.0 - 1.0) * s,
+                           (rng.uniform01() * 2.0 - 1.0) * s);
+        const std::uint32_t w = encodeGradient(g);
+        const double unit = std::ldexp(1.0, int(w >> 27) - 38);
+        const double top = std::max({std::abs(g.x), std::abs(g.y), std::abs(g.z)});
+        if ((w >> 27) > 0u)
+            CHECK(top / unit >= 127.5);
+        for (int c = 0; c < 3; ++c)
+            CHECK(std::abs(double(gradientComponent(w, c)) - g[c]) <= 0.5 * unit);
+    }
+    CHECK(encodeGradient(glm::dvec3(0.0)) == 0u);
+    const std::uint32_t unitBox = encodeGradient(glm::dvec3(1.0, -1.0, 0.5));
+    CHECK(gradientComponent(unitBox, 0) == 1.0f);
+    CHECK(gradientComponent(unitBox, 1) == -1.0f);
+    CHECK(gradientComponent(unitBox, 2) == 0.5f);
+}
+
 TEST_CASE("gradients: the lattice estimators are exact for linear functions, in lattice units")
 {
     const glm::dvec3 a(0.7, -1.3, 2.1);
@@ -87,7 +121,7 @@ TEST_CASE("gradients: the lattice estimators are exact for linear functions, in 
         CAPTURE(std::string(gridName(grid)));
         const Volume vol = linearVolume(grid, a, 0.25);
         const LatticeGradients g = latticeGradients(vol);
-        REQUIRE(g.halves.size() == 4 * vol.sampleCount());
+        REQUIRE(g.words.size() == vol.sampleCount());
         REQUIRE(g.scale > 0.0);
         // In lattice units: world gradient / latticeScale (CC: times T; BCC: times a/2).
         const glm::dvec3 expect = a / vol.lattice.latticeScale();
@@ -98,11 +132,11 @@ TEST_CASE("gradients: the lattice estimators are exact for linear functions, in 
             if (!interior(vol.lattice, vol.lattice.indexOf(i)))
                 continue;
             for (int c = 0; c < 3; ++c) {
-                const double got = double(halfToFloat(g.halves[4 * i + std::size_t(c)])) * g.scale;
-                // Half floats keep 11 bits; the float samples add ~1e-6 relative.
-                CHECK(std::abs(got - expect[c]) <= 1e-3 * top);
+                const double got = double(gradientComponent(g.words[i], c)) * g.scale;
+                // The word rounds to half a unit of the largest component's 8-bit mantissa (at least
+                // 128 units): at most top / 256; the float samples add ~1e-6 relative.
+                CHECK(std::abs(got - expect[c]) <= top / 256.0 + 1e-5 * top);
             }
-            CHECK(g.halves[4 * i + 3] == 0);
             ++checked;
         }
         CHECK(checked > 50);
@@ -111,7 +145,7 @@ TEST_CASE("gradients: the lattice estimators are exact for linear functions, in 
     Volume flat = linearVolume(Grid::CC, glm::dvec3(0.0), 0.25);
     const LatticeGradients z = latticeGradients(flat);
     CHECK(z.scale == 0.0);
-    CHECK(std::all_of(z.halves.begin(), z.halves.end(), [](std::uint16_t h) { return h == 0; }));
+    CHECK(std::all_of(z.words.begin(), z.words.end(), [](std::uint32_t w) { return w == 0u; }));
 }
 
 TEST_CASE("gradients: lattice normals follow ML's analytic gradient more closely than the reconstruction's")

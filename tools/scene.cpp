@@ -352,7 +352,7 @@ void addRenderFlags(CLI::App& cmd, RenderOptions& o)
         ->capture_default_str();
     cmd.add_option("--gradients", o.gradients,
                    "Shading normals: reconstruction (central differences of the scheme) or lattice (a gradient "
-                   "per sample, reconstructed by the scheme: faster, 8 bytes per sample)")
+                   "per sample, reconstructed by the scheme: faster, 4 bytes per sample)")
         ->check(CLI::IsMember({"reconstruction", "lattice"}))
         ->capture_default_str();
     cmd.add_option("--ambient", o.light.ambient, "Phong ambient coefficient")->capture_default_str();

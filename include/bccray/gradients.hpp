@@ -13,10 +13,14 @@
 
 namespace bccray {
 
-// Per stored sample, in storage order, four IEEE half floats: x, y, z of the gradient in lattice
-// units divided by the largest |component| over the volume (shading needs the direction only, and
-// half floats then keep 11 bits of every component), and 0. The device reads them as an RGBA16F
-// texel buffer, the CPU reference decodes the same bits (halfToFloat): the two agree exactly.
+// Per stored sample, in storage order, one 32-bit word: x, y, z of the gradient in lattice units
+// divided by `scale`, the power of two at or above the largest |component| over the volume
+// (shading needs the direction only; a power of two, so that a block of the volume, whose own may
+// be another, keeps the same mantissas and normals), as three
+// 9-bit two's-complement mantissas with a shared exponent (encodeGradient): the largest component
+// of each sample keeps 8 bits, the others as many as it leaves them, from 1 down to 2^-32 of the
+// volume's largest. The device reads them as an R32_UINT texel buffer, the CPU reference decodes
+// the same bits (gradientComponent, shaders/shared/voxel.h: decodeGradient): the two agree exactly.
 // Both estimators are fourth-order (errors O(h^4) for smooth data), from the samples alone:
 //  - CC: (8 (f(i+1) - f(i-1)) - (f(i+2) - f(i-2))) / 12 per axis;
 //  - BCC: (4 G1 + G2 - 2 G3) / 3 of the second-order estimates of three shells of neighbours
@@ -26,11 +30,17 @@ namespace bccray {
 // lattice are clamped to its border, as the schemes clamp. Built on the CPU, on every core.
 struct LatticeGradients
 {
-    std::vector<std::uint16_t> halves; // 4 per sample
+    std::vector<std::uint32_t> words; // 1 per sample
     double scale = 0.0;                // the divisor (0: a constant volume, every gradient is 0)
 };
 
 LatticeGradients latticeGradients(const Volume& vol, int threads = 0);
+
+// One gradient's word: mantissas m_c (bits 9c .. 9c + 8) and exponent e (bits 27-31), each
+// component m_c 2^(e - 38), rounded to nearest. g's components must lie in [-1, 1].
+std::uint32_t encodeGradient(glm::dvec3 g);
+// Component c (0: x, 1: y, 2: z) of such a word, exactly.
+float gradientComponent(std::uint32_t word, int c);
 
 // An IEEE half float's value (exact: every half is a float).
 float halfToFloat(std::uint16_t h);

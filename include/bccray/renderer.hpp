@@ -131,7 +131,7 @@ struct VolumeUpload
     // Bricks of at most this many samples (0: as many as one texel buffer holds; tests use small).
     std::uint64_t maxBrickSamples = 0;
     // Also build the lattice gradients (<bccray/gradients.hpp>, on the CPU) and keep them with the
-    // volume (8 bytes per sample, one texel buffer): frames that shade with Gradients::Lattice need
+    // volume (4 bytes per sample, one texel buffer): frames that shade with Gradients::Lattice need
     // them.
     bool latticeGradients = false;
     // Also keep each sample's neighbours in its plane in one texel, so that an interpolation reads

@@ -120,7 +120,7 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_RAYCAST_BINDING_PIXELS 3  // vec4 per pixel
 #define BCC_RAYCAST_BINDING_COUNTS 4  // uint per pixel: samples, then (after all pixels) cells leapt
 #define BCC_RAYCAST_BINDING_CELLS 5   // float per macrocell (engine/macrocells.hpp)
-#define BCC_RAYCAST_BINDING_GRADIENTS 6 // the lattice gradients, RGBA16F texels (engine/gradients.hpp)
+#define BCC_RAYCAST_BINDING_GRADIENTS 6 // the lattice gradients, R32_UINT texels (engine/gradients.hpp)
 #define BCC_RAYCAST_BINDING_PACKED 7  // packed neighbours: each sample's 2x2 quad of a plane, RGBA texels (raycast.comp)
 #define BCC_RAYCAST_BINDING_BRICKS 8  // bricks 1..BCC_MAX_BRICKS-1
 // shaders/probe.comp

@@ -26,5 +26,16 @@ BCC_INLINE float decodeVoxel(uint word, int type)
     return float(word);
 }
 
+// Component c (0: x, 1: y, 2: z) of a lattice gradient's word (engine/gradients.hpp): three 9-bit
+// two's-complement mantissas m (x in bits 0-8, y 9-17, z 18-26) and a shared exponent e (bits
+// 27-31), the component m * 2^(e - 38). Exact on every backend: a 9-bit integer times a power of
+// two (2^-38 .. 2^-7, normal floats), built from its bits.
+BCC_INLINE float decodeGradient(uint word, int c)
+{
+    int m = int(word << uint(23 - 9 * c)) >> 23;
+    float scale = uintBitsToFloat(((word >> 27u) + 89u) << 23u);
+    return float(m) * scale;
+}
+
 BCC_NAMESPACE_END
 #endif
