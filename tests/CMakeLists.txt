@@ -129,7 +129,7 @@ if(BCCRAY_MPI AND NOT BCCRAY_SANITIZE)
   set_tests_properties(test_mpi PROPERTIES LABELS vulkan TIMEOUT 900)
 endif()
 # Failures injected under the renderer (out of memory, device lost): errors, never crashes or leaks.
-bccray_test(test_faults vulkan test_faults.cpp)
+bccray_test(test_faults vulkan test_faults.cpp fault_injection.cpp)
 # The embedding API: targets, staged uploads, frames updated in place, lifetimes, allocation callbacks.
 bccray_test(test_renderer_api vulkan test_renderer_api.cpp)
 # What the API refuses: codes and messages for each refused input.
