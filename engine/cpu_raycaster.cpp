@@ -97,10 +97,15 @@ inline bool CpuKernel::jitterEnabled() { return P.jitter.x != 0; }
 inline bool CpuKernel::skippingEnabled() { return P.macro.w > 0; }
 inline bool CpuKernel::latticeGradientsEnabled() { return P.features.y == BCC_SHADING_LATTICE; }
 
-// The ground truth (analytic) shades with central differences of the function itself.
+// The ground truth (analytic) shades with central differences of the function itself, six calls.
 inline bool CpuKernel::schemeGradientEnabled()
 {
     return !analytic && schemeHasGradient(scheme);
+}
+
+inline bool CpuKernel::schemeDifferencesEnabled()
+{
+    return !analytic && schemeHasDifferences(scheme);
 }
 
 inline float CpuKernel::sampleWorld(vec3 p)

@@ -135,6 +135,7 @@ bool jitterEnabled() { return kJitter; }
 bool skippingEnabled() { return kSkip; }
 bool latticeGradientsEnabled() { return kShading && kLatticeGradients; }
 bool schemeGradientEnabled() { return schemeHasGradient(BCC_SCHEME); }
+bool schemeDifferencesEnabled() { return schemeHasDifferences(BCC_SCHEME); }
 float reconstructAt(vec3 q) { return reconstructScheme(BCC_SCHEME, q); }
 float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }
 

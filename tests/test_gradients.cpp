@@ -5,7 +5,9 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -112,6 +114,68 @@ TEST_CASE("gradients: a gradient's word decodes exactly, and rounds to the neare
     CHECK(gradientComponent(unitBox, 0) == 1.0f);
     CHECK(gradientComponent(unitBox, 1) == -1.0f);
     CHECK(gradientComponent(unitBox, 2) == 0.5f);
+}
+
+TEST_CASE("gradients: CC trilinear's joint central differences equal six reconstructions, bit for bit")
+{
+    // Unit spacing at the origin: the lattice coordinates of a world point are the point itself.
+    Volume vol;
+    vol.lattice.grid = Grid::CC;
+    vol.lattice.dims = glm::ivec3(9, 10, 11);
+    vol.lattice.spacing = glm::dvec3(1.0);
+    vol.lattice.origin = glm::dvec3(0.0);
+    vol.boxMin = vol.lattice.boundsMin();
+    vol.boxMax = vol.lattice.boundsMax();
+    vol.allocate(VoxelType::Float32);
+    test::Lcg rng{12345u};
+    for (std::size_t i = 0; i < vol.lattice.sampleCount(); ++i)
+        vol.floats()[i] = float(2.0 * rng.uniform01() - 1.0);
+    vol.updateRange();
+    // What composite.h's gradientAt computed before the joint form: each neighbour's coordinate
+    // q +- 1.0f rounded, reconstructed on its own.
+    auto sixReconstructions = [&](glm::vec3 q) {
+        glm::vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            glm::vec3 up = q;
+            glm::vec3 down = q;
+            up[a] = up[a] + 1.0f;
+            down[a] = down[a] - 1.0f;
+            const float d = reconstructAtLattice(vol, Scheme::CCTrilinear, up) -
+                            reconstructAtLattice(vol, Scheme::CCTrilinear, down);
+            g[a] = d * (0.5f * 1.0f);
+        }
+        return g;
+    };
+    // Where q +- 1 rounds onto the next integer (the neighbour's fraction is then 0, its cube a
+    // row further): the float just below 1, 2, 4, 8 (plus) and just above -1, -2, -4 (minus, the
+    // ray outside the volume); and the borders, where rows and planes are clamped.
+    const std::vector<float> special = {std::nextafter(1.0f, 0.0f), std::nextafter(2.0f, 0.0f),
+                                        std::nextafter(4.0f, 0.0f), std::nextafter(8.0f, 0.0f),
+                                        -std::ldexp(1.0f, -25), -1.0f - std::ldexp(1.0f, -23),
+                                        -3.0f - std::ldexp(1.0f, -22), 0.0f, 8.5f, 9.25f, -0.75f};
+    std::vector<glm::vec3> points;
+    for (float x : special)
+        for (float y : special)
+            for (float z : special)
+                points.emplace_back(x, y, z);
+    for (int i = 0; i < 4000; ++i)
+        points.emplace_back(float(-2.0 + 13.0 * rng.uniform01()), float(-2.0 + 14.0 * rng.uniform01()),
+                            float(-2.0 + 15.0 * rng.uniform01()));
+    int rounded = 0;
+    int mismatches = 0;
+    for (const glm::vec3 q : points) {
+        for (int a = 0; a < 3; ++a)
+            rounded += std::floor(q[a] + 1.0f) != std::floor(q[a]) + 1.0f ||
+                       std::floor(q[a] - 1.0f) != std::floor(q[a]) - 1.0f;
+        const glm::vec3 got = gradientCpu(vol, Scheme::CCTrilinear, q);
+        const glm::vec3 want = sixReconstructions(q);
+        for (int a = 0; a < 3; ++a)
+            if (std::bit_cast<std::uint32_t>(got[a]) != std::bit_cast<std::uint32_t>(want[a]) && mismatches++ < 5)
+                MESSAGE("q = (" << q.x << ", " << q.y << ", " << q.z << ") axis " << a << ": " << got[a]
+                                << " != " << want[a]);
+    }
+    CHECK(mismatches == 0);
+    CHECK(rounded >= 7 * 121 * 3); // the rounding cases are exercised, on every axis
 }
 
 TEST_CASE("gradients: the lattice estimators are exact for linear functions, in lattice units")

@@ -20,7 +20,8 @@ struct March
 // Gradient of the reconstruction at lattice coordinates q, in world units: the scheme's own where
 // it has one (schemeGradientEnabled(), supplied by the including side: the box spline), else
 // central differences one lattice unit apart (CC: one voxel; BCC: half a cube side, the spacing of
-// its planes). One loop over the six neighbours, so that a shader inlines the scheme once here.
+// its planes): from the scheme's joint form where it has one (schemeDifferencesEnabled()), else
+// one loop over the six neighbours, so that a shader inlines the scheme once here.
 BCC_INLINE vec3 gradientAt(vec3 q)
 {
     if (latticeGradientsEnabled()) {
@@ -43,6 +44,13 @@ BCC_INLINE vec3 gradientAt(vec3 q)
         precise float sy = g.y * P.latticeScale.y;
         precise float sz = g.z * P.latticeScale.z;
         return vec3(sx, sy, sz);
+    }
+    if (schemeDifferencesEnabled()) {
+        vec3 d = differencesScheme(activeScheme(), q);
+        precise float dx = d.x * (0.5f * P.latticeScale.x);
+        precise float dy = d.y * (0.5f * P.latticeScale.y);
+        precise float dz = d.z * (0.5f * P.latticeScale.z);
+        return vec3(dx, dy, dz);
     }
     float f[6];
     for (int i = 0; i < 6; ++i) {

@@ -41,6 +41,10 @@ bool latticeGradientsEnabled();
 // instead of central differences of reconstructAt().
 bool schemeGradientEnabled();
 
+// Whether the central differences come from the scheme's joint form (schemes.h:
+// schemeHasDifferences, differencesScheme) instead of six calls of reconstructAt().
+bool schemeDifferencesEnabled();
+
 // The reconstruction at lattice coordinates q (schemes.h: reconstructScheme; the CPU's ground
 // truth substitutes an analytic function).
 float reconstructAt(vec3 q);

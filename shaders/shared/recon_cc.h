@@ -34,6 +34,91 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
     return itrilerp(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, t);
 }
 
+// The central differences of the trilinear reconstruction one voxel apart around q, per axis
+// f(q + e_i) - f(q - e_i), where each f is what reconCCTrilinear gives at q +- e_i (q's coordinate
+// plus or minus 1.0, rounded) with the same corners, fractions and order of operations; but the
+// six are computed together: their cubes share rows and planes with the cube around q, so that
+// they read 10 quads besides its two (12 one by one) and take 32 linear interpolations (42), with
+// the indices worked out once. Where q +- 1 rounds onto the next integer (q the float just below an
+// integer at a power of two, or just above one below zero) the neighbour's fraction is 0 and its
+// cube starts a row or plane further: the rows it needs are then the value's (minus), or one row
+// of which the fraction 0 takes all (plus; the same result unless a sample in the row beyond it is
+// not finite, which six reconstructions turn into NaN).
+BCC_INLINE vec3 ccTrilinearDifferences(vec3 q)
+{
+    vec3 f = floor(q);
+    ivec3 c = ivec3(f);
+    precise vec3 t = q - f;
+    vec3 qp = vec3(q.x + 1.0f, q.y + 1.0f, q.z + 1.0f);
+    vec3 qm = vec3(q.x - 1.0f, q.y - 1.0f, q.z - 1.0f);
+    vec3 fp = floor(qp);
+    vec3 fm = floor(qm);
+    precise vec3 tp = qp - fp;
+    precise vec3 tm = qm - fm;
+    ivec3 o = storedOrigin();
+    ivec2 n = storedRows();
+    // Clamped coordinates: x0, x1; y0 - 1 .. y1 + 1; z0 - 1 .. z1 + 1 less the stored origin (as
+    // reconCCTrilinear keeps them). The columns of +-x come from q.x +- 1 itself.
+    ivec2 X = ivec2(clamp(c.x, 0, P.lattice.x - 1), clamp(c.x + 1, 0, P.lattice.x - 1));
+    ivec4 Y = ivec4(clamp(c.y - 1, 0, P.lattice.y - 1), clamp(c.y, 0, P.lattice.y - 1),
+                    clamp(c.y + 1, 0, P.lattice.y - 1), clamp(c.y + 2, 0, P.lattice.y - 1));
+    ivec4 Z = ivec4(clamp(c.z - 1, 0, P.lattice.z - 1) - o.z, clamp(c.z, 0, P.lattice.z - 1) - o.z,
+                    clamp(c.z + 1, 0, P.lattice.z - 1) - o.z, clamp(c.z + 2, 0, P.lattice.z - 1) - o.z);
+    int dx = X.y - X.x;
+    int dy = (Y.z - Y.y) * n.x;
+    // The value's quads (rows y0, y1 at columns x0, x1) in planes z0 and z1: what reconCCTrilinear
+    // reads at q.
+    vec4 a = fetchQuad((Z.y * n.y + Y.y - o.y) * n.x + X.x - o.x, dx, dy);
+    vec4 b = fetchQuad((Z.z * n.y + Y.y - o.y) * n.x + X.x - o.x, dx, dy);
+    // Its rows linear along x, then its planes along y.
+    precise float a0 = ilerp(a.x, a.y, t.x);
+    precise float a1 = ilerp(a.z, a.w, t.x);
+    precise float b0 = ilerp(b.x, b.y, t.x);
+    precise float b1 = ilerp(b.z, b.w, t.x);
+    precise float ya = ilerp(a0, a1, t.y);
+    precise float yb = ilerp(b0, b1, t.y);
+    // +-x: the same rows at columns x0 - 1, x0 and x1, x1 + 1.
+    int xm0 = clamp(int(fm.x), 0, P.lattice.x - 1);
+    int xm1 = clamp(int(fm.x) + 1, 0, P.lattice.x - 1);
+    int xp0 = clamp(int(fp.x), 0, P.lattice.x - 1);
+    int xp1 = clamp(int(fp.x) + 1, 0, P.lattice.x - 1);
+    vec4 am = fetchQuad((Z.y * n.y + Y.y - o.y) * n.x + xm0 - o.x, xm1 - xm0, dy);
+    vec4 bm = fetchQuad((Z.z * n.y + Y.y - o.y) * n.x + xm0 - o.x, xm1 - xm0, dy);
+    vec4 ap = fetchQuad((Z.y * n.y + Y.y - o.y) * n.x + xp0 - o.x, xp1 - xp0, dy);
+    vec4 bp = fetchQuad((Z.z * n.y + Y.y - o.y) * n.x + xp0 - o.x, xp1 - xp0, dy);
+    float fxm = itrilerp(am.x, am.y, am.z, am.w, bm.x, bm.y, bm.z, bm.w, vec3(tm.x, t.y, t.z));
+    float fxp = itrilerp(ap.x, ap.y, ap.z, ap.w, bp.x, bp.y, bp.z, bp.w, vec3(tp.x, t.y, t.z));
+    // +-y: rows y0 - 1, y0 and y1, y1 + 1 (the value's y0 and y1 with one new row each).
+    vec4 ayp = fetchQuad((Z.y * n.y + Y.z - o.y) * n.x + X.x - o.x, dx, (Y.w - Y.z) * n.x);
+    vec4 byp = fetchQuad((Z.z * n.y + Y.z - o.y) * n.x + X.x - o.x, dx, (Y.w - Y.z) * n.x);
+    vec4 aym = fetchQuad((Z.y * n.y + Y.x - o.y) * n.x + X.x - o.x, dx, (Y.y - Y.x) * n.x);
+    vec4 bym = fetchQuad((Z.z * n.y + Y.x - o.y) * n.x + X.x - o.x, dx, (Y.y - Y.x) * n.x);
+    precise float a2 = ilerp(ayp.z, ayp.w, t.x);
+    precise float b2 = ilerp(byp.z, byp.w, t.x);
+    precise float aM = ilerp(aym.x, aym.y, t.x);
+    precise float bM = ilerp(bym.x, bym.y, t.x);
+    bool rowAbove = fp.y == f.y + 1.0f;
+    precise float yap = ilerp(rowAbove ? a1 : a2, a2, tp.y);
+    precise float ybp = ilerp(rowAbove ? b1 : b2, b2, tp.y);
+    bool rowBelow = fm.y == f.y - 1.0f;
+    precise float yam = ilerp(rowBelow ? aM : a0, rowBelow ? a0 : a1, tm.y);
+    precise float ybm = ilerp(rowBelow ? bM : b0, rowBelow ? b0 : b1, tm.y);
+    precise float fyp = ilerp(yap, ybp, t.z);
+    precise float fym = ilerp(yam, ybm, t.z);
+    // +-z: planes z0 - 1, z0 and z1, z1 + 1 (the value's planes with one new plane each).
+    vec4 cm = fetchQuad((Z.x * n.y + Y.y - o.y) * n.x + X.x - o.x, dx, dy);
+    vec4 cp = fetchQuad((Z.w * n.y + Y.y - o.y) * n.x + X.x - o.x, dx, dy);
+    float ym = ibilerp(cm.x, cm.y, cm.z, cm.w, t.x, t.y);
+    float yp = ibilerp(cp.x, cp.y, cp.z, cp.w, t.x, t.y);
+    bool planeBelow = fm.z == f.z - 1.0f;
+    precise float fzm = ilerp(planeBelow ? ym : ya, planeBelow ? ya : yb, tm.z);
+    precise float fzp = ilerp(fp.z == f.z + 1.0f ? yb : yp, yp, tp.z);
+    precise float gx = fxp - fxm;
+    precise float gy = fyp - fym;
+    precise float gz = fzp - fzm;
+    return vec3(gx, gy, gz);
+}
+
 // Bilinear interpolation in slice m of the stack along `axis`, at in-plane coordinates (qb, qc)
 // of the next two axes in cyclic order.
 BCC_INLINE float ccSliceBilinear(int axis, int m, float qb, float qc)

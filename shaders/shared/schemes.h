@@ -76,4 +76,21 @@ BCC_INLINE vec3 gradientScheme(int s_, vec3 q)
     return vec3(0.0f, 0.0f, 0.0f);
 }
 
+// Schemes whose central differences (composite.h: gradientAt) have a form that reads the six
+// neighbours' samples together (ccTrilinearDifferences), with the same result.
+BCC_INLINE bool schemeHasDifferences(int s_)
+{
+    const int s = BCC_PIPELINE_SCHEME(s_);
+    return s == BCC_SCHEME_CC_TRILINEAR;
+}
+
+// Those differences at lattice coordinates q, f(q + e_i) - f(q - e_i) per axis.
+BCC_INLINE vec3 differencesScheme(int s_, vec3 q)
+{
+    const int s = BCC_PIPELINE_SCHEME(s_);
+    if (s == BCC_SCHEME_CC_TRILINEAR)
+        return ccTrilinearDifferences(q);
+    return vec3(0.0f, 0.0f, 0.0f);
+}
+
 #endif
