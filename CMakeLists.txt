@@ -145,7 +145,7 @@ set(BCCRAY_SPIRV_OPT_PASSES
   --merge-blocks --convert-local-access-chains --eliminate-local-single-block --eliminate-dead-code-aggressive
   --copy-propagate-arrays --vector-dce --eliminate-dead-inserts --eliminate-dead-members
   --eliminate-local-single-store --merge-blocks --ssa-rewrite --redundancy-elimination --simplify-instructions
-  --eliminate-dead-code-aggressive --cfg-cleanup)
+  --eliminate-dead-code-aggressive --cfg-cleanup --compact-ids)
 if(NOT BCCRAY_SPIRV_FROM)
   # The host tool that embeds a module (built for the build machine, before the shaders).
   add_executable(bccray_spirv_embed tools/gen/spirv_embed.cpp)
