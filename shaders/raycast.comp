@@ -121,7 +121,15 @@ vec4 fetchQuad(int index, int db, int dc)
         float f11 = db == 0 ? f01 : (dc == 0 ? f10 : decodeVoxel(w.w, kVoxelType));
         return vec4(f00, f10, f01, f11);
     }
-    return vec4(fetchVoxel(index), fetchVoxel(index + db), fetchVoxel(index + dc), fetchVoxel(index + db + dc));
+    // The four texels by a loop, so that the pipeline's code holds fetchVoxel (and the brick
+    // selection of fetchSample) once per quad: lavapipe translates and inlines this path before
+    // kPacked removes it, and four copies per quad took most of a packed pipeline's build time
+    // (CC trilinear shaded 327 -> 215 ms). It unrolls it where the path is live, and renders as
+    // fast as with the four calls written out.
+    vec4 r;
+    for (int i = 0; i < 4; ++i)
+        r[i] = fetchVoxel(index + (i & 1) * db + (i >> 1) * dc);
+    return r;
 }
 
 int activeScheme() { return BCC_SCHEME; }
