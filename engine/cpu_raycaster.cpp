@@ -163,9 +163,9 @@ std::uint64_t RenderOutput::totalLeapt() const
     return n;
 }
 
-RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads)
+RenderOutput renderCpu(const Volume& vol, const Frame& frame, int threads)
 {
-    return renderCpuImpl(vol, frame, scheme, threads, nullptr);
+    return renderCpuImpl(vol, frame, frame.scheme, threads, nullptr);
 }
 
 RenderOutput renderAnalytic(const Volume& vol, const Frame& frame, double (*f)(glm::dvec3), int threads)
@@ -264,18 +264,17 @@ std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, S
     return values;
 }
 
-std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme,
-                            const std::vector<glm::vec3>& worldPoints)
+std::vector<float> probeCpu(const Volume& vol, const Frame& frame, const std::vector<glm::vec3>& worldPoints)
 {
-    return probeCpu(vol, frame.params, scheme, worldPoints);
+    return probeCpu(vol, frame.params, frame.scheme, worldPoints);
 }
 
-TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame, Scheme scheme)
+TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame)
 {
     TransparencyCount total;
     if (frame.params.features.x != BCC_MODE_DVR || frame.params.features.z != 0)
         return total;
-    sh::CpuKernel k = makeKernel(vol, frame, scheme);
+    sh::CpuKernel k = makeKernel(vol, frame, frame.scheme);
     k.P.macro.w = 0; // every sample, as without skipping
     k.P.features.y = BCC_SHADING_NONE; // shading classifies nothing
     k.counts = &total;

@@ -203,7 +203,7 @@ TEST_CASE("the renderer refuses hand-edited frames, stale handles and orphaned f
         REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }).ok());
         auto out = r.readback(*gf);
         REQUIRE(out.ok());
-        CHECK(test::compareImages(renderCpu(cc, *frame, Scheme::CCTrilinear), *out).maxFloat == 0.0f);
+        CHECK(test::compareImages(renderCpu(cc, *frame), *out).maxFloat == 0.0f);
         // A destroyed frame: every call refuses it.
         r.destroyFrame(*gf);
         r.destroyFrame(*gf);

@@ -52,8 +52,8 @@ TEST_CASE("clipping: the same image on both backends, with and without skipping,
             rs.skipEmpty = false;
             auto off = prepareFrame(vol, tf, rs, scheme);
             REQUIRE(off.ok());
-            const RenderOutput a = renderCpu(vol, *on, scheme);
-            const RenderOutput b = renderCpu(vol, *off, scheme);
+            const RenderOutput a = renderCpu(vol, *on);
+            const RenderOutput b = renderCpu(vol, *off);
             const test::ImageDiff d = test::compareImages(a, b);
             CHECK_MESSAGE(d.maxFloat == 0.0f, "skipping changed the clipped image: " << d.maxFloat << " "
                                                   << test::writeDiffImage("clip_skip", a, b));
@@ -62,7 +62,7 @@ TEST_CASE("clipping: the same image on both backends, with and without skipping,
             rs.clipPlanes.clear();
             auto whole = prepareFrame(vol, tf, rs, scheme);
             REQUIRE(whole.ok());
-            const RenderOutput w = renderCpu(vol, *whole, scheme);
+            const RenderOutput w = renderCpu(vol, *whole);
             CHECK(b.totalSamples() < w.totalSamples());
             CHECK(test::compareImages(b, w).maxFloat > 0.0f);
             if (!vk)
@@ -94,8 +94,8 @@ TEST_CASE("clipping: samples stay where they are, so clipping nothing changes no
     rs.clipPlanes = {glm::dvec4(0.0, 0.0, 1.0, 10.0), glm::dvec4(1.0, 1.0, 1.0, 20.0)};
     auto loose = prepareFrame(vol, tf, rs, Scheme::BCCSheared);
     REQUIRE(loose.ok());
-    const RenderOutput a = renderCpu(vol, *plain, Scheme::BCCSheared);
-    const RenderOutput b = renderCpu(vol, *loose, Scheme::BCCSheared);
+    const RenderOutput a = renderCpu(vol, *plain);
+    const RenderOutput b = renderCpu(vol, *loose);
     const test::ImageDiff d = test::compareImages(a, b);
     CHECK(d.maxFloat == 0.0f);
     CHECK(d.samplesEqual);
@@ -104,7 +104,7 @@ TEST_CASE("clipping: samples stay where they are, so clipping nothing changes no
     rs.background = glm::dvec3(0.25, 0.5, 0.75);
     auto none = prepareFrame(vol, tf, rs, Scheme::BCCSheared);
     REQUIRE(none.ok());
-    const RenderOutput c = renderCpu(vol, *none, Scheme::BCCSheared);
+    const RenderOutput c = renderCpu(vol, *none);
     CHECK(c.totalSamples() == 0);
     for (const glm::vec4& px : c.pixels)
         CHECK((px.r == 0.25f && px.g == 0.5f && px.b == 0.75f && px.a == 0.0f));

@@ -64,7 +64,7 @@ void conform(Scheme scheme, int res, int w, int h, const RenderSettings& base = 
         }
         auto frame = prepareFrame(*vol, tf, rs, scheme);
         REQUIRE_MESSAGE(frame.ok(), frame.error());
-        const RenderOutput cpu = renderCpu(*vol, *frame, scheme);
+        const RenderOutput cpu = renderCpu(*vol, *frame);
         auto gpu = renderVulkan(*vk, *vol, *frame);
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
         test::checkValidationClean();
@@ -148,7 +148,7 @@ TEST_CASE("conformance: early ray termination off and a background")
     rs.camera = orbitCamera(*vol, OrbitView{});
     auto frame = prepareFrame(*vol, TransferFunction::defaultPreset(), rs, Scheme::CCTrilinear);
     REQUIRE(frame.ok());
-    const RenderOutput cpu = renderCpu(*vol, *frame, Scheme::CCTrilinear);
+    const RenderOutput cpu = renderCpu(*vol, *frame);
     auto gpu = renderVulkan(*vk, *vol, *frame);
     REQUIRE(gpu.ok());
     test::checkValidationClean();
@@ -273,8 +273,8 @@ TEST_CASE("adaptive refinement at the deepest level bisects every interval fully
     rs.adaptiveDepth = BCC_MAX_REFINE_DEPTH;
     auto deep = prepareFrame(*vol, tf, rs, Scheme::BCCSheared);
     REQUIRE(deep.ok());
-    const RenderOutput a = renderCpu(*vol, *plain, Scheme::BCCSheared);
-    const RenderOutput b = renderCpu(*vol, *deep, Scheme::BCCSheared);
+    const RenderOutput a = renderCpu(*vol, *plain);
+    const RenderOutput b = renderCpu(*vol, *deep);
     std::size_t checked = 0;
     for (std::size_t i = 0; i < a.samples.size(); ++i) {
         if (a.samples[i] < 2)
@@ -315,7 +315,7 @@ TEST_CASE("a distant camera loses no precision: 10^6 bounding radii frames like 
         rs.camera = orbitCamera(*vol, ov);
         auto frame = prepareFrame(*vol, tf, rs, Scheme::BCCSheared);
         REQUIRE_MESSAGE(frame.ok(), frame.error());
-        img[i] = renderCpu(*vol, *frame, Scheme::BCCSheared);
+        img[i] = renderCpu(*vol, *frame);
         if (VulkanSession* vk = test::vulkan(); vk && i == 1) {
             auto gpu = renderVulkan(*vk, *vol, *frame);
             REQUIRE(gpu.ok());

@@ -49,7 +49,7 @@ Composite renderBlocks(const Volume& whole, const Decomposition& d, const Transf
             auto gpu = renderVulkan(*vk, *vol, *frame);
             REQUIRE_MESSAGE(gpu.ok(), gpu.error());
             test::checkValidationClean();
-            const RenderOutput cpu = renderCpu(*vol, *frame, scheme);
+            const RenderOutput cpu = renderCpu(*vol, *frame);
             const test::ImageDiff g = test::compareImages(gpu->output, cpu);
             CHECK_MESSAGE(g.maxFloat == 0.0f, "block " << b << ": vulkan != cpu by " << g.maxFloat << " at " << g.firstX << ","
                                                     << g.firstY << ": gpu " << gpu->output.pixels[std::size_t(g.firstY * rs.width + g.firstX)].x << " "
@@ -58,7 +58,7 @@ Composite renderBlocks(const Volume& whole, const Decomposition& d, const Transf
                                                     << cpu.pixels[std::size_t(g.firstY * rs.width + g.firstX)].w);
             segs[b] = std::move(gpu->output);
         } else {
-            segs[b] = renderCpu(*vol, *frame, scheme);
+            segs[b] = renderCpu(*vol, *frame);
         }
         c.samples += segs[b].totalSamples();
         any = *frame;
@@ -86,7 +86,7 @@ RenderOutput renderWhole(const Volume& vol, const TransferFunction& tf, const Re
     }
     auto frame = prepareFrame(v, tf, rs, scheme);
     REQUIRE_MESSAGE(frame.ok(), frame.error());
-    return renderCpu(v, *frame, scheme);
+    return renderCpu(v, *frame);
 }
 
 RenderSettings settingsFor(const Volume& vol, RenderMode mode, Scheme scheme)

@@ -25,7 +25,7 @@ TEST_CASE("every failing call of a render, one at a time, returns its error and 
         return;
     const Volume vol = faultVolume();
     const Frame frame = faultFrame(vol);
-    const RenderOutput cpu = renderCpu(vol, frame, Scheme::BCCSheared);
+    const RenderOutput cpu = renderCpu(vol, frame);
     for (bool staged : {false, true}) {
         CAPTURE(staged);
         FaultSession fs(staged);
@@ -206,7 +206,7 @@ TEST_CASE("every failing call of an embedded frame (recorded upload, image targe
     auto second = prepareFrame(vol, TransferFunction::defaultPreset(), rs, Scheme::BCCSheared);
     REQUIRE(second.ok());
     REQUIRE(second->tf.entries.size() > first.tf.entries.size()); // the update grows a buffer
-    const RenderOutput cpu = renderCpu(vol, *second, Scheme::BCCSheared);
+    const RenderOutput cpu = renderCpu(vol, *second);
     std::vector<float> want;
     for (const glm::vec4& p : cpu.pixels)
         want.insert(want.end(), {p.r, p.g, p.b, p.a});

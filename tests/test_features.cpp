@@ -152,7 +152,7 @@ TEST_CASE("features: mode, shading, pre-classification and jitter matrix, vulkan
                     continue;
                 }
                 REQUIRE_MESSAGE(frame.ok(), frame.error());
-                const RenderOutput cpu = renderCpu(*vol, *frame, scheme);
+                const RenderOutput cpu = renderCpu(*vol, *frame);
                 CHECK(cpu.totalSamples() > 0);
                 // Something is drawn: some pixel is not the (black) background.
                 const bool drawn = std::any_of(cpu.pixels.begin(), cpu.pixels.end(),
@@ -222,8 +222,8 @@ TEST_CASE("features: uint8, uint16 and int16 volumes render as the same integers
             const Frame fFloat = frameFor(asFloat, tf, rs, Scheme::CCTrilinear);
             CHECK(fTyped.params.features.w == voxelCode(qt.type));
             CHECK(fFloat.params.features.w == BCC_VOXEL_FLOAT32);
-            const RenderOutput cpuTyped = renderCpu(typed, fTyped, Scheme::CCTrilinear);
-            const RenderOutput cpuFloat = renderCpu(asFloat, fFloat, Scheme::CCTrilinear);
+            const RenderOutput cpuTyped = renderCpu(typed, fTyped);
+            const RenderOutput cpuFloat = renderCpu(asFloat, fFloat);
             CHECK(cpuTyped.totalSamples() > 0);
             CHECK(std::any_of(cpuTyped.pixels.begin(), cpuTyped.pixels.end(),
                               [](const glm::vec4& p) { return p.a > 0.01f; }));
@@ -391,7 +391,7 @@ TEST_CASE("features: iso finds the sphere |p| = 0.5, shaded facing the viewer, w
     rs.camera.fovDeg = 24.0;
     REQUIRE(rs.shading.enabled);
     const Frame frame = frameFor(vol, TransferFunction::defaultPreset(), rs, Scheme::CCTrilinear);
-    const RenderOutput cpu = renderCpu(vol, frame, Scheme::CCTrilinear);
+    const RenderOutput cpu = renderCpu(vol, frame);
     vulkanEqualsCpu(vol, frame, Scheme::CCTrilinear, cpu, "iso_sphere");
 
     const int w = rs.width, c = w / 2;
@@ -461,7 +461,7 @@ TEST_CASE("features: mip shows the maximum along each ray")
     rs.camera.up = glm::dvec3(0.0, 1.0, 0.0);
     rs.camera.fovDeg = 60.0; // wide enough that the corners miss the box
     const Frame frame = frameFor(vol, *tf, rs, Scheme::CCTrilinear);
-    const RenderOutput cpu = renderCpu(vol, frame, Scheme::CCTrilinear);
+    const RenderOutput cpu = renderCpu(vol, frame);
     vulkanEqualsCpu(vol, frame, Scheme::CCTrilinear, cpu, "mip_cone");
 
     const int w = rs.width;
@@ -541,7 +541,7 @@ TEST_CASE("features: pre-classification equals post-classification for a linear 
                 for (int pre = 0; pre < 2; ++pre) {
                     rs.preclassify = pre == 1;
                     const Frame fr = frameFor(*vol, t == 0 ? *linear : nonlinear, rs, scheme);
-                    img[t][pre] = renderCpu(*vol, fr, scheme);
+                    img[t][pre] = renderCpu(*vol, fr);
                 }
             const float linDiff = maxFloatDiff(img[0][0], img[0][1]);
             const float nonlinDiff = maxFloatDiff(img[1][0], img[1][1]);
@@ -575,10 +575,10 @@ TEST_CASE("features: jittered starts are reproducible per seed and unbiased")
         const Frame seed1 = frameFor(*vol, tf, rs, scheme);
         rs.jitterSeed = 2u;
         const Frame seed2 = frameFor(*vol, tf, rs, scheme);
-        const RenderOutput plain = renderCpu(*vol, plainFrame, scheme);
-        const RenderOutput a = renderCpu(*vol, seed1, scheme);
-        const RenderOutput a1 = renderCpu(*vol, seed1, scheme, 1); // another banding of the rows
-        const RenderOutput b = renderCpu(*vol, seed2, scheme);
+        const RenderOutput plain = renderCpu(*vol, plainFrame);
+        const RenderOutput a = renderCpu(*vol, seed1);
+        const RenderOutput a1 = renderCpu(*vol, seed1, 1); // another banding of the rows
+        const RenderOutput b = renderCpu(*vol, seed2);
         CHECK(bitIdentical(a, a1));
         vulkanEqualsCpu(*vol, seed1, scheme, a, tagOf(scheme, "jitter1"));
         vulkanEqualsCpu(*vol, seed2, scheme, b, tagOf(scheme, "jitter2"));

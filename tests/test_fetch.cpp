@@ -146,7 +146,7 @@ TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly
                     rs.isoValue = 0.5 * (vol.minValue + vol.maxValue);
                     auto frame = prepareFrame(vol, tf, rs, s);
                     REQUIRE_MESSAGE(frame.ok(), frame.error());
-                    const RenderOutput cpu = renderCpu(vol, *frame, s);
+                    const RenderOutput cpu = renderCpu(vol, *frame);
                     vk->packedNeighbours = true;
                     // Bricks split the volume (what pre-classification and the lattice gradients
                     // read); the packed copies stay one texel buffer.
@@ -190,7 +190,7 @@ TEST_CASE("fetch: the schemes that read no quads render packed volumes as the CP
         vk->packedNeighbours = before;
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());
         CHECK(gpu->packed); // uploaded, and not read
-        const test::ImageDiff d = test::compareImages(gpu->output, renderCpu(*vol, *frame, s));
+        const test::ImageDiff d = test::compareImages(gpu->output, renderCpu(*vol, *frame));
         CHECK(d.maxFloat == 0.0f);
         test::checkValidationClean();
     }

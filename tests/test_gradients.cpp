@@ -328,8 +328,8 @@ TEST_CASE("gradients: shading from lattice gradients, vulkan == cpu, within a bo
             auto lat = prepareFrame(*vol, tf, rs, c.scheme);
             REQUIRE_MESSAGE(lat.ok(), lat.error());
             CHECK(lat->params.features.y == BCC_SHADING_LATTICE);
-            const RenderOutput cpuDef = renderCpu(*vol, *def, c.scheme);
-            const RenderOutput cpuLat = renderCpu(*vol, *lat, c.scheme);
+            const RenderOutput cpuDef = renderCpu(*vol, *def);
+            const RenderOutput cpuLat = renderCpu(*vol, *lat);
             CHECK(cpuLat.samples == cpuDef.samples); // the same march, other normals
             int max8 = 0;
             const double psnr = psnr8(cpuLat, cpuDef, max8);

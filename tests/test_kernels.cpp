@@ -510,7 +510,7 @@ TEST_CASE("kernels: convergence on Marschner-Lobb")
             // The world path: probeCpu with a frame from prepareFrame (its own shear frame).
             auto frame = prepareFrame(*vol, tf, RenderSettings{}, scheme);
             REQUIRE(frame.ok());
-            const std::vector<float> probed = probeCpu(*vol, *frame, scheme, pts);
+            const std::vector<float> probed = probeCpu(*vol, *frame, pts);
             const MlError viaProbe = mlError(pts, std::vector<double>(probed.begin(), probed.end()));
             // Same scheme, same frame: the two paths differ only by float world -> lattice rounding.
             const std::vector<double> direct = reconDirect(*vol, scheme, frame->shear, pts);

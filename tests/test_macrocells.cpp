@@ -252,7 +252,7 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     CHECK(none->params.clipMin.w == 1.0f);
     CHECK(clipped->params.clipMin.w == 0.0f);
     CHECK(std::all_of(none->cells.begin(), none->cells.end(), [](float v) { return v < 0.0f; }));
-    const RenderOutput dark = renderCpu(vol, *none, Scheme::CCTrilinear);
+    const RenderOutput dark = renderCpu(vol, *none);
     CHECK(dark.totalSamples() == 0);
     if (VulkanSession* vk = test::vulkan()) {
         auto gpu = renderVulkan(*vk, vol, *none);
@@ -265,7 +265,7 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     rs.skipEmpty = false;
     auto noneOff = prepareFrame(vol, clear, rs, Scheme::CCTrilinear, &g);
     REQUIRE(noneOff.ok());
-    CHECK(test::compareImages(dark, renderCpu(vol, *noneOff, Scheme::CCTrilinear)).maxFloat == 0.0f);
+    CHECK(test::compareImages(dark, renderCpu(vol, *noneOff)).maxFloat == 0.0f);
 }
 
 TEST_CASE("macrocells: the distance map is the exact Chebyshev distance, both ways")

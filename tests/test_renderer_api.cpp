@@ -209,7 +209,7 @@ TEST_CASE("renders into the application's rgba8, rgba16f and rgba32f storage ima
     REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }).ok());
     auto own = r.readback(*gf);
     REQUIRE(own.ok());
-    const RenderOutput cpu = renderCpu(vol, frame, defaultScheme(Grid::BCC));
+    const RenderOutput cpu = renderCpu(vol, frame);
     CHECK(test::compareImages(cpu, *own).maxFloat == 0.0f);
     const std::vector<std::uint8_t> png = toRgba8(own->pixels);
     const std::size_t n = std::size_t(w) * std::size_t(h);
@@ -309,8 +309,7 @@ TEST_CASE("uploads through staging copies, recorded or submitted, equal direct w
             CAPTURE(gridName(grid));
             const Volume vol = testVolume(grid, type);
             const Frame frame = testFrame(vol, 24, 20);
-            const Scheme scheme = defaultScheme(grid);
-            const RenderOutput cpu = renderCpu(vol, frame, scheme);
+            const RenderOutput cpu = renderCpu(vol, frame);
             // Without a way to upload, a staged renderer refuses.
             auto nowhere = r.createVolume(vol);
             REQUIRE_FALSE(nowhere.ok());
@@ -394,7 +393,7 @@ TEST_CASE("a frame is updated in place for a new camera, transfer function and s
         REQUIRE(vk->submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }).ok());
         auto out = r.readback(*gf);
         REQUIRE(out.ok());
-        CHECK(test::compareImages(renderCpu(vol, *frame, scheme), *out).maxFloat == 0.0f);
+        CHECK(test::compareImages(renderCpu(vol, *frame), *out).maxFloat == 0.0f);
     }
     // Another image size needs another frame.
     auto bigger = r.updateFrame(*gf, testFrame(vol, 33, 24));
@@ -441,7 +440,7 @@ TEST_CASE("the application's allocation callbacks see every object, and destroyi
         REQUIRE((*sub)->run([&](VkCommandBuffer cmd) { return r->recordRender(cmd, *gf); }).ok());
         auto out = r->readback(*gf);
         REQUIRE(out.ok());
-        CHECK(test::compareImages(renderCpu(vol, frame, defaultScheme(Grid::CC)), *out).maxFloat == 0.0f);
+        CHECK(test::compareImages(renderCpu(vol, frame), *out).maxFloat == 0.0f);
         CHECK(counts.total > 0);
         CHECK(test::liveObjects(*r) == 2);
         // The frame and the volume are left to the renderer's destructor.
@@ -505,7 +504,7 @@ TEST_CASE("two renderers on one device render at once from two threads")
     for (Grid g : {Grid::CC, Grid::BCC}) {
         Job j{g, testVolume(g), {}, {}, {}, 0};
         j.frame = testFrame(j.vol, 24, 18, g == Grid::CC ? 30.0 : 120.0);
-        j.want = renderCpu(j.vol, j.frame, defaultScheme(g));
+        j.want = renderCpu(j.vol, j.frame);
         jobs.push_back(std::move(j));
     }
     constexpr int kRenders = 4;

@@ -100,8 +100,8 @@ void imagesUnchanged(Grid grid)
                 auto off = prepareFrame(vol, tf, rs, scheme);
                 REQUIRE(off.ok());
                 REQUIRE(off->params.macro.w == 0);
-                const RenderOutput a = renderCpu(vol, *on, scheme);
-                const RenderOutput b = renderCpu(vol, *off, scheme);
+                const RenderOutput a = renderCpu(vol, *on);
+                const RenderOutput b = renderCpu(vol, *off);
                 const test::ImageDiff d = test::compareImages(a, b);
                 CHECK_MESSAGE(d.maxFloat == 0.0f, "skipping changed the image: max float diff " << d.maxFloat
                                                       << " first at (" << d.firstX << ", " << d.firstY << ") "
@@ -207,9 +207,9 @@ TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, l
             rs.skipEmpty = false;
             auto off = prepareFrame(vol, airTransparent(), rs, scheme);
             REQUIRE(off.ok());
-            const RenderOutput a = renderCpu(vol, *on, scheme);
-            const RenderOutput b = renderCpu(vol, leap, scheme);
-            const RenderOutput c = renderCpu(vol, *off, scheme);
+            const RenderOutput a = renderCpu(vol, *on);
+            const RenderOutput b = renderCpu(vol, leap);
+            const RenderOutput c = renderCpu(vol, *off);
             CHECK(test::compareImages(a, c).maxFloat == 0.0f);
             CHECK(test::compareImages(b, c).maxFloat == 0.0f);
             CHECK(b.totalSamples() < c.totalSamples());
@@ -298,7 +298,7 @@ TEST_CASE("bricks: a volume split into several texel buffers renders and probes 
         CHECK(d.maxFloat == 0.0f);
         CHECK(d.samplesEqual);
         CHECK(*probeSplit == *probeWhole);
-        const RenderOutput cpu = renderCpu(typed, *frame, scheme);
+        const RenderOutput cpu = renderCpu(typed, *frame);
         CHECK(test::compareImages(cpu, split->output).maxFloat == 0.0f);
 
         // More bricks than the shader has bindings for: refused, with the reason.
@@ -351,7 +351,7 @@ TEST_CASE("a 512^3 uint16 volume (256 MiB) renders on the device and matches the
     const MacrocellGrid cells = buildMacrocells(vol);
     auto frame = prepareFrame(vol, airTransparent(50000.0), rs, scheme, &cells);
     REQUIRE_MESSAGE(frame.ok(), frame.error());
-    const RenderOutput cpu = renderCpu(vol, *frame, scheme);
+    const RenderOutput cpu = renderCpu(vol, *frame);
     for (std::uint64_t brick : {std::uint64_t(0), std::uint64_t(1) << 25}) {
         CAPTURE(brick);
         vk->maxBrickSamples = brick;

@@ -176,7 +176,7 @@ TEST_CASE("thousands of updates and renders on one renderer keep memory and hand
         if (c % 97 == 0) { // spot checks against the CPU reference
             auto out = r.readback(gf);
             REQUIRE(out.ok());
-            CHECK(test::compareImages(renderCpu(*vols[grid], *frame, frame->scheme), *out).maxFloat == 0.0f);
+            CHECK(test::compareImages(renderCpu(*vols[grid], *frame), *out).maxFloat == 0.0f);
         }
         // Measured where the cycle is the same in every period: after four periods (every
         // pipeline variant and buffer size seen), and at the end.

@@ -58,7 +58,7 @@ RenderOutput renderBoth(const Volume& vol, const TransferFunction& tf, const Ren
     CAPTURE(schemeTag(scheme));
     auto frame = prepareFrame(vol, tf, rs, scheme);
     REQUIRE_MESSAGE(frame.ok(), frame.error());
-    const RenderOutput cpu = renderCpu(vol, *frame, scheme);
+    const RenderOutput cpu = renderCpu(vol, *frame);
     ++tally.renders;
     tally.rays += cpu.pixels.size();
     tally.samples += cpu.totalSamples();
@@ -468,7 +468,7 @@ TEST_CASE("stress rays: the step cap bounds every ray and a frame prepareFrame a
         rs.maxSteps = leastAcceptedCap(vol, tf, rs, scheme);
         ++t.refused; // maxSteps - 1, refused
         const RenderOutput tight = renderBoth(vol, tf, rs, scheme, name + " tight cap", t);
-        const RenderOutput free = renderCpu(vol, *loose, scheme);
+        const RenderOutput free = renderCpu(vol, *loose);
         std::size_t cut = 0;
         std::uint32_t most = 0;
         for (std::size_t i = 0; i < free.samples.size(); ++i) {
@@ -533,7 +533,7 @@ TEST_CASE("stress rays: the step cap bounds every ray and a frame prepareFrame a
                 CAPTURE(k);
                 CAPTURE(rs.maxSteps);
                 const RenderOutput tight = renderBoth(vol, tf, rs, scheme, "corner to corner", t);
-                const RenderOutput free = renderCpu(vol, *loose, scheme);
+                const RenderOutput free = renderCpu(vol, *loose);
                 CHECK(free.samples[0] == tight.samples[0]);
                 CHECK(free.samples[0] <= std::uint32_t(rs.maxSteps));
             }

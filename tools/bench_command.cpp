@@ -192,14 +192,14 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     base.camera = orbitCamera(*cc, paperView());
     base.unitLength = std::min({eq.x, eq.y, eq.z}); // both lattices step and absorb in units of the CC spacing
     base.shading.enabled = false;
-    auto render = [&](const Volume& v, const Frame& f, Scheme s, bool gpu) -> Result<RenderOutput> {
+    auto render = [&](const Volume& v, const Frame& f, bool gpu) -> Result<RenderOutput> {
         if (gpu) {
             auto r = renderVulkan(*session, v, f, 1);
             if (!r)
                 return r.failure();
             return std::move(r->output);
         }
-        return renderCpu(v, f, s, o.threads);
+        return renderCpu(v, f, o.threads);
     };
     // The reference image, on the fastest backend there is.
     RenderSettings ts = base;
@@ -208,7 +208,7 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     if (!tframe)
         return error(kExitUsage, tframe.error());
     progress(0, 1, "reference: CC trilinear at step " + std::to_string(o.truthStep));
-    auto truth = render(*cc, *tframe, Scheme::CCTrilinear, session != nullptr);
+    auto truth = render(*cc, *tframe, session != nullptr);
     if (!truth)
         return error(kExitFailure, truth.error());
     RenderSettings refSettings = base;
@@ -285,8 +285,8 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
                         if (!ref)
                             out = std::move(r->output);
                     } else {
-                        RenderOutput r = ref ? renderCpu(*cc, *refFrame, Scheme::CCTrilinear, o.threads)
-                                             : renderCpu(*job.vol, *frame, job.scheme, o.threads);
+                        RenderOutput r = ref ? renderCpu(*cc, *refFrame, o.threads)
+                                             : renderCpu(*job.vol, *frame, o.threads);
                         (ref ? refMs : ms).push_back(
                             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
                         if (!ref)
@@ -512,11 +512,11 @@ int runBench(const BenchOptions& o)
             for (int i = 0; i < o.repeat; ++i) {
                 auto t1 = std::chrono::steady_clock::now();
                 if (i < refRepeats) {
-                    (void)renderCpu(refVol, refFrame, Scheme::CCTrilinear, o.threads);
+                    (void)renderCpu(refVol, refFrame, o.threads);
                     refMs.push_back(since(t1));
                 }
                 t1 = std::chrono::steady_clock::now();
-                out = renderCpu(*vol, *frame, job.scheme, o.threads);
+                out = renderCpu(*vol, *frame, o.threads);
                 ms.push_back(since(t1));
             }
             BenchRow c = row;

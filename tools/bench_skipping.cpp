@@ -207,7 +207,7 @@ int runSkippingBench(const SkippingBenchOptions& o)
         auto counting = prepareFrame(vol, *job.tf, rs, scheme);
         if (!on || !off || !counting)
             return error(kExitUsage, !on ? on.error() : !off ? off.error() : counting.error());
-        const TransparencyCount empty = rs.mode == RenderMode::DVR ? countTransparentSamples(vol, *counting, scheme)
+        const TransparencyCount empty = rs.mode == RenderMode::DVR ? countTransparentSamples(vol, *counting)
                                                                     : TransparencyCount{};
         // What a transfer-function change rebuilds: the occupancy, the distance map and the box
         // of the occupied cells (prepareFrame), timed alone.
@@ -254,7 +254,7 @@ int runSkippingBench(const SkippingBenchOptions& o)
                         out = std::move(r->output);
                     } else {
                         const auto t1 = std::chrono::steady_clock::now();
-                        out = renderCpu(vol, f, scheme, o.threads);
+                        out = renderCpu(vol, f, o.threads);
                         ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
                     }
                     (skip ? onMs : offMs).push_back(ms);

@@ -282,7 +282,7 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
             rendered = s.failure();
         }
     } else {
-        seg = renderCpu(*vol, *frame, scheme, eff->backend.threads);
+        seg = renderCpu(*vol, *frame, eff->backend.threads);
     }
     if (rendered && session)
         if (int v = validationStatus(session.get(), "no image written"); v != kExitOk)

@@ -102,7 +102,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         deviceName = "cpu";
         for (int i = 0; i < o.repeat; ++i) {
             const auto t1 = std::chrono::steady_clock::now();
-            out = renderCpu(*vol, *frame, scheme, o.backend.threads);
+            out = renderCpu(*vol, *frame, o.backend.threads);
             renderMs.push_back(msSince(t1));
         }
     }

@@ -22,9 +22,10 @@ struct RenderOutput
     std::uint64_t totalLeapt() const;
 };
 
-// Renders `frame` (from prepareFrame) with `scheme` on `threads` threads (0: every core), at most one
-// per 1024 rays: a small image is cast on the calling thread. The image does not depend on them.
-RenderOutput renderCpu(const Volume& vol, const Frame& frame, Scheme scheme, int threads = 0);
+// Renders `frame` (from prepareFrame, with the scheme it was prepared for, Frame::scheme) on
+// `threads` threads (0: every core), at most one per 1024 rays: a small image is cast on the calling
+// thread. The image does not depend on them.
+RenderOutput renderCpu(const Volume& vol, const Frame& frame, int threads = 0);
 
 // Ground truth: the same raymarch with the function `f` evaluated (in double) at every sample
 // instead of a reconstruction. `frame` must be of a free-step scheme; it is post-classified even if
@@ -39,7 +40,7 @@ struct TransparencyCount
 {
     std::uint64_t classified = 0, transparent = 0;
 };
-TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame, Scheme scheme);
+TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame);
 
 // The transfer function's colour and opacity for `value` at the frame's step (rgb not yet
 // opacity-weighted), as the shaders classify: what mip makes of a ray's maximum
@@ -47,11 +48,11 @@ TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame,
 glm::vec4 classifyCpu(const Frame& frame, float value);
 
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
-// `params` (probeParams()); threads = 0 uses every core.
+// `params` (probeParams()); threads = 0 uses every core. With a frame: its scheme (Frame::scheme)
+// in its lattice and shear frame.
 std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints, int threads = 0);
-std::vector<float> probeCpu(const Volume& vol, const Frame& frame, Scheme scheme,
-                            const std::vector<glm::vec3>& worldPoints);
+std::vector<float> probeCpu(const Volume& vol, const Frame& frame, const std::vector<glm::vec3>& worldPoints);
 
 // The scheme evaluated at lattice coordinates q directly (CC voxels, or BCC half cube sides), so
 // tests can probe exact lattice points without a world-to-lattice rounding.

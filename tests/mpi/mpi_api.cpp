@@ -59,14 +59,14 @@ int main(int argc, char** argv)
     rs.camera = orbitCamera(*vol, OrbitView{});
     const Scheme scheme = defaultScheme(grid);
     auto whole = prepareFrame(*vol, tf, rs, scheme);
-    const RenderOutput single = renderCpu(*vol, *whole, scheme, 1);
+    const RenderOutput single = renderCpu(*vol, *whole, 1);
 
     auto ghost = ghostSamples(vol->lattice, scheme, rs);
     auto d = decompose(vol->lattice, vol->boxMin, vol->boxMax, size, *ghost);
     auto block = extractBlock(*vol, *d, rank);
     auto frame = prepareBlockFrame(*block, *d, rank, tf, rs, scheme);
     check(frame.ok(), worldRank, "a block frame on each rank");
-    const RenderOutput seg = renderCpu(*block, *frame, scheme, 1);
+    const RenderOutput seg = renderCpu(*block, *frame, 1);
     for (mpi::Method method : {mpi::Method::DirectSend, mpi::Method::Gather}) {
         std::vector<glm::vec4> image(rank == 0 ? single.pixels.size() : 0);
         auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method);
