@@ -133,13 +133,19 @@ set(BCCRAY_SPIRV_PROBE_CASES "")
 # and it took 10-25 s a module; these take 0.6-19 s (docs/building.md). In some of the box-spline
 # modules the reconstruction and gradient stay functions (BCCRAY_SPIRV_DONT_INLINE, marked
 # DontInline between glslang and spirv-opt; lavapipe inlines them when it builds the pipeline):
-# spirv-opt then takes 1.2-1.5 s instead of 12-14 s.
+# spirv-opt then takes 1.2-1.5 s instead of 12-14 s. Two passes are added to -Os's: the cheap
+# single-block and single-store eliminations before its first SSA rewrite after inlining (the
+# slowest pass), which then has fewer variables left: the same modules byte for byte, in 0.88 of
+# the optimiser's time. --compact-ids last: lavapipe's SPIR-V translation allocates per id (the
+# optimiser leaves id bounds of 100-230 thousand for some 7 thousand ids), and pipelines build in
+# 0.75-0.96 of the time from compact modules (docs/building.md).
 set(BCCRAY_SPIRV_OPT_PASSES
   --eliminate-dead-branches --eliminate-dead-functions --eliminate-local-single-block
   --eliminate-local-single-store --ssa-rewrite --eliminate-dead-code-aggressive
   # spirv-opt -Os:
   --wrap-opkill --eliminate-dead-branches --merge-return --inline-entry-points-exhaustive
-  --eliminate-dead-functions --private-to-local --scalar-replacement=0 --ssa-rewrite --ccp --loop-unroll
+  --eliminate-dead-functions --private-to-local --scalar-replacement=0
+  --eliminate-local-single-block --eliminate-local-single-store --ssa-rewrite --ccp --loop-unroll
   --eliminate-dead-branches --simplify-instructions --scalar-replacement=0 --eliminate-local-single-store
   --if-conversion --simplify-instructions --eliminate-dead-code-aggressive --eliminate-dead-branches
   --merge-blocks --convert-local-access-chains --eliminate-local-single-block --eliminate-dead-code-aggressive
