@@ -31,7 +31,7 @@ def save_thumbnail(src, dst, longest):
     """src's RGB, scaled down by an integer factor (vtkImageResize, antialiased) so that its longer
     side is at most `longest`, to dst."""
     from vtkmodules.vtkImagingCore import vtkImageExtractComponents, vtkImageResize
-    from vtkmodules.vtkIOImage import vtkPNGReader, vtkPNGWriter
+    from vtkmodules.vtkIOImage import vtkPNGReader
     r = vtkPNGReader()
     r.SetFileName(src)
     r.Update()
@@ -48,10 +48,16 @@ def save_thumbnail(src, dst, longest):
         last.SetOutputDimensions(w // f, h // f, 1)
         last.InterpolateOn()
         last.BorderOff()
-    wr = vtkPNGWriter()
-    wr.SetFileName(dst)
-    wr.SetInputConnection(last.GetOutputPort())
-    wr.Write()
+    write_png(last.GetOutputPort(), dst)
+
+
+def write_png(port, path):
+    """The image at a VTK output port, as a PNG."""
+    from vtkmodules.vtkIOImage import vtkPNGWriter
+    w = vtkPNGWriter()
+    w.SetFileName(path)
+    w.SetInputConnection(port)
+    w.Write()
 
 
 def image_difference(a_path, b_path):

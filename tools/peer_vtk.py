@@ -52,7 +52,7 @@ import sys
 import tempfile
 import time
 
-from peer_report import THUMBNAIL, image_difference, save_thumbnail, write_report
+from peer_report import THUMBNAIL, image_difference, save_thumbnail, write_png, write_report
 
 REEXEC_MARK = "BCCRAY_PEER_VTK_REEXEC"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -332,7 +332,6 @@ class VtkScene:
         return walls, casts
 
     def save_png(self, path):
-        from vtkmodules.vtkIOImage import vtkPNGWriter
         from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
         self.win.Render()
         grab = vtkWindowToImageFilter()
@@ -340,10 +339,7 @@ class VtkScene:
         grab.SetInputBufferTypeToRGB()
         grab.ReadFrontBufferOff()
         grab.Update()
-        w = vtkPNGWriter()
-        w.SetFileName(path)
-        w.SetInputConnection(grab.GetOutputPort())
-        w.Write()
+        write_png(grab.GetOutputPort(), path)
 
 
 def gl_renderer(win):
