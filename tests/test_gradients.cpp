@@ -147,7 +147,7 @@ TEST_CASE("gradients: CC trilinear's joint central differences equal six reconst
         return g;
     };
     // Where q +- 1 rounds onto the next integer (the neighbour's fraction is then 0, its cube a
-    // row further): the float just below 1, 2, 4, 8 (plus) and just above -1, -2, -4 (minus, the
+    // row further): the float just below 1, 2, 4, 8 (plus) and just below 0, -1, -3 (minus, the
     // ray outside the volume); and the borders, where rows and planes are clamped.
     const std::vector<float> special = {std::nextafter(1.0f, 0.0f), std::nextafter(2.0f, 0.0f),
                                         std::nextafter(4.0f, 0.0f), std::nextafter(8.0f, 0.0f),

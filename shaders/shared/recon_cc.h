@@ -39,11 +39,12 @@ BCC_INLINE float reconCCTrilinear(vec3 q)
 // plus or minus 1.0, rounded) with the same corners, fractions and order of operations; but the
 // six are computed together: their cubes share rows and planes with the cube around q, so that
 // they read 10 quads besides its two (12 one by one) and take 32 linear interpolations (42), with
-// the indices worked out once. Where q +- 1 rounds onto the next integer (q the float just below an
-// integer at a power of two, or just above one below zero) the neighbour's fraction is 0 and its
-// cube starts a row or plane further: the rows it needs are then the value's (minus), or one row
-// of which the fraction 0 takes all (plus; the same result unless a sample in the row beyond it is
-// not finite, which six reconstructions turn into NaN).
+// the indices worked out once. Where q +- 1 rounds onto the next integer, because the sum enters a
+// wider binade (q the float just below 1, 2, 4, 8, ... for plus; just below 0, -1, -3, -7, ... for
+// minus), the neighbour's fraction is 0 and its cube starts a row or plane further: the rows it
+// needs are then the value's (minus), or one row of which the fraction 0 takes all (plus; the same
+// result unless a sample in the row beyond it is not finite, which six reconstructions turn into
+// NaN).
 BCC_INLINE vec3 ccTrilinearDifferences(vec3 q)
 {
     vec3 f = floor(q);
