@@ -46,32 +46,17 @@ void poison(H* out)
     *out = reinterpret_cast<H>(std::uintptr_t(0xBADC0DE0));
 }
 
-VKAPI_ATTR VkResult VKAPI_CALL iAllocateMemory(VkDevice d, const VkMemoryAllocateInfo* i, const VkAllocationCallbacks* a,
-                                               VkDeviceMemory* m)
+// A vkCreate* or vkAllocate* call of one object (device, create info, allocator, handle out):
+// fails as `F` is armed, leaving a poisoned handle, or calls the driver's.
+template <Fn F, class Info, class H>
+VKAPI_ATTR VkResult VKAPI_CALL iCreate(VkDevice d, const Info* i, const VkAllocationCallbacks* a, H* out)
 {
-    if (g_inj.fails(AllocateMemory)) {
-        poison(m);
-        return failureOf(AllocateMemory);
+    if (g_inj.fails(F)) {
+        poison(out);
+        return failureOf(F);
     }
-    return g_inj.next<PFN_vkAllocateMemory>("vkAllocateMemory")(d, i, a, m);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreateBuffer(VkDevice d, const VkBufferCreateInfo* i, const VkAllocationCallbacks* a,
-                                             VkBuffer* b)
-{
-    if (g_inj.fails(CreateBuffer)) {
-        poison(b);
-        return failureOf(CreateBuffer);
-    }
-    return g_inj.next<PFN_vkCreateBuffer>("vkCreateBuffer")(d, i, a, b);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreateBufferView(VkDevice d, const VkBufferViewCreateInfo* i,
-                                                 const VkAllocationCallbacks* a, VkBufferView* v)
-{
-    if (g_inj.fails(CreateBufferView)) {
-        poison(v);
-        return failureOf(CreateBufferView);
-    }
-    return g_inj.next<PFN_vkCreateBufferView>("vkCreateBufferView")(d, i, a, v);
+    using Next = VkResult(VKAPI_PTR*)(VkDevice, const Info*, const VkAllocationCallbacks*, H*);
+    return g_inj.next<Next>(kFnNames[F])(d, i, a, out);
 }
 VKAPI_ATTR VkResult VKAPI_CALL iMapMemory(VkDevice d, VkDeviceMemory m, VkDeviceSize o, VkDeviceSize s,
                                           VkMemoryMapFlags f, void** p)
@@ -79,15 +64,6 @@ VKAPI_ATTR VkResult VKAPI_CALL iMapMemory(VkDevice d, VkDeviceMemory m, VkDevice
     if (g_inj.fails(MapMemory))
         return failureOf(MapMemory);
     return g_inj.next<PFN_vkMapMemory>("vkMapMemory")(d, m, o, s, f, p);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreateDescriptorPool(VkDevice d, const VkDescriptorPoolCreateInfo* i,
-                                                     const VkAllocationCallbacks* a, VkDescriptorPool* p)
-{
-    if (g_inj.fails(CreateDescriptorPool)) {
-        poison(p);
-        return failureOf(CreateDescriptorPool);
-    }
-    return g_inj.next<PFN_vkCreateDescriptorPool>("vkCreateDescriptorPool")(d, i, a, p);
 }
 VKAPI_ATTR VkResult VKAPI_CALL iAllocateDescriptorSets(VkDevice d, const VkDescriptorSetAllocateInfo* i,
                                                        VkDescriptorSet* s)
@@ -99,15 +75,6 @@ VKAPI_ATTR VkResult VKAPI_CALL iAllocateDescriptorSets(VkDevice d, const VkDescr
     }
     return g_inj.next<PFN_vkAllocateDescriptorSets>("vkAllocateDescriptorSets")(d, i, s);
 }
-VKAPI_ATTR VkResult VKAPI_CALL iCreateShaderModule(VkDevice d, const VkShaderModuleCreateInfo* i,
-                                                   const VkAllocationCallbacks* a, VkShaderModule* m)
-{
-    if (g_inj.fails(CreateShaderModule)) {
-        poison(m);
-        return failureOf(CreateShaderModule);
-    }
-    return g_inj.next<PFN_vkCreateShaderModule>("vkCreateShaderModule")(d, i, a, m);
-}
 VKAPI_ATTR VkResult VKAPI_CALL iCreateComputePipelines(VkDevice d, VkPipelineCache c, std::uint32_t n,
                                                        const VkComputePipelineCreateInfo* i,
                                                        const VkAllocationCallbacks* a, VkPipeline* p)
@@ -118,33 +85,6 @@ VKAPI_ATTR VkResult VKAPI_CALL iCreateComputePipelines(VkDevice d, VkPipelineCac
         return failureOf(CreateComputePipelines);
     }
     return g_inj.next<PFN_vkCreateComputePipelines>("vkCreateComputePipelines")(d, c, n, i, a, p);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreateQueryPool(VkDevice d, const VkQueryPoolCreateInfo* i,
-                                                const VkAllocationCallbacks* a, VkQueryPool* q)
-{
-    if (g_inj.fails(CreateQueryPool)) {
-        poison(q);
-        return failureOf(CreateQueryPool);
-    }
-    return g_inj.next<PFN_vkCreateQueryPool>("vkCreateQueryPool")(d, i, a, q);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreateCommandPool(VkDevice d, const VkCommandPoolCreateInfo* i,
-                                                  const VkAllocationCallbacks* a, VkCommandPool* p)
-{
-    if (g_inj.fails(CreateCommandPool)) {
-        poison(p);
-        return failureOf(CreateCommandPool);
-    }
-    return g_inj.next<PFN_vkCreateCommandPool>("vkCreateCommandPool")(d, i, a, p);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreateFence(VkDevice d, const VkFenceCreateInfo* i, const VkAllocationCallbacks* a,
-                                            VkFence* f)
-{
-    if (g_inj.fails(CreateFence)) {
-        poison(f);
-        return failureOf(CreateFence);
-    }
-    return g_inj.next<PFN_vkCreateFence>("vkCreateFence")(d, i, a, f);
 }
 VKAPI_ATTR VkResult VKAPI_CALL iQueueSubmit(VkQueue q, std::uint32_t n, const VkSubmitInfo* s, VkFence f)
 {
@@ -171,33 +111,6 @@ VKAPI_ATTR VkResult VKAPI_CALL iGetQueryPoolResults(VkDevice d, VkQueryPool q, s
     return g_inj.next<PFN_vkGetQueryPoolResults>("vkGetQueryPoolResults")(d, q, first, n, size, data, stride, flags);
 }
 
-VKAPI_ATTR VkResult VKAPI_CALL iCreateDescriptorSetLayout(VkDevice d, const VkDescriptorSetLayoutCreateInfo* i,
-                                                          const VkAllocationCallbacks* a, VkDescriptorSetLayout* l)
-{
-    if (g_inj.fails(CreateDescriptorSetLayout)) {
-        poison(l);
-        return failureOf(CreateDescriptorSetLayout);
-    }
-    return g_inj.next<PFN_vkCreateDescriptorSetLayout>("vkCreateDescriptorSetLayout")(d, i, a, l);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreatePipelineLayout(VkDevice d, const VkPipelineLayoutCreateInfo* i,
-                                                     const VkAllocationCallbacks* a, VkPipelineLayout* l)
-{
-    if (g_inj.fails(CreatePipelineLayout)) {
-        poison(l);
-        return failureOf(CreatePipelineLayout);
-    }
-    return g_inj.next<PFN_vkCreatePipelineLayout>("vkCreatePipelineLayout")(d, i, a, l);
-}
-VKAPI_ATTR VkResult VKAPI_CALL iCreatePipelineCache(VkDevice d, const VkPipelineCacheCreateInfo* i,
-                                                    const VkAllocationCallbacks* a, VkPipelineCache* c)
-{
-    if (g_inj.fails(CreatePipelineCache)) {
-        poison(c);
-        return failureOf(CreatePipelineCache);
-    }
-    return g_inj.next<PFN_vkCreatePipelineCache>("vkCreatePipelineCache")(d, i, a, c);
-}
 
 VKAPI_ATTR VkResult VKAPI_CALL iBindBufferMemory(VkDevice d, VkBuffer b, VkDeviceMemory m, VkDeviceSize o)
 {
@@ -245,23 +158,23 @@ VKAPI_ATTR VkResult VKAPI_CALL iResetCommandBuffer(VkCommandBuffer c, VkCommandB
 PFN_vkVoidFunction interposed(const char* name)
 {
     static const std::map<std::string, PFN_vkVoidFunction> table = {
-        {"vkAllocateMemory", reinterpret_cast<PFN_vkVoidFunction>(&iAllocateMemory)},
-        {"vkCreateBuffer", reinterpret_cast<PFN_vkVoidFunction>(&iCreateBuffer)},
-        {"vkCreateBufferView", reinterpret_cast<PFN_vkVoidFunction>(&iCreateBufferView)},
+        {"vkAllocateMemory", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<AllocateMemory, VkMemoryAllocateInfo, VkDeviceMemory>)},
+        {"vkCreateBuffer", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateBuffer, VkBufferCreateInfo, VkBuffer>)},
+        {"vkCreateBufferView", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateBufferView, VkBufferViewCreateInfo, VkBufferView>)},
         {"vkMapMemory", reinterpret_cast<PFN_vkVoidFunction>(&iMapMemory)},
-        {"vkCreateDescriptorPool", reinterpret_cast<PFN_vkVoidFunction>(&iCreateDescriptorPool)},
+        {"vkCreateDescriptorPool", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateDescriptorPool, VkDescriptorPoolCreateInfo, VkDescriptorPool>)},
         {"vkAllocateDescriptorSets", reinterpret_cast<PFN_vkVoidFunction>(&iAllocateDescriptorSets)},
-        {"vkCreateShaderModule", reinterpret_cast<PFN_vkVoidFunction>(&iCreateShaderModule)},
+        {"vkCreateShaderModule", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateShaderModule, VkShaderModuleCreateInfo, VkShaderModule>)},
         {"vkCreateComputePipelines", reinterpret_cast<PFN_vkVoidFunction>(&iCreateComputePipelines)},
-        {"vkCreateQueryPool", reinterpret_cast<PFN_vkVoidFunction>(&iCreateQueryPool)},
-        {"vkCreateCommandPool", reinterpret_cast<PFN_vkVoidFunction>(&iCreateCommandPool)},
-        {"vkCreateFence", reinterpret_cast<PFN_vkVoidFunction>(&iCreateFence)},
+        {"vkCreateQueryPool", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateQueryPool, VkQueryPoolCreateInfo, VkQueryPool>)},
+        {"vkCreateCommandPool", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateCommandPool, VkCommandPoolCreateInfo, VkCommandPool>)},
+        {"vkCreateFence", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateFence, VkFenceCreateInfo, VkFence>)},
         {"vkQueueSubmit", reinterpret_cast<PFN_vkVoidFunction>(&iQueueSubmit)},
         {"vkWaitForFences", reinterpret_cast<PFN_vkVoidFunction>(&iWaitForFences)},
         {"vkGetQueryPoolResults", reinterpret_cast<PFN_vkVoidFunction>(&iGetQueryPoolResults)},
-        {"vkCreateDescriptorSetLayout", reinterpret_cast<PFN_vkVoidFunction>(&iCreateDescriptorSetLayout)},
-        {"vkCreatePipelineLayout", reinterpret_cast<PFN_vkVoidFunction>(&iCreatePipelineLayout)},
-        {"vkCreatePipelineCache", reinterpret_cast<PFN_vkVoidFunction>(&iCreatePipelineCache)},
+        {"vkCreateDescriptorSetLayout", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateDescriptorSetLayout, VkDescriptorSetLayoutCreateInfo, VkDescriptorSetLayout>)},
+        {"vkCreatePipelineLayout", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreatePipelineLayout, VkPipelineLayoutCreateInfo, VkPipelineLayout>)},
+        {"vkCreatePipelineCache", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreatePipelineCache, VkPipelineCacheCreateInfo, VkPipelineCache>)},
         {"vkBindBufferMemory", reinterpret_cast<PFN_vkVoidFunction>(&iBindBufferMemory)},
         {"vkAllocateCommandBuffers", reinterpret_cast<PFN_vkVoidFunction>(&iAllocateCommandBuffers)},
         {"vkBeginCommandBuffer", reinterpret_cast<PFN_vkVoidFunction>(&iBeginCommandBuffer)},
