@@ -30,13 +30,19 @@ glm::ivec3 latticeExtent(const Lattice& l)
 
 // For every lattice coordinate 0..extent along one axis, the first and last cell whose range the
 // sample there belongs to: cell c reaches from c*size - below to (c+1)*size + above, the outer
-// cells to infinity.
+// cells to infinity. The last cell also holds every sample from extent - 1 - above on: a scheme
+// that mirrors the lattice at its border (CC bspline's coefficients, recon_cc.h: fetchCCMirror)
+// reads from a point up to a unit past the last sample (the volume's box ends there, and rounding
+// stays well within a unit) as far back below it as its footprint reaches beyond it. (The first
+// cell reaches to size + above, past the mirror of anything a point down to -1 reads.)
 std::vector<glm::ivec2> cellSpans(int extent, int cells, int size, int below, int above)
 {
     std::vector<glm::ivec2> spans(std::size_t(extent) + 1);
     for (int q = 0; q <= extent; ++q) {
         const int c0 = std::clamp(-floorDiv(above - q, size) - 1, 0, cells - 1); // ceil((q - above)/size) - 1
-        const int c1 = std::clamp(floorDiv(q + below, size), 0, cells - 1);
+        int c1 = std::clamp(floorDiv(q + below, size), 0, cells - 1);
+        if (q >= extent - 1 - above)
+            c1 = cells - 1;
         spans[std::size_t(q)] = {c0, c1};
     }
     return spans;
@@ -49,16 +55,24 @@ void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
     const auto sx = cellSpans(ext.x, g.cells.x, g.cellSize, g.marginBelow, g.marginAbove);
     const auto sy = cellSpans(ext.y, g.cells.y, g.cellSize, g.marginBelow, g.marginAbove);
     const auto sz = cellSpans(ext.z, g.cells.z, g.cellSize, g.marginBelow, g.marginAbove);
+    // BCC: a point beyond the first or last plane is read from that plane, whose parity may differ:
+    // the sample lies a unit off in x and y (shared/lattice.h), so those planes' samples reach a
+    // unit further along x and y.
+    const auto sxEdge = cellSpans(ext.x, g.cells.x, g.cellSize, g.marginBelow + 1, g.marginAbove + 1);
+    const auto syEdge = cellSpans(ext.y, g.cells.y, g.cellSize, g.marginBelow + 1, g.marginAbove + 1);
     const bool bcc = l.grid == Grid::BCC;
     const glm::ivec3 n = l.dims;
     std::size_t index = 0;
     for (int k = 0; k < n.z; ++k) {
         const int odd = bcc ? (k & 1) : 0;
         const glm::ivec2 cz = sz[std::size_t(k)];
+        const bool edge = bcc && (k == 0 || k == n.z - 1);
+        const auto& spansX = edge ? sxEdge : sx;
+        const auto& spansY = edge ? syEdge : sy;
         for (int j = 0; j < n.y; ++j) {
-            const glm::ivec2 cy = sy[std::size_t(bcc ? 2 * j + odd : j)];
+            const glm::ivec2 cy = spansY[std::size_t(bcc ? 2 * j + odd : j)];
             for (int i = 0; i < n.x; ++i, ++index) {
-                const glm::ivec2 cx = sx[std::size_t(bcc ? 2 * i + odd : i)];
+                const glm::ivec2 cx = spansX[std::size_t(bcc ? 2 * i + odd : i)];
                 const float v = float(data[index]);
                 for (int c = cz.x; c <= cz.y; ++c)
                     for (int b = cy.x; b <= cy.y; ++b) {
@@ -88,34 +102,36 @@ void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
 
 int macrocellSize(Grid g)
 {
-    // About 4 CC voxels either way (a BCC half cube side is 1/sqrt(2) of the equivalent CC
-    // spacing): docs/design.md#empty-space-skipping has the measurements that chose it.
-    return g == Grid::CC ? 4 : 6;
+    // 3 CC voxels; BCC 6 half cube sides, about 4.2 CC voxels (a half cube side is 1/sqrt(2) of
+    // the equivalent CC spacing). docs/design.md#empty-space-skipping has the measurements that
+    // chose them.
+    return g == Grid::CC ? 3 : 6;
 }
 
 glm::ivec2 macrocellMargins(Scheme s)
 {
-    // The reach R of the scheme's footprint (every sample it reads at q lies within R of q on each
-    // axis: see the header), plus one unit.
+    // The reach of the scheme's footprint from a point q of the block, c*size <= q < (c+1)*size,
+    // and no more: a leap leaves out only samples whose own coordinates lie in the blocks leapt
+    // (shared/skipping.h: leapHolds), so rounding needs no margin.
     switch (s) {
-    case Scheme::CCNearest:
-    case Scheme::CCTrilinear:
+    case Scheme::CCNearest:                     // round(q): c*size .. (c+1)*size
+    case Scheme::CCTrilinear:                   // floor(q) .. floor(q) + 1
     case Scheme::CCBilinear:
-    case Scheme::CCBilinearMid: return {1, 1};   // floor(q) .. floor(q) + 1 (nearest: round(q))
+    case Scheme::CCBilinearMid: return {0, 0};
     case Scheme::CCCatmullRom:
-    case Scheme::CCBSpline: return {2, 2};       // floor(q) - 1 .. floor(q) + 2
+    case Scheme::CCBSpline: return {1, 1};       // floor(q) - 1 .. floor(q) + 2
     case Scheme::BCCNearest:                     // within 1 of q
     case Scheme::BCCBilinear:                    // in-plane spacing 2: within 2 of q (strictly below)
     case Scheme::BCCBilinearMid:
     case Scheme::BCCTrilinear:                   // floor(q) - 1 .. floor(q) + 2 (the fitted cube's
                                                  // corners averaged from their neighbours)
     case Scheme::BCCBarycentric:                 // within 2 of q (strictly below)
-    case Scheme::BCCRadialBSpline: return {2, 2}; // floor(q) - 1 .. floor(q) + 2
-    case Scheme::BCCSheared: return {3, 3};      // off the stack axis within 3 of q (strictly below)
+    case Scheme::BCCRadialBSpline: return {1, 1}; // floor(q) - 1 .. floor(q) + 2
+    case Scheme::BCCSheared: return {2, 2};      // off the stack axis within 3 of q (strictly below)
     case Scheme::BCCBoxSpline:
-    case Scheme::BCCBoxSplineQI: return {4, 4};  // |p_i - q_i| + |p_j - q_j| < 4
+    case Scheme::BCCBoxSplineQI: return {3, 3};  // |p_i - q_i| + |p_j - q_j| < 4
     }
-    return {5, 5};
+    return {4, 4};
 }
 
 glm::ivec2 macrocellMargins(Grid g)
@@ -266,34 +282,46 @@ std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::
                 toOccupied[i] = occupied ? 0 : far;
                 toEmpty[i] = occupied ? far : 0;
             }
-    // Offsets of the 13 neighbours before a cell in raster order.
-    std::ptrdiff_t before[13];
+    // Offsets of the 12 neighbours before a cell in raster order outside its own row (the row
+    // before in its plane, the plane before); the 13th, the cell before in the row, is the scan
+    // along the row that follows. Row by row, so that the 12 vectorise along the row: the same
+    // minima as cell by cell, in another order.
+    std::ptrdiff_t before[12];
     int m = 0;
-    for (int dz = -1; dz <= 1; ++dz)
+    for (int dz = -1; dz <= 0; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
             for (int dx = -1; dx <= 1; ++dx) {
                 const std::ptrdiff_t o = (std::ptrdiff_t(dz) * py + dy) * px + dx;
-                if (o < 0)
+                if (o < 0 && (dz != 0 || dy != 0))
                     before[m++] = o;
             }
-    auto sweep = [&](std::size_t i, int sign) {
-        int a = toOccupied[i], b = toEmpty[i];
+    auto sweepRow = [&](std::size_t row, int sign) {
+        int* a = toOccupied.data();
+        int* b = toEmpty.data();
+        // (These read finished rows only, so their order along x does not matter.)
+        int* ra = a + row + 1;
+        int* rb = b + row + 1;
         for (std::ptrdiff_t o : before) {
-            const std::size_t j = std::size_t(std::ptrdiff_t(i) + sign * o);
-            a = std::min(a, toOccupied[j] + 1);
-            b = std::min(b, toEmpty[j] + 1);
+            const int* na = ra + sign * o;
+            const int* nb = rb + sign * o;
+            for (int x = 0; x < cells.x; ++x) {
+                ra[x] = std::min(ra[x], na[x] + 1);
+                rb[x] = std::min(rb[x], nb[x] + 1);
+            }
         }
-        toOccupied[i] = std::min(a, far);
-        toEmpty[i] = std::min(b, far);
+        for (int x = 1; x <= cells.x; ++x) {
+            const std::size_t i = row + std::size_t(sign > 0 ? x : cells.x + 1 - x);
+            const std::size_t j = std::size_t(std::ptrdiff_t(i) - sign);
+            a[i] = std::min(std::min(a[i], a[j] + 1), far);
+            b[i] = std::min(std::min(b[i], b[j] + 1), far);
+        }
     };
     for (int z = 1; z <= cells.z; ++z)
         for (int y = 1; y <= cells.y; ++y)
-            for (int x = 1; x <= cells.x; ++x)
-                sweep(at(x, y, z), 1);
+            sweepRow(at(0, y, z), 1);
     for (int z = cells.z; z >= 1; --z)
         for (int y = cells.y; y >= 1; --y)
-            for (int x = cells.x; x >= 1; --x)
-                sweep(at(x, y, z), -1);
+            sweepRow(at(0, y, z), -1);
     std::vector<float> table(n);
     std::size_t c = 0;
     for (int z = 1; z <= cells.z; ++z)

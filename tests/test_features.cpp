@@ -569,7 +569,8 @@ TEST_CASE("features: jittered starts are reproducible per seed and unbiased")
         RenderSettings rs;
         rs.width = rs.height = 48;
         rs.camera = orbitCamera(*vol, OrbitView{});
-        rs.ert = 1.0; // every ray runs through the box: its sample count is the box's alone
+        rs.ert = 1.0; // every ray runs through the box: its sample count is the box's alone,
+        rs.skipEmpty = false; // with nothing leapt (ML's clear bands have skippable cells)
         const Frame plainFrame = frameFor(*vol, tf, rs, scheme);
         rs.jitterSeed = 1u;
         const Frame seed1 = frameFor(*vol, tf, rs, scheme);

@@ -22,12 +22,20 @@ using bccray::test::ballVolume;
 
 namespace {
 
-// The cell of lattice coordinates q, as the shader finds it (shaders/shared/raymarch.h: cellOf).
+// The cell of lattice coordinates q, as the shader finds it (shaders/shared/skipping.h: cellOf):
+// c*size <= q < (c+1)*size exactly, clamped to the grid.
 std::size_t cellIndex(const MacrocellGrid& g, glm::vec3 q)
 {
     glm::ivec3 c;
-    for (int a = 0; a < 3; ++a)
-        c[a] = std::clamp(int(std::floor(q[a] / float(g.cellSize))), 0, g.cells[a] - 1);
+    const float b = float(g.cellSize);
+    for (int a = 0; a < 3; ++a) {
+        int i = int(std::floor(q[a] / b));
+        if (float(i) * b > q[a])
+            i -= 1;
+        else if (float(i + 1) * b <= q[a])
+            i += 1;
+        c[a] = std::clamp(i, 0, g.cells[a] - 1);
+    }
     return (std::size_t(c.z) * std::size_t(g.cells.y) + std::size_t(c.y)) * std::size_t(g.cells.x) + std::size_t(c.x);
 }
 
@@ -48,7 +56,8 @@ Volume zeroVolume(Grid grid)
 TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's range")
 {
     // Random data, so that no scheme's value is bounded by accident; points all over the lattice
-    // and beyond it, and on and beside the cell faces.
+    // and up to a unit beyond it (a ray samples inside the volume's box, the lattice's bounds, and
+    // rounding stays well within a unit of it), and on and beside the cell faces.
     std::mt19937 rng(11);
     std::uniform_real_distribution<float> unit(0.0f, 1.0f);
     for (Grid grid : {Grid::CC, Grid::BCC}) {
@@ -76,7 +85,7 @@ TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's ran
                 for (int i = 0; i < 1500; ++i) {
                     glm::vec3 q;
                     for (int a = 0; a < 3; ++a) {
-                        q[a] = -3.0f + unit(rng) * (ext[a] + 6.0f);
+                        q[a] = -1.0f + unit(rng) * (ext[a] + 2.0f);
                         // Every third point on or right beside a cell face.
                         if (i % 3 == 0)
                             q[a] = std::round(q[a] / float(g.cellSize)) * float(g.cellSize) + across(rng) * 1e-3f;
@@ -126,6 +135,10 @@ TEST_CASE("macrocells: each scheme's margins hold its footprint")
                                               : glm::vec3(2 * idx.x + (idx.z & 1), 2 * idx.y + (idx.z & 1), idx.z));
         }
         vol.updateRange();
+        // Points as far as a unit beyond the lattice, as in the test above.
+        const glm::vec3 ext = grid == Grid::CC ? glm::vec3(vol.lattice.dims - 1)
+                                               : glm::vec3(2 * vol.lattice.dims.x - 1, 2 * vol.lattice.dims.y - 1,
+                                                           vol.lattice.dims.z - 1);
         std::uniform_real_distribution<float> near(-4.5f, 4.5f), across(-1.0f, 1.0f);
         int nonzero = 0;
         for (Scheme scheme : allSchemes()) {
@@ -138,6 +151,7 @@ TEST_CASE("macrocells: each scheme's margins hold its footprint")
                     q[a] += near(rng);
                     if (i % 3 == 0)
                         q[a] = std::round(q[a] / float(g.cellSize)) * float(g.cellSize) + across(rng) * 1e-3f;
+                    q[a] = std::clamp(q[a], -1.0f, ext[a] + 1.0f);
                 }
                 ShearFrame sf{i % 3, i % 2 ? 1 : -1, i % 4 < 2 ? 1 : -1};
                 const float v = reconstructAtLattice(vol, scheme, q, sf);

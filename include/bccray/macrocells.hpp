@@ -6,9 +6,10 @@
 // coordinates q: block c covers c*cellSize <= q < (c+1)*cellSize on each axis; the first and the
 // last block of an axis extend to infinity (points outside the lattice read its border samples).
 // A block's range is the minimum and maximum of every stored sample whose lattice position lies
-// within the margins of the block: the reach of the scheme's footprint plus one unit, so that a
-// sample position computed with float rounding, or a ray leaving a block a little late, is still
-// covered (macrocellMargins; docs/design.md#empty-space-skipping has the table). A grid built with
+// within the margins of the block: the reach of the scheme's footprint from a point of the block
+// (macrocellMargins; docs/design.md#empty-space-skipping has the table). Nothing is added for
+// rounding: a ray leaves out only samples whose own lattice coordinates, as their reconstruction
+// computes them, lie in the blocks it leaps (shared/skipping.h checks each leap). A grid built with
 // the grid's margins, the widest of its schemes', serves every scheme of the volume; one built for
 // a scheme skips more. The range is widened by a relative 1e-5 so that interpolation rounding
 // stays inside it too. A scheme with negative weights (catmull-rom) can leave its samples' range:
@@ -40,7 +41,7 @@ struct MacrocellGrid
 
 // Block edge for a grid (lattice units).
 int macrocellSize(Grid g);
-// A scheme's margins (below, above; lattice units): the reach of its footprint plus one unit.
+// A scheme's margins (below, above; lattice units): the reach of its footprint.
 glm::ivec2 macrocellMargins(Scheme s);
 // The largest of the grid's schemes' margins: a grid built with them serves every scheme.
 glm::ivec2 macrocellMargins(Grid g);

@@ -33,6 +33,7 @@
 #include "classify.h"
 #include "lattice.h"
 #include "schemes.h"
+#include "samples.h"
 #include "skipping.h"
 
 struct RayResult
@@ -56,23 +57,6 @@ BCC_INLINE float jitterFraction(int px, int py)
     h = h * 0x846CA68Bu;
     h = h ^ (h >> 16u);
     return float(h >> 8u) * (1.0f / 16777216.0f);
-}
-
-// Parametric interval [enter, leave] of the ray o + t*d inside lo <= x <= hi on one axis. A zero
-// direction component is either always inside or never (no 0 * inf).
-BCC_INLINE vec2 slab(float o, float d, float lo, float hi)
-{
-    if (d == 0.0f)
-        return (o >= lo && o <= hi) ? vec2(-3.0e38f, 3.0e38f) : vec2(3.0e38f, -3.0e38f);
-    precise float t0 = (lo - o) / d;
-    precise float t1 = (hi - o) / d;
-    return vec2(min(t0, t1), max(t0, t1));
-}
-
-BCC_INLINE vec3 pixelRay(int px, int py)
-{
-    precise vec3 d = xyz(P.rayOrigin) + (float(px) + 0.5f) * xyz(P.rayDx) + (float(py) + 0.5f) * xyz(P.rayDy);
-    return normalize3(d);
 }
 
 BCC_INLINE float sampleAt(vec3 eye, vec3 dir, float t)
@@ -148,117 +132,10 @@ BCC_INLINE vec2 refineIso(vec3 eye, vec3 dir, float ta, float sa, float tb, floa
     return vec2(clamp(t, a, b), float(BCC_ISO_BISECTIONS));
 }
 
-// ---- castRay in parts: the ray, its sample positions, the march of one sample, the skipping
-// segments (skipping.h: the walk), the result. Each part keeps its arithmetic together with the
-// `precise` values computed from it: glslang marks NoContraction within a function only.
-
-// A pixel's ray: where it starts, its normalised direction, and the interval [tNear, tFar] of t
-// where start + t*dir is inside the rendered box (empty where tNear > tFar).
-struct Ray
-{
-    vec3 eye;
-    vec3 dir;
-    float tNear;
-    float tFar;
-};
-
-BCC_INLINE Ray rayOfPixel(int px, int py)
-{
-    precise vec3 eye = xyz(P.eye) + (float(px) + 0.5f) * xyz(P.startDx) + (float(py) + 0.5f) * xyz(P.startDy);
-    vec3 dir = pixelRay(px, py);
-    vec2 sx = slab(eye.x, dir.x, P.boxMin.x, P.boxMax.x);
-    vec2 sy = slab(eye.y, dir.y, P.boxMin.y, P.boxMax.y);
-    vec2 sz = slab(eye.z, dir.z, P.boxMin.z, P.boxMax.z);
-    Ray r;
-    r.eye = eye;
-    r.dir = dir;
-    r.tNear = max(max(max(sx.x, sy.x), sz.x), 0.0f);
-    r.tFar = min(min(sx.y, sy.y), sz.y);
-    return r;
-}
-
-// The stepping rule: sample k of the ray (k = 0..steps-1) is n = nFirst + k*nDir on the scheme's
-// position lattice (see the top of this file): free-step at t = (n + jit)*step; plane-locked where
-// the lattice coordinate along the stack axis, q_A(t) = qEye + t*dq, crosses n*h.
-struct Positions
-{
-    bool planes;
-    int axis;
-    float h;
-    float qEye;
-    float dq;
-    float nFirst;
-    float nDir;
-    float jit;
-    int steps; // at most P.image.z
-};
-
-BCC_INLINE Positions samplePositions(Ray r, float jit)
-{
-    bool planes = schemePlaneLocked(activeScheme());
-    float nFirst = 0.0f;
-    float nDir = 1.0f;
-    // count, lo and hi are precise like the sample positions computed from them (no multiply-add
-    // among them: that keeps the shader's NoContraction decorations, not a result).
-    precise float count = 0.0f;
-    int axis = stackAxis();
-    float h = P.sampling.z;
-    float qEye = 0.0f;
-    float dq = 0.0f;
-    if (r.tNear <= r.tFar) {
-        if (planes) {
-            qEye = (r.eye[axis] - P.latticeOrigin[axis]) * P.latticeScale[axis];
-            dq = r.dir[axis] * P.latticeScale[axis];
-            if (dq != 0.0f) {
-                precise float qa = qEye + r.tNear * dq;
-                precise float qb = qEye + r.tFar * dq;
-                nDir = dq > 0.0f ? 1.0f : -1.0f;
-                precise float lo = ceil(min(qa, qb) / h);
-                precise float hi = floor(max(qa, qb) / h);
-                nFirst = dq > 0.0f ? lo : hi;
-                count = hi - lo + 1.0f;
-            }
-        } else {
-            float dt = P.boxMin.w;
-            precise float n0 = r.tNear / dt - jit;
-            precise float n1 = r.tFar / dt - jit;
-            nFirst = ceil(n0);
-            count = floor(n1) - nFirst + 1.0f;
-        }
-    }
-    Positions s;
-    s.planes = planes;
-    s.axis = axis;
-    s.h = h;
-    s.qEye = qEye;
-    s.dq = dq;
-    s.nFirst = nFirst;
-    s.nDir = nDir;
-    s.jit = jit;
-    s.steps = int(clamp(count, 0.0f, float(P.image.z)));
-    return s;
-}
-
-// The index of the first sample at or after t (free-step: t = (nFirst + k + jit)*step;
-// plane-locked: q_A(t) crosses n*h, n = nFirst + k*sign(dq)), as a float and unbounded;
-// sampleIndexAt: at most steps.
-BCC_INLINE float sampleIndexOf(Positions s, float t)
-{
-    float k;
-    if (s.planes) {
-        precise float qa = s.qEye + t * s.dq;
-        k = s.dq > 0.0f ? ceil(qa / s.h) - s.nFirst : s.nFirst - floor(qa / s.h);
-    } else {
-        precise float n = t / P.boxMin.w - s.jit;
-        k = ceil(n) - s.nFirst;
-    }
-    return k;
-}
-
-BCC_INLINE int sampleIndexAt(Positions s, float t)
-{
-    return int(min(sampleIndexOf(s, t), float(s.steps)));
-}
+// ---- castRay in parts: the ray and its sample positions (samples.h), the march of one sample,
+// the skipping segments (skipping.h: the walk), the result. Each part keeps its arithmetic
+// together with the `precise` values computed from it: glslang marks NoContraction within a
+// function only.
 
 // Sample k of the ray: its t, its value, and its lattice coordinates (plane-locked: always, with
 // q_A set exactly; free-step: where shading or pre-classification needs them, needQ).
@@ -268,19 +145,6 @@ struct Sample
     float value;
     vec3 q;
 };
-
-// Where sample k of the ray lies: its t, as sampleOf computes it.
-BCC_INLINE float sampleT(Positions s, int k)
-{
-    precise float n = s.nFirst + float(k) * s.nDir;
-    if (s.planes) {
-        precise float qa = n * s.h;
-        float t = (qa - s.qEye) / s.dq;
-        return t;
-    }
-    precise float tj = (n + s.jit) * P.boxMin.w;
-    return tj;
-}
 
 BCC_INLINE Sample sampleOf(Ray r, Positions s, int k, bool needQ)
 {
@@ -407,16 +271,16 @@ struct Segment
     bool leave;   // the ray leapt out of the box: nothing is left to march
 };
 
-// After a leap to tLeap: the ray leaves the box (tLeap >= tFar), or the segment resumes `back`
-// samples before the first sample at or after tLeap (never before sample k; the sample it resumes
-// at only opens an interval where back > 0).
-BCC_INLINE Segment resumeAfterLeap(Segment seg, float tLeap, Ray r, Positions s, int k, int back)
+// After a leap (w): the ray leaves the box (w.t >= tFar, every sample left checked), or the segment
+// resumes `back` samples before the first sample the leap did not leave out, w.kNext (never before
+// sample k; the sample it resumes at only opens an interval where back > 0).
+BCC_INLINE Segment resumeAfterLeap(Segment seg, Skip w, Ray r, int k, int back)
 {
-    if (tLeap >= r.tFar) {
+    if (!w.cut && w.t >= r.tFar) {
         seg.leave = true;
         return seg;
     }
-    int kNext = sampleIndexAt(s, tLeap) - back;
+    int kNext = w.kNext - back;
     if (kNext >= k) {
         seg.k = kNext;
         seg.opening = back > 0;
@@ -428,8 +292,10 @@ BCC_INLINE Segment resumeAfterLeap(Segment seg, float tLeap, Ray r, Positions s,
 // the skippable cells resumes `back` samples before the first one past them. dvr and iso leap with
 // the distance map, and the segment ends at the first sample in the next skippable cell, found
 // across the cubes of occupied cells; mip walks cell by cell, skipping cells below its running
-// maximum, and its segment ends at the next cell. (Testing cells per sample instead
-// costs lavapipe's SIMD lanes more than it saves: a rare branch there is taken by all lanes.)
+// maximum, and its segment ends at the next cell. Where a sample the leap would leave out is not
+// in its cells (rounding, next to a face: skipping.h, leapHolds), the segment is that one sample,
+// and the next walk starts from it. (Testing cells per sample instead costs lavapipe's SIMD lanes
+// more than it saves: a rare branch there is taken by all lanes.)
 BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int back, int mode)
 {
     Segment seg;
@@ -437,29 +303,32 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
     seg.kStop = s.steps;
     seg.opening = tr.opening;
     seg.leave = false;
+    w.cut = false;
     if (mode == BCC_MODE_MIP) {
         w = walkTo(w, r.eye, r.dir, tr.tPrev);
         float thr = tr.vMax;
         if (cellAt(w.dda.cell) < thr) {
-            w = leapRun(w, tr.tPrev, r.tFar, thr);
-            seg = resumeAfterLeap(seg, w.t, r, s, k, back);
+            w = leapRun(w, tr.tPrev, r.tFar, thr, r, s, k);
+            seg = resumeAfterLeap(seg, w, r, k, back);
         }
-        if (!seg.leave)
+        if (!seg.leave && !w.cut)
             w = runEnd(w, r.tFar, thr, true);
     } else {
         ivec3 c = cellOf(skipLattice(w, tr.tPrev));
         float v = cellAt(c);
         float tFrom = tr.tPrev;
         if (v < 0.0f) {
-            w = crossCubes(w, c, v, tr.tPrev, r.tFar);
-            seg = resumeAfterLeap(seg, w.t, r, s, k, back);
+            w = leapCubes(w, c, v, tr.tPrev, r.tFar, r, s, k);
+            seg = resumeAfterLeap(seg, w, r, k, back);
             c = w.dda.cell;
             tFrom = w.t;
         }
-        if (!seg.leave)
+        if (!seg.leave && !w.cut)
             w = crossCubes(w, c, cellAt(c), tFrom, r.tFar);
     }
-    if (!seg.leave && w.t < r.tFar)
+    if (w.cut)
+        seg.kStop = min(s.steps, w.kNext + 1);
+    else if (!seg.leave && w.t < r.tFar)
         seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
     seg.walk = w;
     return seg;

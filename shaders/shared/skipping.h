@@ -3,20 +3,34 @@
 // (macrocellDistances): a cell's entry vouches for a cube of cells around it, skippable or
 // occupied, and one lookup takes the ray to where it leaves that cube. mip, whose threshold rises
 // along the ray, walks cell by cell (a 3D DDA over the cell grid): the leap along a run of cells
-// below the running maximum and the search for the next run. Shared by GLSL and C++; the including
-// side supplies cellInfo() (raymarch_interface.h) and `P`.
+// below the running maximum and the search for the next run. A leap leaves out only samples that
+// lie in the cells it leaps at the coordinates their reconstruction uses (leapHolds), so the
+// cells' margins hold the schemes' footprints and nothing for rounding. Shared by GLSL and C++;
+// the including side supplies cellInfo() (raymarch_interface.h) and `P`.
 #ifndef BCCRAY_SHARED_SKIPPING_H
 #define BCCRAY_SHARED_SKIPPING_H
 
 #include "raymarch_interface.h"
 #include "lattice.h"
+#include "samples.h"
 
-// The macrocell holding lattice coordinates q (the outer cells of an axis extend beyond it).
-BCC_INLINE ivec3 cellOf(vec3 q)
+// The macrocell of lattice coordinates q along one axis: c with c*b <= q < (c+1)*b, exactly
+// (q/b rounds where b is not a power of two), clamped to 0..last (the outer cells of an axis extend
+// beyond it).
+BCC_INLINE int cellAlong(float q, int last)
 {
     float b = float(P.macro.w);
-    return ivec3(clamp(int(floor(q.x / b)), 0, P.macro.x - 1), clamp(int(floor(q.y / b)), 0, P.macro.y - 1),
-                 clamp(int(floor(q.z / b)), 0, P.macro.z - 1));
+    int c = int(floor(q / b));
+    if (float(c) * b > q)
+        c -= 1;
+    else if (float(c + 1) * b <= q)
+        c += 1;
+    return clamp(c, 0, last);
+}
+
+BCC_INLINE ivec3 cellOf(vec3 q)
+{
+    return ivec3(cellAlong(q.x, P.macro.x - 1), cellAlong(q.y, P.macro.y - 1), cellAlong(q.z, P.macro.z - 1));
 }
 
 BCC_INLINE float cellAt(ivec3 c)
@@ -86,6 +100,8 @@ struct Skip
     uint leapt;
     bool walking;
     float t;
+    int kNext; // after a leap: the first sample it does not leave out
+    bool cut;  // the leap ended before a sample its cells do not hold (leapHolds)
 };
 
 BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
@@ -106,6 +122,8 @@ BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
     w.leapt = 0u;
     w.walking = false;
     w.t = 0.0f;
+    w.kNext = 0;
+    w.cut = false;
     return w;
 }
 
@@ -120,23 +138,70 @@ BCC_INLINE Skip walkTo(Skip w, vec3 eye, vec3 dir, float t)
     return w;
 }
 
-// From t in a skippable cell (below thr): the leap along the run of skippable cells; w.t = where
-// the run ends (>= tFar: the ray leaves the box in it).
-BCC_INLINE Skip leapRun(Skip w, float t, float tFar, float thr)
+// Whether sample k, at the lattice coordinates its reconstruction uses (samples.h:
+// sampleLattice), lies in the cube of cells within rad of cell c (the grid's outer cells extend
+// beyond it), compared exactly: every sample such a reconstruction reads is then in the range of
+// one of those cells, whose margins hold the scheme's footprint and nothing for rounding
+// (engine/macrocells.cpp: macrocellMargins). (A stored block's cell grid starts at P.cellShift:
+// the cube's faces are moved by it instead of q, so that no subtraction rounds.)
+BCC_INLINE bool sampleInCube(Ray r, Positions s, int k, ivec3 c, int rad)
+{
+    vec3 q = sampleLattice(r, s, k);
+    float b = float(P.macro.w);
+    vec3 shift = storedBlock() ? xyz(P.cellShift) : vec3(0.0f, 0.0f, 0.0f);
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) {
+        if (c[a] - rad > 0 && q[a] < float(c[a] - rad) * b + shift[a])
+            inside = false;
+        if (c[a] + rad < P.macro[a] - 1 && !(q[a] < float(c[a] + rad + 1) * b + shift[a]))
+            inside = false;
+    }
+    return inside;
+}
+
+// Whether the samples k0 .. k1 - 1 a leap across the cube would leave out all lie in it: the
+// first and the last do (their coordinates are monotonic along the ray, samples.h), or there are
+// none. The walk finds the cube's exit in its own arithmetic (skipLattice), which may round a
+// sample next to a face to the other side of it.
+BCC_INLINE bool leapHolds(Ray r, Positions s, int k0, int k1, ivec3 c, int rad)
+{
+    // A loop of one or two trips, not two calls: one copy of the sample's arithmetic in the
+    // pipeline (lavapipe translates each copy).
+    bool holds = true;
+    int k = k0;
+    while (k < k1) {
+        holds = holds && sampleInCube(r, s, k, c, rad);
+        k = k == k1 - 1 ? k1 : k1 - 1;
+    }
+    return holds;
+}
+
+// From t in a skippable cell (below thr): the leap along the run of skippable cells, from sample
+// k on; w.t = where the run ends (>= tFar: the ray leaves the box in it), w.kNext = the first
+// sample it does not leave out. Each cell's samples are checked (sampleInCube); where one is not
+// in its cell, the leap ends before it (w.cut).
+BCC_INLINE Skip leapRun(Skip w, float t, float tFar, float thr, Ray r, Positions s, int k)
 {
     float tEnd = t;
-    w.leapt += 1u;
+    int kNext = k;
     for (int g = 0; g < w.guard; ++g) {
         float tx = minComponent(w.dda.tNext);
+        int kB = tx >= tFar ? s.steps : sampleIndexAt(s, max(tEnd, tx));
+        if (!leapHolds(r, s, kNext, kB, w.dda.cell, 0)) {
+            w.cut = true;
+            break;
+        }
+        kNext = max(kNext, kB);
+        w.leapt += 1u;
         tEnd = max(tEnd, tx);
         if (tx >= tFar)
             break;
         w.dda = ddaStep(w.dda, w.qe, w.dq);
         if (!(cellAt(w.dda.cell) < thr))
             break;
-        w.leapt += 1u;
     }
     w.t = tEnd;
+    w.kNext = kNext;
     return w;
 }
 
@@ -219,12 +284,11 @@ BCC_INLINE ivec3 cellAhead(vec3 q, ivec3 from, vec3 dq)
     return c;
 }
 
-// From t in cell c (entry v): across the cubes of cells of c's kind (skippable: v < 0, occupied:
-// v > 0) that the entries vouch for, to where the ray enters a cell of the other kind; w.t =
-// there (>= tFar: the ray leaves the box first), w.dda.cell = that cell. A leap across skippable
-// cells leaves their samples out; a run across occupied ones tells the segment how far to march
-// without a break. Each step moves at least one cell forward along one axis and none back, so at
-// most the sum of the cell counts are made; the leaps count in w.leapt.
+// From t in occupied cell c (entry v >= 0): across the cubes of occupied cells that the entries
+// vouch for, to where the ray enters a skippable cell; w.t = there (>= tFar: the ray leaves the
+// box first), w.dda.cell = that cell. It tells the segment how far to march without a break.
+// Each step moves at least one cell forward along one axis and none back, so at most the sum of
+// the cell counts are made.
 // Short gaps: a run of occupied cells goes on through up to P.cellShift.w skippable cells in a
 // row at distance 1 (engine/render_setup.cpp: as many as 16 samples span) when an occupied cell
 // follows them, and the segment marches through them; where none follows, the run ends where it
@@ -234,7 +298,6 @@ BCC_INLINE ivec3 cellAhead(vec3 q, ivec3 from, vec3 dq)
 // samples are transparent, so the image is the same.
 BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
 {
-    bool skippable = v < 0.0f;
     float tEnd = t;
     ivec3 cell = c;
     float entry = v;
@@ -244,8 +307,8 @@ BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
     int run = 0;
     float tBack = t;
     ivec3 cellBack = c;
-    for (int g = 0; g < w.guard && (skippable ? entry < 0.0f : (entry >= 0.0f || (run < most && entry >= -1.0f))); ++g) {
-        if (!skippable && entry < 0.0f) {
+    for (int g = 0; g < w.guard && (entry >= 0.0f || (run < most && entry >= -1.0f)); ++g) {
+        if (entry < 0.0f) {
             if (run == 0) {
                 tBack = tEnd;
                 cellBack = cell;
@@ -255,8 +318,6 @@ BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
             run = 0;
         }
         CubeExit e = cubeExit(cell, int(abs(entry)) - 1, w.qe, w.dq, w.invDq);
-        if (skippable)
-            w.leapt += 1u;
         tEnd = max(tEnd, e.t);
         if (e.t >= tFar)
             break;
@@ -271,6 +332,43 @@ BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
     }
     w.dda.cell = cell;
     w.t = tEnd;
+    return w;
+}
+
+// From t in skippable cell c (entry v < 0): the leap across the cubes of skippable cells that the
+// entries vouch for, from sample k on, to where the ray enters an occupied cell; w.t = there
+// (>= tFar: the ray leaves the box first), w.dda.cell = that cell, w.kNext = the first sample
+// the leap does not leave out. Each cube's samples are checked (leapHolds); where one is not in
+// its cube, the leap ends before it (w.cut). Steps as in crossCubes; the cubes leapt count in
+// w.leapt.
+BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar, Ray r, Positions s, int k)
+{
+    float tEnd = t;
+    int kNext = k;
+    ivec3 cell = c;
+    float entry = v;
+    for (int g = 0; g < w.guard && entry < 0.0f; ++g) {
+        int rad = int(-entry) - 1;
+        CubeExit e = cubeExit(cell, rad, w.qe, w.dq, w.invDq);
+        // The samples this cube leaves out: from kNext to the first at or past its exit.
+        int kB = e.t >= tFar ? s.steps : sampleIndexAt(s, max(tEnd, e.t));
+        if (!leapHolds(r, s, kNext, kB, cell, rad)) {
+            w.cut = true;
+            break;
+        }
+        kNext = max(kNext, kB);
+        w.leapt += 1u;
+        tEnd = max(tEnd, e.t);
+        if (e.t >= tFar)
+            break;
+        ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
+        n[e.axis] = e.next[e.axis];
+        cell = n;
+        entry = cellAt(cell);
+    }
+    w.dda.cell = cell;
+    w.t = tEnd;
+    w.kNext = kNext;
     return w;
 }
 
