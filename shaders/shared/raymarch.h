@@ -152,14 +152,9 @@ BCC_INLINE Sample sampleOf(Ray r, Positions s, int k, bool needQ)
     Sample x;
     x.q = vec3(0.0f, 0.0f, 0.0f);
     if (s.planes) {
-        precise float qa = n * s.h;
-        float t = (qa - s.qEye) / s.dq;
-        precise vec3 p = r.eye + t * r.dir;
-        vec3 q = worldToLattice(p);
-        q[s.axis] = qa;
-        x.t = t;
-        x.q = q;
-        x.value = reconstructScheme(activeScheme(), q);
+        x.t = sampleT(s, k);
+        x.q = sampleLattice(r, s, k);
+        x.value = reconstructScheme(activeScheme(), x.q);
     } else {
         precise float tj = (n + s.jit) * P.boxMin.w;
         x.t = tj;

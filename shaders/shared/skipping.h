@@ -284,6 +284,15 @@ BCC_INLINE ivec3 cellAhead(vec3 q, ivec3 from, vec3 dq)
     return c;
 }
 
+// The cell the ray enters at tEnd, where it leaves the cube around `cell` across the face of
+// exit e: the cell across that face, and on the other axes where the ray is (never behind `cell`).
+BCC_INLINE ivec3 cellAcross(Skip w, CubeExit e, ivec3 cell, float tEnd)
+{
+    ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
+    n[e.axis] = e.next[e.axis];
+    return n;
+}
+
 // From t in occupied cell c (entry v >= 0): across the cubes of occupied cells that the entries
 // vouch for, to where the ray enters a skippable cell; w.t = there (>= tFar: the ray leaves the
 // box first), w.dda.cell = that cell. It tells the segment how far to march without a break.
@@ -321,9 +330,7 @@ BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
         tEnd = max(tEnd, e.t);
         if (e.t >= tFar)
             break;
-        ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
-        n[e.axis] = e.next[e.axis];
-        cell = n;
+        cell = cellAcross(w, e, cell, tEnd);
         entry = cellAt(cell);
     }
     if (run > 0) {
@@ -361,9 +368,7 @@ BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar, Ray r, 
         tEnd = max(tEnd, e.t);
         if (e.t >= tFar)
             break;
-        ivec3 n = cellAhead(skipLattice(w, tEnd), cell, w.dq);
-        n[e.axis] = e.next[e.axis];
-        cell = n;
+        cell = cellAcross(w, e, cell, tEnd);
         entry = cellAt(cell);
     }
     w.dda.cell = cell;
