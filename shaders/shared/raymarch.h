@@ -288,8 +288,9 @@ BCC_INLINE Segment resumeAfterLeap(Segment seg, Skip w, Ray r, int k, int back)
 // the distance map, and the segment ends at the first sample in the next skippable cell, found
 // across the cubes of occupied cells; mip walks cell by cell, skipping cells below its running
 // maximum, and its segment ends at the next cell. Where a sample the leap would leave out is not
-// in its cells (rounding, next to a face: skipping.h, leapHolds), the segment is that one sample,
-// and the next walk starts from it. (Testing cells per sample instead costs lavapipe's SIMD lanes
+// in its cells (rounding, next to a face: skipping.h, leapHolds), the segment is the samples of
+// that cube, and the next walk starts after them. (One sample per segment instead would walk
+// after every sample of a ray that runs along a face within rounding of it.) (Testing cells per sample instead costs lavapipe's SIMD lanes
 // more than it saves: a rare branch there is taken by all lanes.)
 BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int back, int mode)
 {
@@ -322,7 +323,7 @@ BCC_INLINE Segment nextSegment(Skip w, Ray r, Positions s, int k, Trace tr, int 
             w = crossCubes(w, c, cellAt(c), tFrom, r.tFar);
     }
     if (w.cut)
-        seg.kStop = min(s.steps, w.kNext + 1);
+        seg.kStop = min(s.steps, w.kCutEnd);
     else if (!seg.leave && w.t < r.tFar)
         seg.kStop = min(s.steps, max(seg.k + 1, sampleIndexAt(s, w.t) + 1));
     seg.walk = w;

@@ -100,8 +100,9 @@ struct Skip
     uint leapt;
     bool walking;
     float t;
-    int kNext; // after a leap: the first sample it does not leave out
-    bool cut;  // the leap ended before a sample its cells do not hold (leapHolds)
+    int kNext;   // after a leap: the first sample it does not leave out
+    bool cut;    // the leap ended before a sample its cells do not hold (leapHolds)
+    int kCutEnd; // after a cut: the end of the samples of the cube it ended at (marched instead)
 };
 
 BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
@@ -124,6 +125,7 @@ BCC_INLINE Skip skipStart(vec3 eye, vec3 dir)
     w.t = 0.0f;
     w.kNext = 0;
     w.cut = false;
+    w.kCutEnd = 0;
     return w;
 }
 
@@ -178,8 +180,8 @@ BCC_INLINE bool leapHolds(Ray r, Positions s, int k0, int k1, ivec3 c, int rad)
 
 // From t in a skippable cell (below thr): the leap along the run of skippable cells, from sample
 // k on; w.t = where the run ends (>= tFar: the ray leaves the box in it), w.kNext = the first
-// sample it does not leave out. Each cell's samples are checked (sampleInCube); where one is not
-// in its cell, the leap ends before it (w.cut).
+// sample it does not leave out. Each cell's samples are checked (leapHolds); where one is not
+// in its cell, the leap ends before that cell's samples (w.cut), which the segment marches.
 BCC_INLINE Skip leapRun(Skip w, float t, float tFar, float thr, Ray r, Positions s, int k)
 {
     float tEnd = t;
@@ -189,6 +191,7 @@ BCC_INLINE Skip leapRun(Skip w, float t, float tFar, float thr, Ray r, Positions
         int kB = tx >= tFar ? s.steps : sampleIndexAt(s, max(tEnd, tx));
         if (!leapHolds(r, s, kNext, kB, w.dda.cell, 0)) {
             w.cut = true;
+            w.kCutEnd = kB;
             break;
         }
         kNext = max(kNext, kB);
@@ -346,8 +349,8 @@ BCC_INLINE Skip crossCubes(Skip w, ivec3 c, float v, float t, float tFar)
 // entries vouch for, from sample k on, to where the ray enters an occupied cell; w.t = there
 // (>= tFar: the ray leaves the box first), w.dda.cell = that cell, w.kNext = the first sample
 // the leap does not leave out. Each cube's samples are checked (leapHolds); where one is not in
-// its cube, the leap ends before it (w.cut). Steps as in crossCubes; the cubes leapt count in
-// w.leapt.
+// its cube, the leap ends before that cube's samples (w.cut), which the segment marches. Steps as
+// in crossCubes; the cubes leapt count in w.leapt.
 BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar, Ray r, Positions s, int k)
 {
     float tEnd = t;
@@ -361,6 +364,7 @@ BCC_INLINE Skip leapCubes(Skip w, ivec3 c, float v, float t, float tFar, Ray r, 
         int kB = e.t >= tFar ? s.steps : sampleIndexAt(s, max(tEnd, e.t));
         if (!leapHolds(r, s, kNext, kB, cell, rad)) {
             w.cut = true;
+            w.kCutEnd = kB;
             break;
         }
         kNext = max(kNext, kB);
