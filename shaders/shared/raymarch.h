@@ -148,16 +148,13 @@ struct Sample
 
 BCC_INLINE Sample sampleOf(Ray r, Positions s, int k, bool needQ)
 {
-    precise float n = s.nFirst + float(k) * s.nDir;
     Sample x;
+    x.t = sampleT(s, k);
     x.q = vec3(0.0f, 0.0f, 0.0f);
     if (s.planes) {
-        x.t = sampleT(s, k);
         x.q = sampleLattice(r, s, k);
         x.value = reconstructScheme(activeScheme(), x.q);
     } else {
-        precise float tj = (n + s.jit) * P.boxMin.w;
-        x.t = tj;
         x.value = sampleAt(r.eye, r.dir, x.t);
         if (needQ)
             x.q = latticeAt(r.eye, r.dir, x.t);

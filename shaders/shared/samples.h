@@ -135,7 +135,7 @@ BCC_INLINE int sampleIndexAt(Positions s, float t)
     return int(min(sampleIndexOf(s, t), float(s.steps)));
 }
 
-// Where sample k of the ray lies: its t, as sampleOf computes it.
+// Where sample k of the ray lies: its t (sampleOf takes it from here).
 BCC_INLINE float sampleT(Positions s, int k)
 {
     precise float n = s.nFirst + float(k) * s.nDir;
