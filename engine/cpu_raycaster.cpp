@@ -1,3 +1,4 @@
+#include "frame_access.hpp"
 #include "cpu_raycaster.hpp"
 
 #include <bccray/gradients.hpp>
@@ -133,7 +134,7 @@ sh::CpuKernel makeKernel(const Volume& vol, const Frame& frame, Scheme scheme,
 {
     sh::CpuKernel k;
     k.gradients = gradients ? gradients->words.data() : nullptr;
-    k.P = frame.params;
+    k.P = detail::paramsOf(frame);
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());
     k.tfTable = frame.tf.entries.data();
@@ -165,7 +166,7 @@ std::uint64_t RenderOutput::totalLeapt() const
 
 RenderOutput renderCpu(const Volume& vol, const Frame& frame, int threads)
 {
-    return renderCpuImpl(vol, frame, frame.scheme, threads, nullptr);
+    return renderCpuImpl(vol, frame, frame.scheme(), threads, nullptr);
 }
 
 RenderOutput renderAnalytic(const Volume& vol, const Frame& frame, double (*f)(glm::dvec3), int threads)
@@ -179,8 +180,8 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
                            double (*analytic)(glm::dvec3))
 {
     RenderOutput out;
-    out.width = frame.params.image.x;
-    out.height = frame.params.image.y;
+    out.width = frame.width();
+    out.height = frame.height();
     out.pixels.resize(std::size_t(out.width) * std::size_t(out.height));
     out.samples.resize(out.pixels.size());
     out.leapt.resize(out.pixels.size());
@@ -193,7 +194,7 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
                                              std::max<std::size_t>(1, out.pixels.size() / kRaysPerThread)));
     // Shading from the lattice gradients: built here, once per render (the Vulkan backend keeps
     // them with the volume); the ground truth shades with differences of the function itself.
-    const bool lattice = !analytic && frame.params.features.y == BCC_SHADING_LATTICE;
+    const bool lattice = !analytic && frame.latticeGradients();
     const LatticeGradients gradients = lattice ? latticeGradients(vol, threads) : LatticeGradients{};
     // Interleaved rows balance the load: the volume's projection is rarely uniform.
     auto castRows = [&](int t) {
@@ -231,12 +232,12 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
 glm::vec4 classifyCpu(const Frame& frame, float value)
 {
     sh::CpuKernel k;
-    k.P = frame.params;
+    k.P = detail::paramsOf(frame);
     k.tfTable = frame.tf.entries.data();
     return k.classify(value, 0);
 }
 
-std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
+std::vector<float> probeCpu(const Volume& vol, const ProbeFrame& at, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints, int threads)
 {
     std::vector<float> values(worldPoints.size());
@@ -245,7 +246,7 @@ std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, S
         std::max<std::size_t>(1, n / 4096), threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency()));
     auto probeChunk = [&](std::size_t t) {
         sh::CpuKernel k;
-        k.P = params;
+        k.P = detail::paramsOf(at);
         k.voxels = vol.bytes();
         k.voxelType = voxelCode(vol.type());
         k.scheme = int(scheme);
@@ -266,20 +267,22 @@ std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, S
 
 std::vector<float> probeCpu(const Volume& vol, const Frame& frame, const std::vector<glm::vec3>& worldPoints)
 {
-    return probeCpu(vol, frame.params, frame.scheme, worldPoints);
+    ProbeFrame at;
+    detail::paramsOf(at) = detail::paramsOf(frame);
+    return probeCpu(vol, at, frame.scheme(), worldPoints);
 }
 
 TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame)
 {
     TransparencyCount total;
-    if (frame.params.features.x != BCC_MODE_DVR || frame.params.features.z != 0)
+    if (frame.mode() != RenderMode::DVR || detail::paramsOf(frame).features.z != 0)
         return total;
-    sh::CpuKernel k = makeKernel(vol, frame, frame.scheme);
+    sh::CpuKernel k = makeKernel(vol, frame, frame.scheme());
     k.P.macro.w = 0; // every sample, as without skipping
     k.P.features.y = BCC_SHADING_NONE; // shading classifies nothing
     k.counts = &total;
-    for (int y = 0; y < frame.params.image.y; ++y)
-        for (int x = 0; x < frame.params.image.x; ++x)
+    for (int y = 0; y < frame.height(); ++y)
+        for (int x = 0; x < frame.width(); ++x)
             k.castRay(x, y);
     return total;
 }
@@ -300,7 +303,8 @@ glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, Sh
                       const LatticeGradients* lattice)
 {
     sh::CpuKernel k;
-    k.P = probeParams(vol, shear);
+    const ProbeFrame at = probeFrame(vol, shear);
+    k.P = detail::paramsOf(at);
     k.voxels = vol.bytes();
     k.voxelType = voxelCode(vol.type());
     k.scheme = int(scheme);

@@ -1,5 +1,6 @@
 // Sort-last data-parallel rendering without communication (<bccray/distributed.hpp>; the
 // derivations: docs/distributed.md).
+#include "frame_access.hpp"
 #include "distributed.hpp"
 
 #include <algorithm>
@@ -279,7 +280,7 @@ Result<Frame> prepareBlockFrame(const Volume& block, const Decomposition& d, int
     if (!frame)
         return frame.failure();
     const Block& k = d.blocks[std::size_t(b)];
-    sh::RenderParams& P = frame->params;
+    sh::RenderParams& P = detail::paramsOf(*frame);
     P.latticeOrigin = v4(d.lattice.origin, 0.0f);
     P.lattice = glm::ivec4(d.lattice.dims, P.lattice.w);
     P.storage = glm::ivec4(block.lattice.dims, 0);
@@ -299,8 +300,8 @@ Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
     for (const auto& seg : frontToBack)
         if (seg.size() != out.size())
             return fail("segments and output of different sizes");
-    const int mode = frame.params.features.x;
-    const float ert = frame.params.boxMax.w;
+    const int mode = detail::paramsOf(frame).features.x;
+    const float ert = detail::paramsOf(frame).boxMax.w;
     const glm::vec3 bg(background);
     for (std::size_t i = 0; i < out.size(); ++i) {
         glm::vec3 rgb(0.0f);

@@ -1,3 +1,4 @@
+#include "frame_access.hpp"
 #include "macrocells.hpp"
 
 #include <algorithm>
@@ -207,7 +208,7 @@ glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme sch
 
 std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& frame, Scheme scheme)
 {
-    const sh::RenderParams& P = frame.params;
+    const sh::RenderParams& P = detail::paramsOf(frame);
     std::vector<float> info(grid.count());
     if (P.features.x == BCC_MODE_MIP) {
         for (std::size_t i = 0; i < info.size(); ++i)

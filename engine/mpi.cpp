@@ -63,7 +63,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, const Fr
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
-    const std::size_t count = std::size_t(frame.params.image.x) * std::size_t(frame.params.image.y);
+    const std::size_t count = std::size_t(frame.width()) * std::size_t(frame.height());
     Result<void> fits;
     if (d.blocks.size() != std::size_t(size))
         fits = fail("the decomposition has " + std::to_string(d.blocks.size()) + " blocks for " +

@@ -1,3 +1,4 @@
+#include "frame_access.hpp"
 #include "render_setup.hpp"
 
 #include <algorithm>
@@ -239,15 +240,16 @@ ShearFrame shearFrameWithOverrides(glm::dvec3 d, const RenderSettings& s)
     return f;
 }
 
-sh::RenderParams probeParams(const Volume& vol, ShearFrame shear)
+ProbeFrame probeFrame(const Volume& vol, ShearFrame shear)
 {
-    sh::RenderParams P{};
+    ProbeFrame at;
+    sh::RenderParams& P = detail::paramsOf(at);
     P.latticeOrigin = v4(vol.lattice.origin);
     P.latticeScale = v4(vol.lattice.latticeScale());
     P.lattice = glm::ivec4(vol.lattice.dims, vol.lattice.grid == Grid::CC ? BCC_GRID_CC : BCC_GRID_BCC);
     P.storage = glm::ivec4(vol.lattice.dims, 0); // the whole lattice (a block: distributed.cpp)
     P.shear = glm::ivec4(shear.axis, shear.signB, shear.signC, 0);
-    return P;
+    return at;
 }
 
 // dvr and iso skip only where at least one macrocell in this many can be skipped.
@@ -347,7 +349,7 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
         return fail("unit length must be a non-negative number");
     const double eqMin = s.unitLength > 0.0 ? s.unitLength : std::min({eq.x, eq.y, eq.z});
     Frame fr;
-    fr.scheme = scheme;
+    detail::FrameAccess::setScheme(fr, scheme);
     fr.shear = shearFrameWithOverrides(f, s);
     const double planeStep = planeStepOf(scheme);
     if (planeStep > 0.0) {
@@ -391,7 +393,7 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     }
     const int entriesPerLevel = int(fr.tf.entries.size()) / levels;
 
-    sh::RenderParams& P = fr.params;
+    sh::RenderParams& P = detail::paramsOf(fr);
     // The ray through pixel point (x, y) has the unnormalised direction d(x, y) = corner + x*dx + y*dy,
     // whose component along f is 1. It starts at eye + d0*d(x, y), on the plane at depth d0 along f:
     // in front of the whole box, so nothing is clipped away, and near it, so positions stay small

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <string>
 
+#include "frame_access.hpp"
 #include "renderer_impl.hpp"
 #include "vk_util.hpp"
 
@@ -32,15 +33,16 @@ namespace {
 // cover a frame an application edited or built by hand.
 Result<void> checkFrame(const Frame& frame, const VolumeData& vol)
 {
-    const int s = int(frame.scheme);
+    const sh::RenderParams& P = detail::paramsOf(frame);
+    const int s = int(frame.scheme());
     if (s < 0 || s >= kSchemeCount)
         return fail("unknown scheme " + std::to_string(s));
-    if (schemeGrid(frame.scheme) != vol.lattice.grid)
-        return fail(gridMismatch(frame.scheme, vol.lattice.grid));
-    if (voxelCode(vol.type) != frame.params.features.w)
-        return fail("the frame was prepared for " + std::to_string(frame.params.features.w) +
+    if (schemeGrid(frame.scheme()) != vol.lattice.grid)
+        return fail(gridMismatch(frame.scheme(), vol.lattice.grid));
+    if (voxelCode(vol.type) != P.features.w)
+        return fail("the frame was prepared for " + std::to_string(P.features.w) +
                     "-coded voxels, the volume holds " + std::string(voxelTypeName(vol.type)));
-    const glm::ivec3 stored(frame.params.storage), from(frame.params.storageOrigin), whole(frame.params.lattice);
+    const glm::ivec3 stored(P.storage), from(P.storageOrigin), whole(P.lattice);
     if (stored != vol.lattice.dims)
         return fail("the frame was prepared for " + std::to_string(stored.x) + "x" + std::to_string(stored.y) + "x" +
                     std::to_string(stored.z) + " stored samples, the volume holds " +
@@ -49,9 +51,9 @@ Result<void> checkFrame(const Frame& frame, const VolumeData& vol)
     for (int a = 0; a < 3; ++a)
         if (from[a] < 0 || whole[a] < 1 || std::int64_t(from[a]) + stored[a] > whole[a])
             return fail("the frame's stored block does not lie within its lattice");
-    if (frame.params.macro.w > 0 &&
-        frame.cells.size() != std::size_t(frame.params.macro.x) * std::size_t(frame.params.macro.y) *
-                                  std::size_t(frame.params.macro.z))
+    if (P.macro.w > 0 &&
+        frame.cells.size() != std::size_t(P.macro.x) * std::size_t(P.macro.y) *
+                                  std::size_t(P.macro.z))
         return fail("the frame's macrocell table does not match its grid");
     if (frame.tf.entries.empty())
         return fail("the frame has no transfer-function table");
@@ -70,9 +72,10 @@ Result<void> checkFrame(const Frame& frame, const VolumeData& vol)
 Result<std::uint64_t> Renderer::Impl::createFrame(const VolumeData& vol, const Frame& frame,
                                                   const FrameOptions& options)
 {
+    const sh::RenderParams& P = detail::paramsOf(frame);
     if (auto e = checkFrame(frame, vol); !e)
         return e.failure();
-    const int w = frame.params.image.x, h = frame.params.image.y;
+    const int w = P.image.x, h = P.image.y;
     if (w <= 0 || h <= 0)
         return fail("image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels");
     const VkDeviceSize pixels = VkDeviceSize(w) * VkDeviceSize(h);
@@ -84,7 +87,7 @@ Result<std::uint64_t> Renderer::Impl::createFrame(const VolumeData& vol, const F
     f.id = nextId;
     f.width = w;
     f.height = h;
-    f.scheme = frame.scheme;
+    f.scheme = frame.scheme();
     auto fails = [&](const Error& why) -> Result<std::uint64_t> {
         destroyFrame(f);
         return why;
@@ -120,17 +123,18 @@ Result<std::uint64_t> Renderer::Impl::createFrame(const VolumeData& vol, const F
 
 Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, const Frame& frame)
 {
+    const sh::RenderParams& P = detail::paramsOf(frame);
     if (auto e = checkFrame(frame, vol); !e)
         return e;
-    if (frame.params.image.x != f.width || frame.params.image.y != f.height)
-        return fail("the frame is " + std::to_string(frame.params.image.x) + "x" + std::to_string(frame.params.image.y) +
+    if (P.image.x != f.width || P.image.y != f.height)
+        return fail("the frame is " + std::to_string(P.image.x) + "x" + std::to_string(P.image.y) +
                     ", the GpuFrame " + std::to_string(f.width) + "x" + std::to_string(f.height) +
                     ": create a new frame for a new image size");
     const Variant variant = Variant::of(frame, vol.brickCount, vol.brickShift, vol.packedView != VK_NULL_HANDLE);
     if (variant.latticeGradients && !vol.gradientView)
         return fail("the frame shades with lattice gradients, and the volume was created without them "
                     "(VolumeUpload::latticeGradients)");
-    auto p = pipes.kernelPipeline(pipes.raycast, frame.scheme, variant);
+    auto p = pipes.kernelPipeline(pipes.raycast, frame.scheme(), variant);
     if (!p)
         return p.failure();
     // The shaders' inputs: written by the host into host-coherent memory, or, where volumes are
@@ -145,7 +149,7 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         const char* name;
     };
     const Input inputs[3] = {
-        {&f.params, sizeof(sh::RenderParams), &frame.params, "bccray.frame.params"},
+        {&f.params, sizeof(sh::RenderParams), &P, "bccray.frame.params"},
         {&f.tf, frame.tf.entries.size() * sizeof(glm::vec4), frame.tf.entries.data(), "bccray.frame.transfer"},
         {&f.cells, frame.cells.size() * sizeof(float), frame.cells.data(), "bccray.frame.macrocells"}};
     GpuBuffer* targets[6] = {};
@@ -219,7 +223,7 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         f.inputBytes[i] = in.size;
     }
     f.pipeline = *p;
-    f.scheme = frame.scheme;
+    f.scheme = frame.scheme();
     // The set is written only when what it names changed: rewriting a set invalidates command
     // buffers that have recorded it.
     if (rebind) {

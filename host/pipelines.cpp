@@ -1,3 +1,4 @@
+#include "frame_access.hpp"
 #include "pipelines.hpp"
 
 #include <bit>
@@ -57,7 +58,7 @@ bool schemeReadsPackedNeighbours(Scheme s)
 
 Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours)
 {
-    const sh::RenderParams& P = frame.params;
+    const sh::RenderParams& P = detail::paramsOf(frame);
     Variant v;
     v.adaptive = P.sampling.x > 0.0f;
     v.stackAxis = P.shear.x;
@@ -66,7 +67,7 @@ Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedN
     v.mode = P.features.x;
     v.shading = P.features.y != BCC_SHADING_NONE;
     v.latticeGradients = P.features.y == BCC_SHADING_LATTICE;
-    v.packed = packedNeighbours && schemeReadsPackedNeighbours(frame.scheme);
+    v.packed = packedNeighbours && schemeReadsPackedNeighbours(frame.scheme());
     v.preclass = P.features.z != 0;
     v.jitter = P.jitter.x != 0;
     v.skip = P.macro.w > 0;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "renderer_impl.hpp"
 #include "vk_util.hpp"
 
@@ -149,7 +150,7 @@ Result<void> Renderer::preparePipeline(GpuVolume vol, const Frame& frame)
         const VolumeData* d = lookup(impl_->volumes, vol.id_, vol.owner_, impl_.get());
         if (!d)
             return notThis("volume");
-        auto p = impl_->pipes.kernelPipeline(impl_->pipes.raycast, frame.scheme,
+        auto p = impl_->pipes.kernelPipeline(impl_->pipes.raycast, frame.scheme(),
                                             Variant::of(frame, d->brickCount, d->brickShift, d->packedView != VK_NULL_HANDLE));
         if (!p)
             return p.failure();
@@ -266,14 +267,14 @@ Result<double> Renderer::renderMilliseconds(GpuFrame f) const
     });
 }
 
-Result<GpuProbe> Renderer::createProbe(GpuVolume vol, const sh::RenderParams& params, Scheme scheme,
+Result<GpuProbe> Renderer::createProbe(GpuVolume vol, const ProbeFrame& at, Scheme scheme,
                                        std::size_t capacity)
 {
     return guarded("creating a probe", [&]() -> Result<GpuProbe> {
         const VolumeData* d = lookup(impl_->volumes, vol.id_, vol.owner_, impl_.get());
         if (!d)
             return notThis("volume");
-        auto id = impl_->createProbe(*d, params, scheme, capacity);
+        auto id = impl_->createProbe(*d, detail::paramsOf(at), scheme, capacity);
         if (!id)
             return id.failure();
         return GpuProbe(*id, impl_.get());

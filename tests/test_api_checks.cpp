@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "support.hpp"
 
 using namespace bccray;
@@ -136,6 +137,43 @@ TEST_CASE("settings outside their ranges are refused")
                  "needs a bcc volume");
 }
 
+// Whether code outside the library could reach a frame's parameter block or rewrite its scheme.
+template <class F>
+concept ExposesParams = requires(F f) { f.params; } || requires(F f) { f.params_; } ||
+                        requires(F f) { f.scheme = Scheme::BCCSheared; } || requires(F f) { f.scheme_; };
+
+TEST_CASE("a frame keeps its parameter block and scheme to itself and answers queries about them")
+{
+    static_assert(!ExposesParams<Frame>);
+    static_assert(!ExposesParams<ProbeFrame>);
+    const Volume vol = smallVolume(Grid::BCC);
+    RenderSettings s = smallSettings(vol);
+    s.width = 20;
+    s.height = 14;
+    s.mode = RenderMode::ISO;
+    s.shading.enabled = true;
+    s.shading.gradients = Gradients::Lattice;
+    auto frame = prepareFrame(vol, ramp(), s, Scheme::BCCSheared);
+    REQUIRE_MESSAGE(frame.ok(), frame.error());
+    CHECK(frame->scheme() == Scheme::BCCSheared);
+    CHECK(frame->width() == 20);
+    CHECK(frame->height() == 14);
+    CHECK(frame->mode() == RenderMode::ISO);
+    CHECK(frame->latticeGradients());
+    s.mode = RenderMode::MIP; // nothing to shade
+    auto mip = prepareFrame(vol, ramp(), s, Scheme::BCCSheared);
+    REQUIRE(mip.ok());
+    CHECK(mip->mode() == RenderMode::MIP);
+    CHECK(!mip->latticeGradients());
+    CHECK(frame->skipping() == (frame->macrocells() != glm::ivec3(0)));
+    CHECK(frame->skipping() == !frame->cells.empty());
+    const ShearFrame shear{1, -1, 1};
+    const ProbeFrame at = probeFrame(vol, shear);
+    CHECK(at.shear().axis == 1);
+    CHECK(at.shear().signB == -1);
+    CHECK(at.shear().signC == 1);
+}
+
 TEST_CASE("the renderer refuses hand-edited frames, stale handles and orphaned frames, and records nothing")
 {
     VulkanSession* vk = test::vulkan();
@@ -162,7 +200,7 @@ TEST_CASE("the renderer refuses hand-edited frames, stale handles and orphaned f
     SUBCASE("frames the renderer cannot render")
     {
         Frame f = *frame;
-        f.scheme = Scheme(99);
+        detail::FrameAccess::setScheme(f, Scheme(99));
         checkRefused(r.createFrame(*gv, f), ErrorCode::invalid_argument, "unknown scheme 99");
         checkRefused(r.updateFrame(*gf, f), ErrorCode::invalid_argument, "unknown scheme 99");
         checkRefused(r.createFrame(*gv, *bccFrame), ErrorCode::invalid_argument,
@@ -176,7 +214,7 @@ TEST_CASE("the renderer refuses hand-edited frames, stale handles and orphaned f
         f.tf.entries.clear();
         checkRefused(r.createFrame(*gv, f), ErrorCode::invalid_argument, "no transfer-function table");
         f = *frame;
-        f.params.image.x = 0;
+        detail::paramsOf(f).image.x = 0;
         checkRefused(r.createFrame(*gv, f), ErrorCode::invalid_argument, "image of 0x12 pixels");
         checkRefused(r.updateFrame(*gf, f), ErrorCode::invalid_argument, "create a new frame for a new image size");
         checkRefused(r.setTarget(*gf, RenderTarget::image(VK_NULL_HANDLE, VK_FORMAT_R8G8B8A8_UNORM, 16, 12)),
@@ -222,11 +260,11 @@ TEST_CASE("the renderer refuses hand-edited frames, stale handles and orphaned f
         auto foreign = (*second)->createFrame(*other, *frame);
         checkRefused(foreign, ErrorCode::invalid_argument, "the volume is not this renderer's");
         // Probes: more points than the batch holds.
-        auto probe = r.createProbe(*other, probeParams(cc, frame->shear), Scheme::CCTrilinear, 2);
+        auto probe = r.createProbe(*other, probeFrame(cc, frame->shear), Scheme::CCTrilinear, 2);
         REQUIRE(probe.ok());
         const std::vector<glm::vec3> three(3, glm::vec3(0.0f));
         checkRefused(r.setProbePoints(*probe, three), ErrorCode::invalid_argument, "exceed the probe's capacity of 2");
-        checkRefused(r.createProbe(*other, probeParams(cc, frame->shear), Scheme::CCTrilinear, 0),
+        checkRefused(r.createProbe(*other, probeFrame(cc, frame->shear), Scheme::CCTrilinear, 0),
                      ErrorCode::invalid_argument, "probe batch of 0 points");
         r.destroyProbe(*probe);
         checkRefused(r.probeValues(*probe), ErrorCode::invalid_argument, "the probe is not this renderer's");

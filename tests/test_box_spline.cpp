@@ -16,6 +16,7 @@
 #include <random>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "accuracy.hpp"
 #include "box_spline.hpp"
 #include "cpu_raycaster.hpp"
@@ -202,8 +203,8 @@ TEST_CASE("box spline: the 32-sample sum and its analytic gradient against a sum
 {
     const Volume vol = scheme_oracles::randomVolume(Grid::BCC, glm::ivec3(7, 7, 14), 31);
     // gradientCpu takes world points: world = origin + q / scale (probeParams' lattice frame).
-    const sh::RenderParams params = probeParams(vol, ShearFrame{});
-    const glm::dvec3 origin(params.latticeOrigin), scale(params.latticeScale);
+    const ProbeFrame params = probeFrame(vol, ShearFrame{});
+    const glm::dvec3 origin(detail::paramsOf(params).latticeOrigin), scale(detail::paramsOf(params).latticeScale);
     double worstV = 0.0, worstG = 0.0;
     int minTerms = 1000, maxTerms = 0;
     for (const glm::dvec3& q : randomPoints(150, 4.5, 8.5, 32)) {
@@ -233,8 +234,8 @@ TEST_CASE("box spline: continuous across every boundary of its evaluation")
     std::mt19937_64 rng(42);
     std::normal_distribution<double> n(0.0, 1.0);
     double worst = 0.0;
-    const sh::RenderParams params = probeParams(vol, ShearFrame{});
-    const glm::dvec3 origin(params.latticeOrigin), scale(params.latticeScale);
+    const ProbeFrame params = probeFrame(vol, ShearFrame{});
+    const glm::dvec3 origin(detail::paramsOf(params).latticeOrigin), scale(detail::paramsOf(params).latticeScale);
     for (const glm::dvec3& q : randomPoints(3000, 5.0, 10.0, 43)) {
         // Snap one coordinate sum to a boundary half the time, so that crossings are common.
         glm::dvec3 a = q;
@@ -368,7 +369,7 @@ TEST_CASE("box spline: convergence on Marschner-Lobb, fourth order")
             auto used = prefilterFor(*vol, schemes[s]);
             REQUIRE(used.ok());
             const ReconstructionError e =
-                reconstructionError(pts, probeCpu(*used, probeParams(*used, ShearFrame{}), schemes[s], pts));
+                reconstructionError(pts, probeCpu(*used, probeFrame(*used, ShearFrame{}), schemes[s], pts));
             rms[s][r] = e.rms;
             mx[s][r] = e.max;
         }

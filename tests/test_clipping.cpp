@@ -48,7 +48,7 @@ TEST_CASE("clipping: the same image on both backends, with and without skipping,
             RenderSettings rs = clippedSettings(vol, mode);
             auto on = prepareFrame(vol, tf, rs, scheme, &cells);
             REQUIRE_MESSAGE(on.ok(), on.error());
-            REQUIRE(on->params.macro.w > 0);
+            REQUIRE(on->skipping());
             rs.skipEmpty = false;
             auto off = prepareFrame(vol, tf, rs, scheme);
             REQUIRE(off.ok());

@@ -208,7 +208,7 @@ TEST_CASE("conformance: probe, vulkan == cpu bit for bit")
             pts.push_back(p);
             pts.emplace_back(std::nextafter(p.x, 2.0f), std::nextafter(p.y, -2.0f), p.z);
         }
-        const auto params = probeParams(*vol, shearFrameFor(glm::dvec3(0.3, -0.2, 0.9)));
+        const auto params = probeFrame(*vol, shearFrameFor(glm::dvec3(0.3, -0.2, 0.9)));
         const auto cpu = probeCpu(*vol, params, scheme, pts);
         auto gpu = probeVulkan(*vk, *vol, params, scheme, pts);
         REQUIRE_MESSAGE(gpu.ok(), gpu.error());

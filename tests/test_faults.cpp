@@ -79,7 +79,7 @@ Result<std::vector<float>> embeddedRender(VulkanSession& s, const Volume& vol, c
 {
     Renderer& r = *s.renderer;
     const Context& ctx = *s.context;
-    const int w = first.params.image.x, h = first.params.image.y;
+    const int w = first.width(), h = first.height();
     VkImageCreateInfo ici{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
     ici.imageType = VK_IMAGE_TYPE_2D;
     ici.format = VK_FORMAT_R32G32B32A32_SFLOAT;
@@ -197,8 +197,8 @@ TEST_CASE("every failing call of an embedded frame (recorded upload, image targe
     const Volume vol = faultVolume();
     const Frame first = faultFrame(vol);
     RenderSettings rs;
-    rs.width = first.params.image.x;
-    rs.height = first.params.image.y;
+    rs.width = first.width();
+    rs.height = first.height();
     OrbitView view;
     view.azimuthDeg = 140.0;
     rs.camera = orbitCamera(vol, view);
@@ -289,7 +289,7 @@ TEST_CASE("failing pipeline creation, probes and renderer creation return errors
     // Probing: the device lost while waiting for the batch.
     const std::vector<glm::vec3> points = {{0.1f, 0.2f, 0.3f}, {0.0f, 0.0f, 0.0f}};
     g_inj.arm(WaitForFences, 0);
-    auto probed = probeVulkan(*fs.s, vol, probeParams(vol, frame.shear), Scheme::BCCSheared, points);
+    auto probed = probeVulkan(*fs.s, vol, probeFrame(vol, frame.shear), Scheme::BCCSheared, points);
     g_inj.disarm();
     REQUIRE_FALSE(probed.ok());
     CHECK(probed.error().find("VK_ERROR_DEVICE_LOST") != std::string::npos);

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "image.hpp"
 #include "prefilter.hpp"
 #include "support.hpp"
@@ -69,7 +70,7 @@ Frame frameFor(const Volume& vol, const TransferFunction& tf, const RenderSettin
 RenderOutput vulkanEqualsCpu(const Volume& vol, const Frame& frame, Scheme scheme, const RenderOutput& cpu,
                              const std::string& tag)
 {
-    REQUIRE(frame.scheme == scheme); // the frame renders the scheme it was prepared for
+    REQUIRE(frame.scheme() == scheme); // the frame renders the scheme it was prepared for
     VulkanSession* vk = test::vulkan();
     if (!vk)
         return cpu;
@@ -220,8 +221,8 @@ TEST_CASE("features: uint8, uint16 and int16 volumes render as the same integers
             rs.mode = mode; // shading on (the default); mip has none
             const Frame fTyped = frameFor(typed, tf, rs, Scheme::CCTrilinear);
             const Frame fFloat = frameFor(asFloat, tf, rs, Scheme::CCTrilinear);
-            CHECK(fTyped.params.features.w == voxelCode(qt.type));
-            CHECK(fFloat.params.features.w == BCC_VOXEL_FLOAT32);
+            CHECK(detail::paramsOf(fTyped).features.w == voxelCode(qt.type));
+            CHECK(detail::paramsOf(fFloat).features.w == BCC_VOXEL_FLOAT32);
             const RenderOutput cpuTyped = renderCpu(typed, fTyped);
             const RenderOutput cpuFloat = renderCpu(asFloat, fFloat);
             CHECK(cpuTyped.totalSamples() > 0);

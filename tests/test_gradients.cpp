@@ -327,7 +327,7 @@ TEST_CASE("gradients: shading from lattice gradients, vulkan == cpu, within a bo
             rs.shading.gradients = Gradients::Lattice;
             auto lat = prepareFrame(*vol, tf, rs, c.scheme);
             REQUIRE_MESSAGE(lat.ok(), lat.error());
-            CHECK(lat->params.features.y == BCC_SHADING_LATTICE);
+            CHECK(lat->latticeGradients());
             const RenderOutput cpuDef = renderCpu(*vol, *def);
             const RenderOutput cpuLat = renderCpu(*vol, *lat);
             CHECK(cpuLat.samples == cpuDef.samples); // the same march, other normals

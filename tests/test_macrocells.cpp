@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "macrocells.hpp"
 #include "scenes.hpp"
 #include "support.hpp"
@@ -193,7 +194,7 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     }
     CHECK(empty > g.count() / 2);
     CHECK(f->cells == macrocellDistances(occ, g.cells));
-    CHECK(f->params.macro == glm::ivec4(g.cells, g.cellSize));
+    CHECK(detail::paramsOf(*f).macro == glm::ivec4(g.cells, g.cellSize));
     // The rays' box: the ball's cells (r < 0.55), inside the volume's box where the outer cells
     // hold only air (on 24^3 the wide margins reach into the ball from the outer cells).
     const Volume fine = ballVolume(Grid::CC, 40);
@@ -201,10 +202,10 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     auto clipped = prepareFrame(fine, airTransparent(), rs, Scheme::CCTrilinear, &fineCells);
     REQUIRE(clipped.ok());
     for (int a = 0; a < 3; ++a) {
-        CHECK(clipped->params.clipMin[a] > clipped->params.boxMin[a]);
-        CHECK(clipped->params.clipMax[a] < clipped->params.boxMax[a]);
-        CHECK(clipped->params.clipMin[a] < -0.55f);
-        CHECK(clipped->params.clipMax[a] > 0.55f);
+        CHECK(detail::paramsOf(*clipped).clipMin[a] > detail::paramsOf(*clipped).boxMin[a]);
+        CHECK(detail::paramsOf(*clipped).clipMax[a] < detail::paramsOf(*clipped).boxMax[a]);
+        CHECK(detail::paramsOf(*clipped).clipMin[a] < -0.55f);
+        CHECK(detail::paramsOf(*clipped).clipMax[a] > 0.55f);
     }
 
     // No zero-opacity range: nothing to skip, and the frame runs without skipping.
@@ -212,7 +213,7 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     opaque.points = {{0.0, {1, 1, 1, 0.01}}, {1.0, {1, 1, 1, 0.5}}};
     auto all = prepareFrame(vol, opaque, rs, Scheme::CCTrilinear, &g);
     REQUIRE(all.ok());
-    CHECK(all->params.macro.w == 0);
+    CHECK(!all->skipping());
     CHECK(all->cells.empty());
 
     // iso: cells whose range holds the isovalue.
@@ -262,9 +263,9 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     clear.points = {{0.0, {0, 0, 0, 0}}, {2.0, {0, 0, 0, 0}}};
     auto none = prepareFrame(vol, clear, rs, Scheme::CCTrilinear, &g);
     REQUIRE_MESSAGE(none.ok(), none.error());
-    REQUIRE(none->params.macro.w > 0);
-    CHECK(none->params.clipMin.w == 1.0f);
-    CHECK(clipped->params.clipMin.w == 0.0f);
+    REQUIRE(none->skipping());
+    CHECK(detail::paramsOf(*none).clipMin.w == 1.0f);
+    CHECK(detail::paramsOf(*clipped).clipMin.w == 0.0f);
     CHECK(std::all_of(none->cells.begin(), none->cells.end(), [](float v) { return v < 0.0f; }));
     const RenderOutput dark = renderCpu(vol, *none);
     CHECK(dark.totalSamples() == 0);

@@ -392,7 +392,7 @@ TEST_CASE("schemes hq: convergence on Marschner-Lobb (engine/accuracy.hpp)")
             REQUIRE(vol.ok());
             auto used = prefilterFor(*vol, s);
             REQUIRE(used.ok());
-            const auto values = probeCpu(*used, probeParams(*used, ShearFrame{}), s, pts);
+            const auto values = probeCpu(*used, probeFrame(*used, ShearFrame{}), s, pts);
             const ReconstructionError e = reconstructionError(pts, values);
             rms[k][r] = e.rms;
             mx[k][r] = e.max;

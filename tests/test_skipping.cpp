@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "macrocells.hpp"
 #include "prefilter.hpp"
 #include "scenes.hpp"
@@ -95,11 +96,11 @@ void imagesUnchanged(Grid grid)
                 }
                 auto on = prepareFrame(vol, tf, rs, scheme, &cells);
                 REQUIRE_MESSAGE(on.ok(), on.error());
-                REQUIRE(on->params.macro.w > 0);
+                REQUIRE(on->skipping());
                 rs.skipEmpty = false;
                 auto off = prepareFrame(vol, tf, rs, scheme);
                 REQUIRE(off.ok());
-                REQUIRE(off->params.macro.w == 0);
+                REQUIRE(!off->skipping());
                 const RenderOutput a = renderCpu(vol, *on);
                 const RenderOutput b = renderCpu(vol, *off);
                 const test::ImageDiff d = test::compareImages(a, b);
@@ -188,9 +189,9 @@ TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, l
             rs.camera.up = {0, 0, 1};
             auto on = prepareFrame(vol, airTransparent(), rs, scheme, &cells);
             REQUIRE_MESSAGE(on.ok(), on.error());
-            REQUIRE(on->params.macro.w > 0);
-            CHECK(on->params.cellShift.w >= 1.0f);
-            CHECK(on->params.cellShift.w < 3.0f);
+            REQUIRE(on->skipping());
+            CHECK(detail::paramsOf(*on).cellShift.w >= 1.0f);
+            CHECK(detail::paramsOf(*on).cellShift.w < 3.0f);
             // The construction: the gap's cells skippable (at distance 1, 2, 1 for n = 3), the
             // cells either side occupied.
             for (int z = 0; z < cells.cells.z; ++z)
@@ -203,7 +204,7 @@ TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, l
                     REQUIRE(on->cells[row + 3 + std::size_t(n)] > 0.0f);
                 }
             Frame leap = *on;
-            leap.params.cellShift.w = 0.0f;
+            detail::paramsOf(leap).cellShift.w = 0.0f;
             rs.skipEmpty = false;
             auto off = prepareFrame(vol, airTransparent(), rs, scheme);
             REQUIRE(off.ok());
@@ -238,7 +239,7 @@ TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, l
             rs.step = 0.1;
             auto fine = prepareFrame(vol, airTransparent(), rs, scheme, &cells);
             REQUIRE(fine.ok());
-            CHECK(fine->params.cellShift.w == 0.0f);
+            CHECK(detail::paramsOf(*fine).cellShift.w == 0.0f);
         }
 }
 
@@ -278,7 +279,7 @@ TEST_CASE("bricks: a volume split into several texel buffers renders and probes 
         std::uniform_real_distribution<float> u(-1.1f, 1.1f);
         for (int i = 0; i < 4000; ++i)
             points.push_back({u(rng), u(rng), u(rng)});
-        const sh::RenderParams pp = probeParams(typed, frame->shear);
+        const ProbeFrame pp = probeFrame(typed, frame->shear);
         auto probeWhole = probeVulkan(*vk, typed, pp, scheme, points);
         REQUIRE(probeWhole.ok());
 

@@ -404,7 +404,7 @@ ProbeTally probeScheme(const Volume& vol, Scheme scheme, ShearFrame frame, const
     CHECK(tally.skipped == 0);
     tally.base = features.size();
     tally.points = pts.size();
-    const sh::RenderParams params = probeParams(vol, frame);
+    const ProbeFrame params = probeFrame(vol, frame);
     const std::vector<float> cpu = probeCpu(vol, params, scheme, pts);
     std::vector<float> gpu;
     if (VulkanSession* vk = test::vulkan()) {
@@ -607,7 +607,7 @@ TEST_CASE("stress probe: 1x1x1 and 2x2x2 lattices and constant samples and extre
             const bool bary = scheme == Scheme::BCCBarycentric;
             const bool manyTaps = roundingScale(scheme) > 1.0;
             double most = 0.0;
-            for (const float c : probeCpu(v, probeParams(v, ShearFrame{}), scheme, pts))
+            for (const float c : probeCpu(v, probeFrame(v, ShearFrame{}), scheme, pts))
                 most = std::max(most, std::abs(double(c) - c0));
             const double ulp = double(std::nextafter(v.minValue, 2.0f * v.minValue + 1.0f)) - c0;
             CAPTURE(schemeTag(scheme));
@@ -646,7 +646,7 @@ TEST_CASE("stress probe: non-finite and huge world positions give finite values 
                 continue;
             for (const ShearFrame& f : framesOf(scheme)) {
                 CAPTURE(schemeTag(scheme));
-                const auto params = probeParams(vol, f);
+                const auto params = probeFrame(vol, f);
                 const std::vector<float> cpu = probeCpu(vol, params, scheme, pts);
                 std::size_t bad = 0;
                 for (std::size_t i = 0; i < pts.size(); ++i)

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_access.hpp"
 #include "image.hpp"
 #include "stress_support.hpp"
 #include "support.hpp"
@@ -39,7 +40,7 @@ struct RenderTally
 // (each interval adds at most 2^depth - 1 bisection samples), plus the isosurface refinement.
 std::uint64_t sampleCap(const Frame& frame)
 {
-    const sh::RenderParams& P = frame.params;
+    const sh::RenderParams& P = detail::paramsOf(frame);
     std::uint64_t cap = std::uint64_t(P.image.z);
     if (P.sampling.x > 0.0f)
         cap <<= int(P.sampling.y);

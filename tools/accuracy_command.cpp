@@ -61,7 +61,7 @@ int runAccuracy(const AccuracyOptions& o)
             auto vol = synthMarschnerLobb(v.grid, N, v.scale);
             if (!vol)
                 return error(kExitUsage, "--res: " + vol.error());
-            const auto params = probeParams(*vol, shear);
+            const ProbeFrame at = probeFrame(*vol, shear);
             for (Scheme s : allSchemes()) {
                 if (schemeGrid(s) != v.grid || planeLocked(s))
                     continue;
@@ -72,7 +72,7 @@ int runAccuracy(const AccuracyOptions& o)
                         return error(kExitUsage, c.error());
                     coef = std::move(*c);
                 }
-                auto values = probeValues(session.get(), coef ? *coef : *vol, params, s, pts, o.backend.threads);
+                auto values = probeValues(session.get(), coef ? *coef : *vol, at, s, pts, o.backend.threads);
                 if (!values)
                     return error(kExitFailure, values.error());
                 const ReconstructionError e = reconstructionError(pts, *values);

@@ -28,12 +28,12 @@ Result<std::unique_ptr<VulkanSession>> BackendOptions::openIfVulkan() const
     return open();
 }
 
-Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const sh::RenderParams& params,
+Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const ProbeFrame& at,
                                        Scheme scheme, const std::vector<glm::vec3>& points, int threads)
 {
     if (session)
-        return probeVulkan(*session, vol, params, scheme, points);
-    return probeCpu(vol, params, scheme, points, threads);
+        return probeVulkan(*session, vol, at, scheme, points);
+    return probeCpu(vol, at, scheme, points, threads);
 }
 
 int validationStatus(const VulkanSession* s, const char* what)

@@ -451,8 +451,8 @@ int runBench(const BenchOptions& o)
         const std::string key = std::to_string(job.res) + job.lattice.name + std::string(interpName(job.scheme));
         if (!reconErrors.count(key)) {
             progress(done, jobs.size(), "reconstruction error " + key);
-            const auto params = probeParams(*vol, frame->shear);
-            auto values = probeValues(session.get(), *vol, params, job.scheme, pts, o.threads);
+            const ProbeFrame at = probeFrame(*vol, frame->shear);
+            auto values = probeValues(session.get(), *vol, at, job.scheme, pts, o.threads);
             if (!values)
                 return error(kExitFailure, values.error());
             reconErrors[key] = reconstructionError(pts, *values);

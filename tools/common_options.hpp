@@ -92,7 +92,7 @@ struct ShearOptions
 };
 
 // Values of `scheme` at `points`: on the session's device if there is one, else on the CPU.
-Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const sh::RenderParams& params,
+Result<std::vector<float>> probeValues(VulkanSession* session, const Volume& vol, const ProbeFrame& at,
                                        Scheme scheme, const std::vector<glm::vec3>& points, int threads);
 
 // Median, min and max of repeated timings.

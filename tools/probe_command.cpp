@@ -74,13 +74,13 @@ int runProbe(const ProbeOptions& o)
     auto pts = readPointsFile(o.points);
     if (!pts)
         return error(kExitUsage, pts.error());
-    const sh::RenderParams params = probeParams(*vol, shearFrameWithOverrides(*dir, rs));
+    const ProbeFrame at = probeFrame(*vol, shearFrameWithOverrides(*dir, rs));
 
     auto opened = o.backend.openIfVulkan();
     if (!opened)
         return error(kExitFailure, opened.error());
     std::unique_ptr<VulkanSession> session = std::move(*opened);
-    auto probed = probeValues(session.get(), *vol, params, *scheme, *pts, o.backend.threads);
+    auto probed = probeValues(session.get(), *vol, at, *scheme, *pts, o.backend.threads);
     if (!probed)
         return error(kExitFailure, probed.error());
     const std::vector<float>& values = *probed;

@@ -149,9 +149,9 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         j["rays"] = out.pixels.size();
         j["rays_in_volume"] = rays; // rays that took a sample
         j["samples"] = out.totalSamples();
-        j["skipping"] = frame->params.macro.w > 0;
-        j["macrocells"] = std::uint64_t(frame->params.macro.x) * std::uint64_t(frame->params.macro.y) *
-                          std::uint64_t(frame->params.macro.z);
+        j["skipping"] = frame->skipping();
+        const glm::ivec3 cells = frame->macrocells();
+        j["macrocells"] = std::uint64_t(cells.x) * std::uint64_t(cells.y) * std::uint64_t(cells.z);
         j["macrocells_skippable"] =
             rs.mode == RenderMode::MIP ? 0
                                        : std::count_if(frame->cells.begin(), frame->cells.end(),

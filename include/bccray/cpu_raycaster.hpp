@@ -48,9 +48,9 @@ TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame)
 glm::vec4 classifyCpu(const Frame& frame, float value);
 
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
-// `params` (probeParams()); threads = 0 uses every core. With a frame: its scheme (Frame::scheme)
+// `at` (probeFrame()); threads = 0 uses every core. With a frame: its scheme (Frame::scheme())
 // in its lattice and shear frame.
-std::vector<float> probeCpu(const Volume& vol, const sh::RenderParams& params, Scheme scheme,
+std::vector<float> probeCpu(const Volume& vol, const ProbeFrame& at, Scheme scheme,
                             const std::vector<glm::vec3>& worldPoints, int threads = 0);
 std::vector<float> probeCpu(const Volume& vol, const Frame& frame, const std::vector<glm::vec3>& worldPoints);
 
@@ -59,7 +59,7 @@ std::vector<float> probeCpu(const Volume& vol, const Frame& frame, const std::ve
 float reconstructAtLattice(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear = {});
 
 // The gradient the shading uses (the box spline's analytic one; for the other schemes central
-// differences one lattice unit apart; in world units) at a world position, with the lattice and shear frame of probeParams(vol, shear).
+// differences one lattice unit apart; in world units) at a world position, with the lattice and shear frame of probeFrame(vol, shear).
 // With `lattice` (latticeGradients(vol)): the lattice gradients reconstructed by the scheme, as
 // Gradients::Lattice shades (their scale divided out).
 glm::vec3 gradientCpu(const Volume& vol, Scheme scheme, glm::vec3 worldPoint, ShearFrame shear = {},

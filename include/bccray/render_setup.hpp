@@ -160,10 +160,15 @@ struct RenderSettings
     std::vector<glm::dvec4> clipPlanes;
 };
 
+namespace detail {
+struct FrameAccess; // the library's own access to a frame's parameter block (engine/frame_access.hpp)
+}
+
+// A render prepared for one scheme (prepareFrame, prepareBlockFrame): what either backend renders.
+// Its parameter block, and the scheme it was prepared for, are the library's: read them through
+// the queries below.
 struct Frame
 {
-    Scheme scheme = Scheme::CCTrilinear; // the scheme it was prepared for (the renderer renders it)
-    sh::RenderParams params{};
     TfTable tf;          // adaptiveDepth + 1 levels, level L for a step of stepCC / 2^L
     double stepCC = 0.0; // the step actually used, in equivalent CC voxels (plane-locked: central ray)
     double stepWorld = 0.0;
@@ -173,8 +178,34 @@ struct Frame
     bool fetchBound = false;
     // Empty-space skipping: per macrocell, what the shader tests (dvr, iso: the distance map of
     // the occupancy, macrocellDistances(), negative where the cell is skipped; mip: each cell's
-    // maximum, macrocellOccupancy()); empty when the frame does not skip (params.macro.w == 0).
+    // maximum, macrocellOccupancy()); empty when the frame does not skip (skipping()).
     std::vector<float> cells;
+
+    Scheme scheme() const noexcept { return scheme_; } // the scheme it was prepared for
+    int width() const noexcept { return params_.image.x; }
+    int height() const noexcept { return params_.image.y; }
+    RenderMode mode() const noexcept { return RenderMode(params_.features.x); }
+    bool latticeGradients() const noexcept { return params_.features.y == BCC_SHADING_LATTICE; }
+    // Whether rays leap over macrocells, and the macrocell grid's size along x, y, z (0 without).
+    bool skipping() const noexcept { return params_.macro.w > 0; }
+    glm::ivec3 macrocells() const noexcept { return skipping() ? glm::ivec3(params_.macro) : glm::ivec3(0); }
+
+private:
+    Scheme scheme_ = Scheme::CCTrilinear;
+    sh::RenderParams params_{};
+    friend struct detail::FrameAccess;
+};
+
+// What probing needs (probeFrame()): the volume's lattice and a shear frame; for probeCpu and
+// Renderer::createProbe.
+class ProbeFrame
+{
+public:
+    ShearFrame shear() const noexcept { return {params_.shear.x, params_.shear.y, params_.shear.z}; }
+
+private:
+    sh::RenderParams params_{};
+    friend struct detail::FrameAccess;
 };
 
 struct MacrocellGrid;
@@ -183,8 +214,8 @@ struct MacrocellGrid;
 // the signs the view would give for that axis unless signs are forced too.
 ShearFrame shearFrameWithOverrides(glm::dvec3 viewDir, const RenderSettings& s);
 
-// The parameter block for probing (lattice and shear frame only; no camera or image).
-sh::RenderParams probeParams(const Volume& vol, ShearFrame shear);
+// The frame for probing `vol` (its lattice and the shear frame; no camera or image).
+ProbeFrame probeFrame(const Volume& vol, ShearFrame shear);
 
 // Validates the settings (and the transfer function: TransferFunction::validate) against the
 // volume and builds the frame for `scheme`. With skipping on,

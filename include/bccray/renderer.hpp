@@ -297,10 +297,10 @@ public:
     // frame has completed; not_ready before, invalid_argument for a frame without timestamps.
     Result<double> renderMilliseconds(GpuFrame f) const;
 
-    // Probing: `params` needs the lattice and shear fields only (probeParams()). A batch is
+    // Probing `vol` in the lattice and shear frame `at` (probeFrame()). A batch is
     // written with setProbePoints, recorded with recordProbe (same synchronisation as
     // recordRender), and read with probeValues once the submission has completed.
-    Result<GpuProbe> createProbe(GpuVolume vol, const sh::RenderParams& params, Scheme scheme, std::size_t capacity);
+    Result<GpuProbe> createProbe(GpuVolume vol, const ProbeFrame& at, Scheme scheme, std::size_t capacity);
     void destroyProbe(GpuProbe p);
     // The most points one batch may hold on this device.
     std::size_t maxProbeBatch() const;

@@ -354,10 +354,10 @@ Result<void> Presenter::createImage(FrameSlot& s, int width, int height)
 
 Result<void> Presenter::prepare(FrameSlot& s, GpuVolume volume, const Frame& frame, std::uint64_t version)
 {
-    const int w = frame.params.image.x, h = frame.params.image.y;
+    const int w = frame.width(), h = frame.height();
     auto info = renderer_->frameInfo(s.frame);
     const bool reuse = info && info->width == w && info->height == h && s.width == w && s.height == h &&
-                       info->scheme == frame.scheme;
+                       info->scheme == frame.scheme();
     if (reuse) {
         auto u = info->volume == volume ? renderer_->updateFrame(s.frame, frame)
                                         : renderer_->updateFrame(s.frame, volume, frame);

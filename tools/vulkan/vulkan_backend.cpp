@@ -54,8 +54,8 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     auto t0 = std::chrono::steady_clock::now();
     VolumeUpload upload{.queue = s.context->queue(),
                         .maxBrickSamples = s.maxBrickSamples,
-                        .latticeGradients = frame.params.features.y == BCC_SHADING_LATTICE,
-                        .packedNeighbours = s.packs(vol, frame.scheme)};
+                        .latticeGradients = frame.latticeGradients(),
+                        .packedNeighbours = s.packs(vol, frame.scheme())};
     auto gv = r.createVolume(vol, upload);
     if (!gv && upload.packedNeighbours && !s.packedNeighbours && gv.failure().code == ErrorCode::unsupported) {
         upload.packedNeighbours = false; // auto: the device cannot hold the packed copy
@@ -117,7 +117,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
 
 namespace bccray {
 
-Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const sh::RenderParams& params,
+Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const ProbeFrame& at,
                                        Scheme scheme, const std::vector<glm::vec3>& worldPoints)
 {
     std::vector<float> values(worldPoints.size());
@@ -128,7 +128,7 @@ Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, cons
     if (!gv)
         return gv.failure();
     const std::size_t batch = std::min(worldPoints.size(), r.maxProbeBatch());
-    auto gp = r.createProbe(*gv, params, scheme, batch);
+    auto gp = r.createProbe(*gv, at, scheme, batch);
     if (!gp) {
         r.destroyVolume(*gv);
         return gp.failure();

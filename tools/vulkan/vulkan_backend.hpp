@@ -48,7 +48,7 @@ struct VulkanRender
 };
 
 // Evaluates `scheme` at world positions on the device, in batches of at most maxProbeBatch().
-Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const sh::RenderParams& params,
+Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, const ProbeFrame& at,
                                        Scheme scheme, const std::vector<glm::vec3>& worldPoints);
 
 // Renders `frame` with its scheme (Frame::scheme).
