@@ -240,8 +240,8 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
     list(APPEND keepHere ${BCCRAY_SPIRV_DONT_INLINE_ALL})
     bccray_spirv(raycast ${scheme}_f${fs}
       "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}" ${keepHere})
-    math(EXPR caseIndex "${index} * 16 + ${fs}")
-    string(APPEND BCCRAY_SPIRV_RAYCAST_CASES "    case ${caseIndex}: return bccray_spirv_raycast_${scheme}_f${fs};\n")
+    string(APPEND BCCRAY_SPIRV_RAYCAST_CASES
+      "    case ${index} * BCC_FEATURE_SET_COUNT + ${fs}: return bccray_spirv_raycast_${scheme}_f${fs};\n")
     math(EXPR fs "${fs} + 1")
   endforeach()
 endforeach()

@@ -12,7 +12,7 @@ namespace bccray {
 std::span<const std::uint32_t> raycastSpirv(int scheme, int featureSet);
 // The same for shaders/probe.comp.
 std::span<const std::uint32_t> probeSpirv(int scheme);
-// shaders/target.comp compiled with -DBCC_TARGET_FORMAT=format (0 rgba8, 1 rgba16f, 2 rgba32f).
+// shaders/target.comp compiled with -DBCC_TARGET_FORMAT=format (BCC_TARGET_FORMAT_*, shared/interface.h).
 std::span<const std::uint32_t> targetSpirv(int format);
 
 } // namespace bccray
