@@ -331,14 +331,95 @@ Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
             for (const auto& seg : frontToBack) {
                 if (alpha >= ert)
                     break;
+                const float stop = segmentStopOpacity(alpha, ert);
                 const float through = 1.0f - alpha;
                 rgb = rgb + through * glm::vec3(seg[i]);
                 alpha = alpha + through * seg[i].w;
+                if (seg[i].w >= stop)
+                    break; // the single render stops inside this segment
             }
         }
         const glm::vec3 c = rgb + (1.0f - alpha) * bg;
         out[i] = glm::vec4(c, alpha);
     }
+    return {};
+}
+
+float segmentStopOpacity(float front, float ert)
+{
+    if (!(ert < 1.0f))
+        return 2.0f; // no early termination: nothing stops a segment
+    if (front >= ert)
+        return 0.0f;
+    return float((double(ert) - double(front)) / (1.0 - double(front)));
+}
+
+Result<bool> restartOpacities(const Frame& frame, std::span<const std::span<const glm::vec4>> frontToBack,
+                              std::span<const std::span<float>> opacities)
+{
+    if (frontToBack.empty() || opacities.size() != frontToBack.size())
+        return fail("one opacity span per segment is needed");
+    const std::size_t n = frontToBack[0].size();
+    for (std::size_t j = 0; j < frontToBack.size(); ++j)
+        if (frontToBack[j].size() != n || opacities[j].size() != n)
+            return fail("segments and opacities of different sizes");
+    for (const auto& o : opacities)
+        std::fill(o.begin(), o.end(), -1.0f);
+    const float ert = detail::paramsOf(frame).boxMax.w;
+    if (frame.mode() != RenderMode::DVR || !(ert < 1.0f))
+        return false;
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i) {
+        float alpha = 0.0f;
+        for (std::size_t j = 0; j < frontToBack.size(); ++j) {
+            if (alpha >= ert)
+                break;
+            const float w = frontToBack[j][i].w;
+            const float stop = segmentStopOpacity(alpha, ert);
+            if (w >= stop) {
+                // Where nothing lies in front (alpha 0), the segment stopped at ert itself.
+                if (alpha > 0.0f) {
+                    opacities[j][i] = stop;
+                    any = true;
+                }
+                break;
+            }
+            alpha = alpha + (1.0f - alpha) * w;
+        }
+    }
+    return any;
+}
+
+Result<Frame> restartFrame(const Frame& blockFrame, std::span<const float> opacities)
+{
+    const sh::RenderParams& P = detail::paramsOf(blockFrame);
+    const std::size_t pixels = std::size_t(blockFrame.width()) * std::size_t(blockFrame.height());
+    if (!(P.ownedMin.w > 0.0f))
+        return fail("a restart pass needs a block's frame (prepareBlockFrame)");
+    if (P.ownedMax.w > 0.0f)
+        return fail("the frame is a restart pass already");
+    if (blockFrame.mode() != RenderMode::DVR)
+        return fail("only dvr restarts its segments");
+    if (opacities.size() != pixels)
+        return fail("restart opacities for " + std::to_string(opacities.size()) + " pixels, the frame has " +
+                    std::to_string(pixels));
+    for (float o : opacities)
+        if (!(o < 0.0f || (o > 0.0f && o <= 1.0f)))
+            return fail("a restart opacity is not in (0, 1] or negative");
+    Frame f = blockFrame;
+    detail::paramsOf(f).ownedMax.w = 1.0f;
+    f.cells.insert(f.cells.end(), opacities.begin(), opacities.end());
+    return f;
+}
+
+Result<void> mergeRestart(std::span<glm::vec4> segment, std::span<const glm::vec4> restarted,
+                          std::span<const float> opacities)
+{
+    if (restarted.size() != segment.size() || opacities.size() != segment.size())
+        return fail("segment, restarted segment and opacities of different sizes");
+    for (std::size_t i = 0; i < segment.size(); ++i)
+        if (opacities[i] >= 0.0f)
+            segment[i] = restarted[i];
     return {};
 }
 

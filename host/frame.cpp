@@ -51,10 +51,14 @@ Result<void> checkFrame(const Frame& frame, const VolumeData& vol)
     for (int a = 0; a < 3; ++a)
         if (from[a] < 0 || whole[a] < 1 || std::int64_t(from[a]) + stored[a] > whole[a])
             return fail("the frame's stored block does not lie within its lattice");
-    if (P.macro.w > 0 &&
-        frame.cells.size() != std::size_t(P.macro.x) * std::size_t(P.macro.y) *
-                                  std::size_t(P.macro.z))
-        return fail("the frame's macrocell table does not match its grid");
+    // The cell table: the macrocells where the frame skips, then on a distributed dvr restart
+    // pass each pixel's early-termination opacity (restartFrame).
+    const std::size_t macrocells =
+        P.macro.w > 0 ? std::size_t(P.macro.x) * std::size_t(P.macro.y) * std::size_t(P.macro.z) : 0;
+    const std::size_t restart = P.ownedMax.w > 0.0f ? std::size_t(P.image.x) * std::size_t(P.image.y) : 0;
+    if ((P.macro.w > 0 || restart > 0) && frame.cells.size() != macrocells + restart)
+        return fail(restart > 0 ? "the frame's cell table does not hold its macrocells and one opacity per pixel"
+                                : "the frame's macrocell table does not match its grid");
     if (frame.tf.entries.empty())
         return fail("the frame has no transfer-function table");
     for (std::size_t i = 0; i < frame.tf.entries.size(); ++i)

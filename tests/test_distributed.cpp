@@ -1,7 +1,8 @@
 // Distributed rendering without MPI (<bccray/distributed.hpp>): a volume split into blocks, each
 // block rendered from its own samples and ghosts, the segments composited in visibility order,
 // against the single render of the whole volume. mip and iso: bit for bit; dvr: within the
-// bound docs/distributed.md derives (float reassociation; with early termination, 1 - ert more).
+// bound docs/distributed.md derives (float reassociation; with early termination, after the
+// restart pass, the same).
 // The MPI runs of the same are test_mpi's.
 #include <doctest/doctest.h>
 
@@ -20,19 +21,39 @@ using namespace bccray;
 namespace {
 
 // Renders every block of `d` of `whole` (unfiltered samples: a prefiltered scheme's blocks are
-// prefiltered on their own) and composites them; samples: the blocks' sample count.
+// prefiltered on their own) and composites them; samples: the blocks' sample count. dvr with
+// early termination: with `restart`, the pixels restartOpacities names are rendered again.
 struct Composite
 {
     RenderOutput image;
     std::uint64_t samples = 0;
+    std::size_t restarted = 0; // pixels rendered again, all blocks
 };
 
+RenderOutput renderBlock(const Volume& vol, const Frame& frame, const RenderSettings& rs, VulkanSession* vk)
+{
+    if (!vk)
+        return renderCpu(vol, frame);
+    auto gpu = renderVulkan(*vk, vol, frame);
+    REQUIRE_MESSAGE(gpu.ok(), gpu.error());
+    test::checkValidationClean();
+    const RenderOutput cpu = renderCpu(vol, frame);
+    const test::ImageDiff g = test::compareImages(gpu->output, cpu);
+    const std::size_t at = std::size_t(g.firstY * rs.width + g.firstX);
+    CHECK_MESSAGE(g.maxFloat == 0.0f, "vulkan != cpu by " << g.maxFloat << " at " << g.firstX << "," << g.firstY
+                                                          << ": gpu " << gpu->output.pixels[at].x << " "
+                                                          << gpu->output.pixels[at].w << " cpu " << cpu.pixels[at].x
+                                                          << " " << cpu.pixels[at].w);
+    return std::move(gpu->output);
+}
+
 Composite renderBlocks(const Volume& whole, const Decomposition& d, const TransferFunction& tf, const RenderSettings& rs,
-                       Scheme scheme, VulkanSession* vk = nullptr)
+                       Scheme scheme, VulkanSession* vk = nullptr, bool restart = true)
 {
     Composite c;
     std::vector<RenderOutput> segs(d.blocks.size());
-    Frame any;
+    std::vector<Volume> vols;
+    std::vector<Frame> frames;
     for (std::size_t b = 0; b < d.blocks.size(); ++b) {
         auto vol = extractBlock(whole, d, int(b));
         REQUIRE_MESSAGE(vol.ok(), vol.error());
@@ -45,33 +66,45 @@ Composite renderBlocks(const Volume& whole, const Decomposition& d, const Transf
         }
         auto frame = prepareBlockFrame(*vol, d, int(b), tf, rs, scheme);
         REQUIRE_MESSAGE(frame.ok(), frame.error());
-        if (vk) {
-            auto gpu = renderVulkan(*vk, *vol, *frame);
-            REQUIRE_MESSAGE(gpu.ok(), gpu.error());
-            test::checkValidationClean();
-            const RenderOutput cpu = renderCpu(*vol, *frame);
-            const test::ImageDiff g = test::compareImages(gpu->output, cpu);
-            CHECK_MESSAGE(g.maxFloat == 0.0f, "block " << b << ": vulkan != cpu by " << g.maxFloat << " at " << g.firstX << ","
-                                                    << g.firstY << ": gpu " << gpu->output.pixels[std::size_t(g.firstY * rs.width + g.firstX)].x << " "
-                                                    << gpu->output.pixels[std::size_t(g.firstY * rs.width + g.firstX)].w << " cpu "
-                                                    << cpu.pixels[std::size_t(g.firstY * rs.width + g.firstX)].x << " "
-                                                    << cpu.pixels[std::size_t(g.firstY * rs.width + g.firstX)].w);
-            segs[b] = std::move(gpu->output);
-        } else {
-            segs[b] = renderCpu(*vol, *frame);
-        }
+        CAPTURE(b);
+        segs[b] = renderBlock(*vol, *frame, rs, vk);
         c.samples += segs[b].totalSamples();
-        any = *frame;
+        vols.push_back(std::move(*vol));
+        frames.push_back(std::move(*frame));
     }
-    std::vector<std::span<const glm::vec4>> order;
-    for (int b : visibilityOrder(d, rs.camera.eye))
-        order.emplace_back(segs[std::size_t(b)].pixels);
+    const std::vector<int> front = visibilityOrder(d, rs.camera.eye);
+    auto ordered = [&] {
+        std::vector<std::span<const glm::vec4>> order;
+        for (int b : front)
+            order.emplace_back(segs[std::size_t(b)].pixels);
+        return order;
+    };
+    const std::size_t count = std::size_t(rs.width) * std::size_t(rs.height);
+    if (restart) {
+        std::vector<std::vector<float>> opacities(d.blocks.size(), std::vector<float>(count));
+        std::vector<std::span<float>> op;
+        for (int b : front)
+            op.emplace_back(opacities[std::size_t(b)]);
+        auto any = restartOpacities(frames[0], ordered(), op);
+        REQUIRE_MESSAGE(any.ok(), any.error());
+        for (std::size_t b = 0; *any && b < d.blocks.size(); ++b) {
+            const auto n = std::size_t(std::count_if(opacities[b].begin(), opacities[b].end(), [](float o) { return o >= 0.0f; }));
+            if (n == 0)
+                continue;
+            auto again = restartFrame(frames[b], opacities[b]);
+            REQUIRE_MESSAGE(again.ok(), again.error());
+            CAPTURE(b);
+            const RenderOutput r = renderBlock(vols[b], *again, rs, vk);
+            REQUIRE(mergeRestart(segs[b].pixels, r.pixels, opacities[b]).ok());
+            c.restarted += n;
+        }
+    }
     c.image.width = rs.width;
     c.image.height = rs.height;
-    c.image.pixels.resize(std::size_t(rs.width) * std::size_t(rs.height));
-    c.image.samples.assign(c.image.pixels.size(), 0u);
-    c.image.leapt.assign(c.image.pixels.size(), 0u);
-    auto ok = compositeSegments(any, rs.background, order, c.image.pixels);
+    c.image.pixels.resize(count);
+    c.image.samples.assign(count, 0u);
+    c.image.leapt.assign(count, 0u);
+    auto ok = compositeSegments(frames[0], rs.background, ordered(), c.image.pixels);
     REQUIRE_MESSAGE(ok.ok(), ok.error());
     return c;
 }
@@ -181,16 +214,28 @@ TEST_CASE("distributed: early termination, skipping, refinement, lattice gradien
         const Volume vol = test::ballVolume(grid, 24);
         const Scheme scheme = defaultScheme(grid);
         CAPTURE(gridName(grid));
-        SUBCASE("early termination: within 1 - ert")
+        SUBCASE("early termination: the restart pass gives the single render's samples")
         {
             RenderSettings rs = settingsFor(vol, RenderMode::DVR, scheme);
-            rs.ert = 0.95;
-            const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
-            for (int blocks : {2, 4, 8}) {
-                const Composite c = renderBlocks(vol, decomposed(vol, rs, scheme, blocks), tf, rs, scheme);
-                const test::ImageDiff diff = test::compareImages(c.image, whole);
-                CHECK(diff.maxFloat <= float(1.0 - rs.ert) + dvrBound(whole, blocks));
-                MESSAGE("ert 0.95, " << blocks << " blocks: largest difference " << diff.maxFloat);
+            for (double ert : {0.95, 0.99}) {
+                rs.ert = ert;
+                const RenderOutput whole = renderWhole(vol, tf, rs, scheme);
+                for (int blocks : {2, 4, 8}) {
+                    const Decomposition d = decomposed(vol, rs, scheme, blocks);
+                    const Composite once = renderBlocks(vol, d, tf, rs, scheme, nullptr, false);
+                    const Composite c = renderBlocks(vol, d, tf, rs, scheme);
+                    const float before = test::compareImages(once.image, whole).maxFloat;
+                    const float diff = test::compareImages(c.image, whole).maxFloat;
+                    // Without the restart: up to 1 - ert more, and this scene reaches beyond the
+                    // rounding bound; with it, the rounding bound alone.
+                    CHECK(before <= float(1.0 - ert) + dvrBound(whole, blocks));
+                    CHECK(before > dvrBound(whole, blocks));
+                    CHECK(c.restarted > 0);
+                    CHECK(diff <= dvrBound(whole, blocks));
+                    MESSAGE("ert " << ert << ", " << blocks << " blocks: largest difference " << before
+                                   << " without the restart, " << diff << " with it (" << c.restarted
+                                   << " pixels rendered again; bound " << dvrBound(whole, blocks) << ")");
+                }
             }
         }
         SUBCASE("skipping leaves the composite unchanged")
@@ -254,6 +299,14 @@ TEST_CASE("distributed: the blocks render alike on both backends")
                 const Composite gpu = renderBlocks(vol, d, tf, rs, scheme, vk);
                 const Composite cpu = renderBlocks(vol, d, tf, rs, scheme);
                 CHECK(test::compareImages(gpu.image, cpu.image).maxFloat == 0.0f);
+                if (mode == RenderMode::DVR) { // the restart pass too
+                    rs.ert = 0.9;
+                    const Composite g = renderBlocks(vol, d, test::airTransparent(0.4), rs, scheme, vk);
+                    const Composite k = renderBlocks(vol, d, test::airTransparent(0.4), rs, scheme);
+                    CHECK(g.restarted > 0);
+                    CHECK(g.restarted == k.restarted);
+                    CHECK(test::compareImages(g.image, k.image).maxFloat == 0.0f);
+                }
             }
     }
 }

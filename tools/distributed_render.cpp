@@ -295,7 +295,17 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
     std::vector<glm::vec4> image(rank == 0 ? std::size_t(rs.width) * std::size_t(rs.height) : 0);
     const mpi::Method method = dist.composite == "gather" ? mpi::Method::Gather : mpi::Method::DirectSend;
     MPI_Barrier(comm); // the compositing time excludes waiting for the slowest render
-    auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method);
+    // dvr with early termination: the pixels whose segment holds samples the single render leaves
+    // out are rendered again on the same backend (docs/distributed.md#early-ray-termination).
+    const mpi::Rerender rerender = [&](const Frame& again) -> Result<std::vector<glm::vec4>> {
+        if (!session)
+            return renderCpu(*vol, again, eff->backend.threads).pixels;
+        auto r = renderVulkan(*session, *vol, again, 1);
+        if (!r)
+            return r.failure();
+        return std::move(r->output.pixels);
+    };
+    auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method, rerender);
     if (!st)
         return stop(kExitFailure, st.failure());
     Result<void> written;
@@ -310,10 +320,17 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
 
     if (eff->stats) {
         // Per rank: render and load times, samples, bytes; rank 0 prints the summary.
-        double mine[6] = {renderMs, loadMs, st->seconds * 1e3, st->exchangeSeconds * 1e3, double(st->bytesSent),
-                          double(seg.totalSamples())};
-        std::vector<double> all(rank == 0 ? 6 * std::size_t(size) : 0);
-        MPI_Gather(mine, 6, MPI_DOUBLE, rank == 0 ? all.data() : nullptr, 6, MPI_DOUBLE, 0, comm);
+        constexpr int kStats = 8;
+        double mine[kStats] = {renderMs,
+                               loadMs,
+                               st->seconds * 1e3,
+                               st->exchangeSeconds * 1e3,
+                               double(st->bytesSent),
+                               double(seg.totalSamples()),
+                               st->restartSeconds * 1e3,
+                               double(st->restartedPixels)};
+        std::vector<double> all(rank == 0 ? kStats * std::size_t(size) : 0);
+        MPI_Gather(mine, kStats, MPI_DOUBLE, rank == 0 ? all.data() : nullptr, kStats, MPI_DOUBLE, 0, comm);
         if (rank == 0) {
             nlohmann::json j;
             j["distributed"] = true;
@@ -329,10 +346,10 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
             j["dims"] = {whole->lattice.dims.x, whole->lattice.dims.y, whole->lattice.dims.z};
             j["ghost"] = {d->ghost.x, d->ghost.y, d->ghost.z};
             nlohmann::json per = nlohmann::json::array();
-            double renderMax = 0.0, compMax = 0.0, exMax = 0.0, bytes = 0.0, samples = 0.0;
+            double renderMax = 0.0, compMax = 0.0, exMax = 0.0, bytes = 0.0, samples = 0.0, restarted = 0.0;
             std::uint64_t stored = 0;
             for (int r = 0; r < size; ++r) {
-                const double* v = all.data() + 6 * r;
+                const double* v = all.data() + kStats * r;
                 const Block& b = d->blocks[std::size_t(r)];
                 const glm::ivec3 n = b.storedHi - b.storedLo;
                 stored += std::uint64_t(n.x) * std::uint64_t(n.y) * std::uint64_t(n.z);
@@ -343,19 +360,23 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
                                {"exchange_ms", v[3]},
                                {"bytes_sent", v[4]},
                                {"samples", v[5]},
+                               {"restart_ms", v[6]},
+                               {"restarted_pixels", v[7]},
                                {"stored", {n.x, n.y, n.z}}});
                 renderMax = std::max(renderMax, v[0]);
                 compMax = std::max(compMax, v[2]);
                 exMax = std::max(exMax, v[3]);
                 bytes += v[4];
                 samples += v[5];
+                restarted += v[7];
             }
             j["per_rank"] = per;
             j["render_ms"] = renderMax; // the slowest rank's
             j["composite_ms"] = compMax;
             j["exchange_ms"] = exMax;
             j["bytes_exchanged"] = bytes;
-            j["samples"] = samples;
+            j["samples"] = samples; // of the first pass
+            j["restarted_pixels"] = restarted; // rendered again, all ranks (composite_ms includes it)
             j["stored_samples"] = stored;
             j["lattice_samples"] = whole->lattice.sampleCount();
             j["total_ms"] = msSince(t0);

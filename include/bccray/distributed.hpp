@@ -15,10 +15,12 @@
 //    opens the interval); the front-most block's hit is the single render's, bit for bit.
 //  - dvr: each block composites its samples front to back from zero opacity; the segments are
 //    composited front to back. Float rounding differs from the single render's sample-by-sample
-//    sum by a few ulps. Early ray termination applies within a block and between segments; where
-//    the single render stops inside a segment, the segment also holds what the single render
-//    left out behind that point: at most 1 - ert in each channel (docs/distributed.md derives
-//    both bounds; the tests check them).
+//    sum by a few ulps. Early ray termination applies within a block and between segments. Where
+//    the single render stops inside a segment that has segments in front of it, the segment also
+//    holds what the single render left out behind that point (at most 1 - ert in each channel):
+//    restartOpacities finds those pixels, and the block renders them again with the opacity at
+//    which the whole ray stops (restartFrame, mergeRestart); then the segment holds the single
+//    render's samples (docs/distributed.md derives the bounds; the tests check them).
 // Prefiltered schemes (schemeNeedsPrefilter): a block's coefficients come from its own samples
 // with a wider margin (ghostSamples); they match the whole volume's within the prefilter's decay.
 #pragma once
@@ -103,5 +105,26 @@ Result<Frame> prepareBlockFrame(const Volume& block, const Decomposition& d, int
 // opacity and, for mip, transfer function). Errors: spans of different lengths, none.
 Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
                                std::span<const std::span<const glm::vec4>> frontToBack, std::span<glm::vec4> out);
+
+// dvr with early termination (ert < 1). The opacity at which a segment composited behind `front`
+// brings the ray to ert: 1 - (1 - front)(1 - a) >= ert where a >= this (0 where front >= ert;
+// above 1 without early termination). compositeSegments stops after the segment that reaches it.
+float segmentStopOpacity(float front, float ert);
+
+// The restart pass. For segments front to back (as compositeSegments takes them), fills
+// `opacities[j]` (one span per segment, of its size) with, per pixel, the opacity at which segment
+// j's block must stop when it renders that pixel again, or -1 where the segment stands as it is;
+// returns whether any pixel must be rendered again (never for mip, iso, or without early
+// termination). `frame`: any block frame of the render.
+Result<bool> restartOpacities(const Frame& frame, std::span<const std::span<const glm::vec4>> frontToBack,
+                              std::span<const std::span<float>> opacities);
+
+// The frame that renders block frame `blockFrame`'s pixels again with their own early-termination
+// opacities (width * height, from restartOpacities; negative: the pixel takes no sample), and the
+// segment with those pixels replaced by the restarted ones. Errors: not a dvr block frame, sizes,
+// opacities outside (0, 1].
+Result<Frame> restartFrame(const Frame& blockFrame, std::span<const float> opacities);
+Result<void> mergeRestart(std::span<glm::vec4> segment, std::span<const glm::vec4> restarted,
+                          std::span<const float> opacities);
 
 } // namespace bccray

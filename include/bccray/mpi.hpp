@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -35,9 +36,15 @@ struct CompositeStats
 {
     double seconds = 0.0;          // this rank, from the call to the image being at the root
     double exchangeSeconds = 0.0;  // of which in MPI calls
+    double restartSeconds = 0.0;   // of which rendering pixels again (the restart pass)
     std::uint64_t bytesSent = 0;   // by this rank
     std::uint64_t bytesReceived = 0;
+    std::uint64_t restartedPixels = 0; // this rank's pixels rendered again
 };
+
+// Renders a restart frame (<bccray/distributed.hpp>: restartFrame) of this rank's block on the
+// rank's backend, as it rendered the block frame: its pixels (width * height).
+using Rerender = std::function<Result<std::vector<glm::vec4>>(const Frame& restart)>;
 
 // Every rank's local outcome made common: if any rank failed, every rank returns the failure of
 // the lowest failing rank (its message prefixed "rank N: "); else success everywhere.
@@ -47,9 +54,13 @@ Result<void> agree(MPI_Comm comm, const Result<void>& local);
 // Renderer::readback of prepareBlockFrame's frame for block rank) in the visibility order for
 // `eye` into `image` at `root` (width * height pixels there; ignored elsewhere). `frame`: this
 // rank's block frame; `background`: the render's. The decomposition must have one block per rank.
-// Errors (agreed on every rank): a decomposition or segment that does not fit, MPI failures.
+// dvr with early termination: with `rerender` (on every rank), the pixels whose segment holds
+// samples the single render leaves out are rendered again (restartOpacities) and sent again, so
+// that the image is the single render's within rounding; without it, within 1 - ert.
+// Errors (agreed on every rank): a decomposition or segment that does not fit, MPI failures, a
+// failing rerender.
 Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, const Frame& frame, glm::dvec3 background,
                                  glm::dvec3 eye, std::span<const glm::vec4> segment, std::span<glm::vec4> image,
-                                 int root = 0, Method method = Method::DirectSend);
+                                 int root = 0, Method method = Method::DirectSend, const Rerender& rerender = {});
 
 } // namespace bccray::mpi

@@ -80,7 +80,9 @@ struct RenderParams
                          // row that a segment marches through (short gaps: skipping.h, crossCubes)
     vec4 ownedMin;       // distributed rendering: the world box whose samples this render takes
     vec4 ownedMax;       // (shared/raymarch.h: ownedRange; +-3e38 where unbounded); ownedMin.w: 1
-                         // when on, else 0 (then mip writes its maximum, not its colour)
+                         // when on, else 0 (then mip writes its maximum, not its colour);
+                         // ownedMax.w: 1 on a dvr restart pass (each pixel's early-termination
+                         // opacity follows the macrocells in the cell table), else 0
 };
 
 BCC_NAMESPACE_END

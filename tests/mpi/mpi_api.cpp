@@ -3,6 +3,8 @@
 // each rank its block), composited by direct send and by gather, against the single render that
 // every rank also makes of the whole volume; and mpi::agree, one rank's failure reported alike on
 // every rank. Run by test_mpi.sh under mpirun; prints one line per check, exit status 1 on a failure.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -78,6 +80,62 @@ int main(int argc, char** argv)
             check(same, worldRank, std::string(modeName(mode)) + " on " + std::to_string(size) +
                                        " ranks of a split communicator equals the single render bit for bit");
         }
+    }
+
+    // dvr with early termination: the restart pass through the application's rerender, by both
+    // methods alike, within the rounding bound of the single render (docs/distributed.md); a
+    // rerender that fails on one rank fails the composite on every rank.
+    {
+        RenderSettings dr = rs;
+        dr.mode = RenderMode::DVR;
+        dr.ert = 0.9;
+        TransferFunction opaque = tf;
+        opaque.points[2].rgba.a = 1.0;
+        auto dWhole = prepareFrame(*vol, opaque, dr, scheme);
+        const RenderOutput dSingle = renderCpu(*vol, *dWhole, 1);
+        auto dGhost = ghostSamples(vol->lattice, scheme, dr);
+        auto dd = decompose(vol->lattice, vol->boxMin, vol->boxMax, size, *dGhost);
+        auto dBlock = extractBlock(*vol, *dd, rank);
+        auto dFrame = prepareBlockFrame(*dBlock, *dd, rank, opaque, dr, scheme);
+        const RenderOutput dSeg = renderCpu(*dBlock, *dFrame, 1);
+        const mpi::Rerender rerender = [&](const Frame& again) -> Result<std::vector<glm::vec4>> {
+            return renderCpu(*dBlock, again, 1).pixels;
+        };
+        std::vector<std::vector<glm::vec4>> images;
+        std::uint64_t restarted = 0;
+        for (mpi::Method method : {mpi::Method::DirectSend, mpi::Method::Gather}) {
+            std::vector<glm::vec4> image(rank == 0 ? dSingle.pixels.size() : 0);
+            auto st = mpi::composite(comm, *dd, *dFrame, dr.background, dr.camera.eye, dSeg.pixels, image, 0, method,
+                                     rerender);
+            check(st.ok(), worldRank, "dvr composite with the restart pass");
+            std::uint64_t mine = st ? st->restartedPixels : 0, sum = 0;
+            MPI_Allreduce(&mine, &sum, 1, MPI_UINT64_T, MPI_SUM, comm);
+            restarted = sum;
+            images.push_back(std::move(image));
+        }
+        if (rank == 0) {
+            const std::uint32_t n = *std::max_element(dSingle.samples.begin(), dSingle.samples.end());
+            const float bound = 4.0f * float(n + std::uint32_t(size)) * 0x1p-24f;
+            float worst = 0.0f;
+            for (std::size_t i = 0; i < dSingle.pixels.size(); ++i)
+                for (int c = 0; c < 4; ++c)
+                    worst = std::max(worst, std::abs(images[0][i][c] - dSingle.pixels[i][c]));
+            check(images[0] == images[1], worldRank, "dvr: direct send and gather alike after the restart pass");
+            check(size == 1 || restarted > 0, worldRank,
+                  "dvr: " + std::to_string(restarted) + " pixels rendered again on " + std::to_string(size) + " ranks");
+            check(worst <= bound, worldRank,
+                  "dvr with early termination within " + std::to_string(bound) + " of the single render (" +
+                      std::to_string(worst) + ")");
+        }
+        const mpi::Rerender failing = [&](const Frame&) -> Result<std::vector<glm::vec4>> {
+            return fail(ErrorCode::out_of_device_memory, "no memory for the restart");
+        };
+        std::vector<glm::vec4> image(rank == 0 ? dSingle.pixels.size() : 0);
+        auto bad = mpi::composite(comm, *dd, *dFrame, dr.background, dr.camera.eye, dSeg.pixels, image, 0,
+                                  mpi::Method::DirectSend, failing);
+        check(restarted == 0 || (!bad.ok() && bad.code() == ErrorCode::out_of_device_memory &&
+                                 bad.error().find(": no memory for the restart") != std::string::npos),
+              worldRank, "composite: a failing rerender reported on every rank, with its code");
     }
 
     // One rank fails: every rank gets its error.

@@ -2,7 +2,8 @@
 # test_mpi: `mpirun --oversubscribe -np N bccray render --distributed` for N = 1, 2, 3, 4, 8 on
 # both grids, several schemes, modes and views, against the single-process render of the same
 # flags (mip and iso: the same PNG byte for byte; dvr: within the bound docs/distributed.md
-# derives, 1 level with --ert 1 and 3 levels, 255 (1 - ert) rounded up, at --ert 0.99); then
+# derives, 1 level, early termination included: the restart pass renders again the pixels whose
+# segment holds samples the single render leaves out); then
 # failing ranks: one rank given a file it cannot open, and a refused flag - every rank ends,
 # the error is one line naming the rank, the exit status is non-zero and no image is written.
 #   test_mpi.sh BCCRAY_BINARY WORK_DIR [MPI_API_BINARY]  (the last: tests/mpi/mpi_api.cpp, run first)
@@ -16,6 +17,7 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_
 # One thread per rank on this machine's few cores; no pipeline cache between the runs.
 mpi=(mpirun --oversubscribe --bind-to none)
 failures=0
+dist=() # flags for the distributed runs only
 
 check() { # name max8 ranks... -- flags...
   local name=$1 max=$2
@@ -26,7 +28,7 @@ check() { # name max8 ranks... -- flags...
   "$bccray" render "$@" -o "$work/$name-single.png"
   for n in "${counts[@]}"; do
     rm -f "$work/$name-$n.png"
-    "${mpi[@]}" -np "$n" "$bccray" render --distributed "$@" -o "$work/$name-$n.png"
+    "${mpi[@]}" -np "$n" "$bccray" render --distributed "${dist[@]}" "$@" -o "$work/$name-$n.png"
     if [ "$max" = 0 ]; then
       if cmp -s "$work/$name-single.png" "$work/$name-$n.png"; then
         echo "ok: $name, $n ranks: the same PNG"
@@ -56,7 +58,10 @@ if [ -n "$api" ]; then
 fi
 
 cpu=(--backend cpu --threads 1 --size 96x80 --res 28)
-check bcc-sheared-dvr 3 1 2 3 4 8 -- "${cpu[@]}"
+check bcc-sheared-dvr 1 1 2 3 4 8 -- "${cpu[@]}"
+dist=(--composite gather)
+check bcc-sheared-dvr-gather 1 3 -- "${cpu[@]}" --ert 0.95
+dist=()
 check bcc-sheared-dvr-noert 1 2 5 -- "${cpu[@]}" --ert 1
 check cc-trilinear-mip 0 1 2 3 4 8 -- "${cpu[@]}" --grid cc --mode mip --azimuth 70 --elevation -20
 check bcc-boxqi-iso 0 2 3 8 -- "${cpu[@]}" --interp box-spline-qi --mode iso --iso 0.45
@@ -64,7 +69,7 @@ check cc-catmullrom-iso-inside 0 4 -- "${cpu[@]}" --grid cc --interp catmull-rom
   --eye 0.1,-0.2,0.05 --center 0.4,1,0.3 --fov 70
 check bcc-bilinear-mip 0 3 -- "${cpu[@]}" --interp bilinear --mode mip
 # Both backends: each rank its own lavapipe device.
-check vulkan-bcc-dvr-lattice 3 2 4 -- --size 96x80 --res 28 --gradients lattice --validate
+check vulkan-bcc-dvr-lattice 1 2 4 -- --size 96x80 --res 28 --gradients lattice --validate
 check vulkan-cc-iso 0 3 -- --size 96x80 --res 28 --grid cc --mode iso --iso 0.5 --validate
 
 # A raw file: every rank reads its rows only.
@@ -82,7 +87,7 @@ check raw-mip 0 1 3 4 -- "${raw[@]}" --mode mip
 "$bccray" resample --res 30 -o "$work/ml30-bcc.nrrd"
 nrrd=(--backend cpu --threads 1 --size 80x72)
 check nrrd-bcc-gzip-mip 0 2 4 -- "${nrrd[@]}" --volume "$work/ml30-bcc.nrrd" --mode mip
-check nrrd-bcc-gzip-dvr 3 3 -- "${nrrd[@]}" --volume "$work/ml30-bcc.nrrd"
+check nrrd-bcc-gzip-dvr 1 3 -- "${nrrd[@]}" --volume "$work/ml30-bcc.nrrd"
 python3 - "$work/ramp.raw" "$work/ramp.nrrd" <<'PY'
 import gzip, sys
 data = open(sys.argv[1], 'rb').read()
