@@ -345,6 +345,14 @@ Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
     return {};
 }
 
+std::pair<int, int> blocksOfRank(int blocks, int ranks, int rank)
+{
+    if (blocks <= 0 || ranks <= 0 || rank < 0 || rank >= ranks)
+        return {0, 0};
+    const auto at = [&](int r) { return int(std::int64_t(blocks) * r / ranks); };
+    return {at(rank), at(rank + 1)};
+}
+
 float segmentStopOpacity(float front, float ert)
 {
     if (!(ert < 1.0f))

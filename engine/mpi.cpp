@@ -37,32 +37,86 @@ Result<void> checked(int rc, const char* call)
     return rc == MPI_SUCCESS ? Result<void>() : fail(std::string(call) + ": " + mpiError(rc));
 }
 
-// This rank's segment with the pixels of `opacities` (its block's, the whole image's) rendered
-// again, where any is to be.
-Result<void> restartMine(const Frame& frame, const Rerender& rerender, std::span<const float> opacities,
-                         std::vector<glm::vec4>& segment, CompositeStats& st)
+// Whether the render restarts segments at all: dvr with early termination, given a rerender.
+bool restarts(const Frame& frame, const Rerender& rerender, std::size_t blocks)
 {
-    const auto n = std::size_t(std::count_if(opacities.begin(), opacities.end(), [](float o) { return o >= 0.0f; }));
-    if (n == 0)
-        return {};
-    const auto t0 = Clock::now();
-    auto again = restartFrame(frame, opacities);
-    if (!again)
-        return again.failure();
-    auto pixels = rerender(*again);
-    if (!pixels)
-        return pixels.failure();
-    if (auto ok = mergeRestart(segment, *pixels, opacities); !ok)
-        return ok;
-    st.restartedPixels = n;
-    st.restartSeconds = secondsSince(t0);
-    return {};
+    return rerender && blocks > 1 && frame.mode() == RenderMode::DVR && detail::paramsOf(frame).boxMax.w < 1.0f;
 }
 
-// Whether the render restarts segments at all: dvr with early termination, given a rerender.
-bool restarts(const Frame& frame, const Rerender& rerender, int ranks)
+// Who holds which block: every rank's blocks in its order, and per block its rank and its place
+// among that rank's blocks.
+struct Owners
 {
-    return rerender && ranks > 1 && frame.mode() == RenderMode::DVR && detail::paramsOf(frame).boxMax.w < 1.0f;
+    std::vector<int> counts;      // blocks per rank
+    std::vector<int> first;       // per rank: the index of its first block in `blocks`
+    std::vector<int> blocks;      // every rank's blocks, rank by rank
+    std::vector<int> rankOf;      // per block
+    std::vector<int> slot;        // per block: its index in `blocks`
+};
+
+Result<Owners> owners(MPI_Comm comm, int size, const Decomposition& d, std::span<const LocalBlock> mine)
+{
+    Owners o;
+    o.counts.resize(std::size_t(size));
+    o.first.resize(std::size_t(size));
+    int n = int(mine.size());
+    if (int rc = MPI_Allgather(&n, 1, MPI_INT, o.counts.data(), 1, MPI_INT, comm); rc != MPI_SUCCESS)
+        return checked(rc, "MPI_Allgather").failure();
+    int total = 0;
+    for (int r = 0; r < size; ++r) {
+        o.first[std::size_t(r)] = total;
+        total += o.counts[std::size_t(r)];
+    }
+    std::vector<int> ids;
+    for (const LocalBlock& b : mine)
+        ids.push_back(b.block);
+    o.blocks.resize(std::size_t(total));
+    if (int rc = MPI_Allgatherv(ids.data(), n, MPI_INT, o.blocks.data(), o.counts.data(), o.first.data(), MPI_INT, comm);
+        rc != MPI_SUCCESS)
+        return checked(rc, "MPI_Allgatherv").failure();
+    o.rankOf.assign(d.blocks.size(), -1);
+    o.slot.assign(d.blocks.size(), -1);
+    for (int r = 0; r < size; ++r)
+        for (int i = 0; i < o.counts[std::size_t(r)]; ++i) {
+            const int b = o.blocks[std::size_t(o.first[std::size_t(r)] + i)];
+            if (b < 0 || std::size_t(b) >= d.blocks.size())
+                return fail("rank " + std::to_string(r) + " holds block " + std::to_string(b) + ", which the " +
+                            std::to_string(d.blocks.size()) + "-block decomposition does not have");
+            if (o.rankOf[std::size_t(b)] >= 0)
+                return fail("block " + std::to_string(b) + " is held by ranks " +
+                            std::to_string(o.rankOf[std::size_t(b)]) + " and " + std::to_string(r));
+            o.rankOf[std::size_t(b)] = r;
+            o.slot[std::size_t(b)] = o.first[std::size_t(r)] + i;
+        }
+    for (std::size_t b = 0; b < d.blocks.size(); ++b)
+        if (o.rankOf[b] < 0)
+            return fail("no rank holds block " + std::to_string(b));
+    return o;
+}
+
+// This rank's segments with the pixels of `opacities` (one whole-image span per local block)
+// rendered again, where any is to be.
+Result<void> restartMine(std::span<const LocalBlock> mine, const Rerender& rerender, std::span<const float> opacities,
+                         std::size_t count, std::vector<std::vector<glm::vec4>>& segments, CompositeStats& st)
+{
+    const auto t0 = Clock::now();
+    for (std::size_t l = 0; l < mine.size(); ++l) {
+        const std::span<const float> op = opacities.subspan(l * count, count);
+        const auto n = std::size_t(std::count_if(op.begin(), op.end(), [](float o) { return o >= 0.0f; }));
+        if (n == 0)
+            continue;
+        auto again = restartFrame(*mine[l].frame, op);
+        if (!again)
+            return fail(again.failure(), "block " + std::to_string(mine[l].block));
+        auto pixels = rerender(*again, mine[l].block);
+        if (!pixels)
+            return pixels.failure();
+        if (auto ok = mergeRestart(segments[l], *pixels, op); !ok)
+            return ok;
+        st.restartedPixels += n;
+    }
+    st.restartSeconds += secondsSince(t0);
+    return {};
 }
 
 } // namespace
@@ -89,56 +143,107 @@ Result<void> agree(MPI_Comm comm, const Result<void>& local)
     return fail(static_cast<ErrorCode>(c), "rank " + std::to_string(first) + ": " + text);
 }
 
-Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, const Frame& frame, glm::dvec3 background,
-                                 glm::dvec3 eye, std::span<const glm::vec4> segment, std::span<glm::vec4> image,
-                                 int root, Method method, const Rerender& rerender)
+Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::span<const LocalBlock> mine,
+                                 glm::dvec3 background, glm::dvec3 eye, std::span<glm::vec4> image, int root,
+                                 Method method, const Rerender& rerender)
 {
     const auto t0 = Clock::now();
     CompositeStats st;
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
-    const std::size_t count = std::size_t(frame.width()) * std::size_t(frame.height());
+    const std::size_t ranks = std::size_t(size);
+    // Every rank holds at least one block (it composites with its frame), and every frame and
+    // segment has the image's size.
     Result<void> fits;
-    if (d.blocks.size() != std::size_t(size))
-        fits = fail("the decomposition has " + std::to_string(d.blocks.size()) + " blocks for " +
-                    std::to_string(size) + " ranks");
-    else if (segment.size() != count)
-        fits = fail("the segment holds " + std::to_string(segment.size()) + " pixels, the frame " +
-                    std::to_string(count));
-    else if (root < 0 || root >= size)
+    std::size_t count = 0;
+    if (mine.empty())
+        fits = fail("no block on this rank (a decomposition needs at least as many blocks as ranks)");
+    for (const LocalBlock& b : mine)
+        if (fits && !b.frame)
+            fits = fail("block " + std::to_string(b.block) + " has no frame");
+    if (fits) {
+        count = std::size_t(mine[0].frame->width()) * std::size_t(mine[0].frame->height());
+        for (const LocalBlock& b : mine)
+            if (fits && std::size_t(b.frame->width()) * std::size_t(b.frame->height()) != count)
+                fits = fail("the frames of this rank's blocks differ in size");
+            else if (fits && b.segment.size() != count)
+                fits = fail("the segment holds " + std::to_string(b.segment.size()) + " pixels, the frame " +
+                            std::to_string(count));
+    }
+    if (fits && (root < 0 || root >= size))
         fits = fail("root " + std::to_string(root) + " is not a rank");
-    else if (rank == root && image.size() != count)
+    else if (fits && rank == root && image.size() != count)
         fits = fail("the image holds " + std::to_string(image.size()) + " pixels, the frame " + std::to_string(count));
-    else if (count * kFloats > std::size_t(std::numeric_limits<int>::max()))
-        fits = fail("an image of " + std::to_string(count) + " pixels exceeds what one MPI message counts");
+    else if (fits && count * kFloats * d.blocks.size() > std::size_t(std::numeric_limits<int>::max()))
+        fits = fail("an image of " + std::to_string(count) + " pixels in " + std::to_string(d.blocks.size()) +
+                    " blocks exceeds what one MPI message counts");
     if (auto ok = agree(comm, fits); !ok)
         return ok.failure();
-    const std::vector<int> order = visibilityOrder(d, eye); // blocks = ranks, front to back
-    const float* mine = &segment.data()->x;
+    std::uint64_t counts[2] = {count, count}, range[2] = {0, 0};
+    counts[1] = ~count; // the smallest count and the largest, in one reduction
+    if (int rc = MPI_Allreduce(counts, range, 2, MPI_UINT64_T, MPI_MIN, comm); rc != MPI_SUCCESS)
+        return agree(comm, checked(rc, "MPI_Allreduce")).failure();
+    if (auto ok = agree(comm, range[0] == count && ~range[1] == count ? Result<void>()
+                                                                      : fail("the ranks' images differ in size"));
+        !ok)
+        return ok.failure();
+    auto own = owners(comm, size, d, mine);
+    if (auto ok = agree(comm, own ? Result<void>() : Result<void>(own.failure())); !ok)
+        return ok.failure();
+    const Owners& o = *own;
+    const std::vector<int> order = visibilityOrder(d, eye); // front to back
+    const Frame& frame = *mine[0].frame;
+    const std::size_t local = mine.size();
+    std::vector<std::vector<glm::vec4>> segments; // this rank's, restarted pixels merged in
+    for (const LocalBlock& b : mine)
+        segments.emplace_back(b.segment.begin(), b.segment.end());
+    const bool restart = restarts(frame, rerender, d.blocks.size());
+    auto mpiStep = [&](int rc, const char* call) { return agree(comm, checked(rc, call)); };
 
     if (method == Method::Gather) {
-        std::vector<glm::vec4> all(rank == root ? count * std::size_t(size) : 0);
-        auto tx = Clock::now();
-        int rc = MPI_Gather(mine, int(count * kFloats), MPI_FLOAT, rank == root ? &all.data()->x : nullptr,
-                            int(count * kFloats), MPI_FLOAT, root, comm);
-        st.exchangeSeconds += secondsSince(tx);
-        if (auto ok = agree(comm, checked(rc, "MPI_Gather")); !ok)
+        // Every segment to the root, in `o.blocks` order.
+        std::vector<int> recvCounts(ranks), recvOffsets(ranks);
+        for (std::size_t r = 0; r < ranks; ++r) {
+            recvCounts[r] = int(std::size_t(o.counts[r]) * count * kFloats);
+            recvOffsets[r] = int(std::size_t(o.first[r]) * count * kFloats);
+        }
+        std::vector<glm::vec4> all(rank == root ? count * o.blocks.size() : 0);
+        auto gather = [&]() -> Result<void> {
+            std::vector<glm::vec4> packed;
+            packed.reserve(local * count);
+            for (const auto& seg : segments)
+                packed.insert(packed.end(), seg.begin(), seg.end());
+            const auto tx = Clock::now();
+            const int rc = MPI_Gatherv(&packed.data()->x, int(local * count * kFloats), MPI_FLOAT,
+                                       rank == root ? &all.data()->x : nullptr, recvCounts.data(), recvOffsets.data(),
+                                       MPI_FLOAT, root, comm);
+            st.exchangeSeconds += secondsSince(tx);
+            if (rank != root)
+                st.bytesSent += local * count * sizeof(glm::vec4);
+            else
+                st.bytesReceived += (o.blocks.size() - local) * count * sizeof(glm::vec4);
+            return mpiStep(rc, "MPI_Gatherv");
+        };
+        auto ordered = [&] {
+            std::vector<std::span<const glm::vec4>> segs;
+            for (int b : order)
+                segs.emplace_back(all.data() + count * std::size_t(o.slot[std::size_t(b)]), count);
+            return segs;
+        };
+        if (auto ok = gather(); !ok)
             return ok.failure();
-        if (restarts(frame, rerender, size)) {
-            // The root finds the pixels to render again, each rank renders its own, the root
+        if (restart) {
+            // The root finds the pixels to render again, the blocks' ranks render them, the root
             // gathers the segments again.
-            std::vector<float> opacities(rank == root ? count * std::size_t(size) : 0);
+            std::vector<float> opacities(rank == root ? count * o.blocks.size() : 0);
             int any = 0;
             Result<void> found;
             if (rank == root) {
-                std::vector<std::span<const glm::vec4>> segs;
                 std::vector<std::span<float>> op;
-                for (int b : order) {
-                    segs.emplace_back(all.data() + count * std::size_t(b), count);
-                    op.emplace_back(opacities.data() + count * std::size_t(b), count);
-                }
-                auto r = restartOpacities(frame, segs, op);
+                for (int b : order)
+                    op.emplace_back(opacities.data() + count * std::size_t(o.slot[std::size_t(b)]), count);
+                auto r = restartOpacities(frame, ordered(), op);
                 if (r)
                     any = *r ? 1 : 0;
                 else
@@ -146,151 +251,171 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, const Fr
             }
             if (auto ok = agree(comm, found); !ok)
                 return ok.failure();
-            tx = Clock::now();
-            rc = MPI_Bcast(&any, 1, MPI_INT, root, comm);
-            if (auto ok = agree(comm, checked(rc, "MPI_Bcast")); !ok)
+            if (auto ok = mpiStep(MPI_Bcast(&any, 1, MPI_INT, root, comm), "MPI_Bcast"); !ok)
                 return ok.failure();
             if (any != 0) {
-                std::vector<float> mineOpacities(count);
-                rc = MPI_Scatter(rank == root ? opacities.data() : nullptr, int(count), MPI_FLOAT,
-                                 mineOpacities.data(), int(count), MPI_FLOAT, root, comm);
-                st.exchangeSeconds += secondsSince(tx);
-                if (auto ok = agree(comm, checked(rc, "MPI_Scatter")); !ok)
-                    return ok.failure();
-                std::vector<glm::vec4> again(segment.begin(), segment.end());
-                if (auto ok = agree(comm, restartMine(frame, rerender, mineOpacities, again, st)); !ok)
-                    return ok.failure();
-                tx = Clock::now();
-                rc = MPI_Gather(&again.data()->x, int(count * kFloats), MPI_FLOAT,
-                                rank == root ? &all.data()->x : nullptr, int(count * kFloats), MPI_FLOAT, root, comm);
-                st.exchangeSeconds += secondsSince(tx);
-                if (auto ok = agree(comm, checked(rc, "MPI_Gather")); !ok)
-                    return ok.failure();
-                if (rank == root) { // the opacities out, the segments in
-                    st.bytesSent += count * sizeof(float) * std::size_t(size - 1);
-                    st.bytesReceived += count * sizeof(glm::vec4) * std::size_t(size - 1);
-                } else {
-                    st.bytesReceived += count * sizeof(float);
-                    st.bytesSent += count * sizeof(glm::vec4);
+                std::vector<int> opCounts(ranks), opOffsets(ranks);
+                for (std::size_t r = 0; r < ranks; ++r) {
+                    opCounts[r] = int(std::size_t(o.counts[r]) * count);
+                    opOffsets[r] = int(std::size_t(o.first[r]) * count);
                 }
+                std::vector<float> mineOpacities(local * count);
+                const auto tx = Clock::now();
+                const int rc = MPI_Scatterv(rank == root ? opacities.data() : nullptr, opCounts.data(), opOffsets.data(),
+                                            MPI_FLOAT, mineOpacities.data(), int(local * count), MPI_FLOAT, root, comm);
+                st.exchangeSeconds += secondsSince(tx);
+                if (rank == root)
+                    st.bytesSent += (o.blocks.size() - local) * count * sizeof(float);
+                else
+                    st.bytesReceived += local * count * sizeof(float);
+                if (auto ok = mpiStep(rc, "MPI_Scatterv"); !ok)
+                    return ok.failure();
+                if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, segments, st)); !ok)
+                    return ok.failure();
+                if (auto ok = gather(); !ok)
+                    return ok.failure();
             }
         }
-        if (rank != root) {
-            st.bytesSent += count * sizeof(glm::vec4);
-        } else {
-            st.bytesReceived += count * sizeof(glm::vec4) * std::size_t(size - 1);
-            std::vector<std::span<const glm::vec4>> segs;
-            for (int b : order)
-                segs.emplace_back(all.data() + count * std::size_t(b), count);
-            if (auto ok = compositeSegments(frame, background, segs, image); !ok)
+        if (rank == root)
+            if (auto ok = compositeSegments(frame, background, ordered(), image); !ok)
                 return ok.failure();
-        }
         st.seconds = secondsSince(t0);
         return st;
     }
 
-    // Direct send: band r of every segment to rank r.
-    const std::size_t ranks = std::size_t(size);
-    std::vector<int> sendCounts(ranks), sendOffsets(ranks), recvCounts(ranks), recvOffsets(ranks);
+    // Direct send: band r of every segment to rank r, which composites that band.
     const auto [myBegin, myEnd] = band(count, size, rank);
     const std::size_t myPixels = myEnd - myBegin;
-    for (int r = 0; r < size; ++r) {
-        const auto [b, e] = band(count, size, r);
-        sendCounts[std::size_t(r)] = int((e - b) * kFloats);
-        sendOffsets[std::size_t(r)] = int(b * kFloats);
-        recvCounts[std::size_t(r)] = int(myPixels * kFloats);
-        recvOffsets[std::size_t(r)] = int(myPixels * kFloats * std::size_t(r));
-        if (r != rank) {
-            st.bytesSent += (e - b) * sizeof(glm::vec4);
-            st.bytesReceived += myPixels * sizeof(glm::vec4);
-        }
+    std::vector<int> sendCounts(ranks), sendOffsets(ranks), recvCounts(ranks), recvOffsets(ranks);
+    for (std::size_t r = 0, sent = 0, got = 0; r < ranks; ++r) {
+        const auto [b, e] = band(count, size, int(r));
+        sendCounts[r] = int(local * (e - b) * kFloats);
+        sendOffsets[r] = int(sent);
+        sent += std::size_t(sendCounts[r]);
+        recvCounts[r] = int(std::size_t(o.counts[r]) * myPixels * kFloats);
+        recvOffsets[r] = int(got);
+        got += std::size_t(recvCounts[r]);
     }
-    std::vector<glm::vec4> received(myPixels * std::size_t(size));
-    auto tx = Clock::now();
-    int rc = MPI_Alltoallv(mine, sendCounts.data(), sendOffsets.data(), MPI_FLOAT, &received.data()->x,
-                           recvCounts.data(), recvOffsets.data(), MPI_FLOAT, comm);
-    st.exchangeSeconds += secondsSince(tx);
-    if (auto ok = agree(comm, checked(rc, "MPI_Alltoallv")); !ok)
+    // Received: block b's band at slot[b] * myPixels (ranks in order, each rank's blocks in order).
+    std::vector<glm::vec4> received(myPixels * o.blocks.size());
+    auto send = [&]() -> Result<void> {
+        std::vector<glm::vec4> packed;
+        packed.reserve(local * count);
+        for (std::size_t r = 0; r < ranks; ++r) {
+            const auto [b, e] = band(count, size, int(r));
+            for (const auto& seg : segments)
+                packed.insert(packed.end(), seg.begin() + std::ptrdiff_t(b), seg.begin() + std::ptrdiff_t(e));
+            if (int(r) != rank) {
+                st.bytesSent += local * (e - b) * sizeof(glm::vec4);
+                st.bytesReceived += std::size_t(o.counts[r]) * myPixels * sizeof(glm::vec4);
+            }
+        }
+        const auto tx = Clock::now();
+        const int rc = MPI_Alltoallv(&packed.data()->x, sendCounts.data(), sendOffsets.data(), MPI_FLOAT,
+                                     received.empty() ? nullptr : &received.data()->x, recvCounts.data(),
+                                     recvOffsets.data(), MPI_FLOAT, comm);
+        st.exchangeSeconds += secondsSince(tx);
+        return mpiStep(rc, "MPI_Alltoallv");
+    };
+    auto ordered = [&] {
+        std::vector<std::span<const glm::vec4>> segs;
+        for (int b : order)
+            segs.emplace_back(received.data() + myPixels * std::size_t(o.slot[std::size_t(b)]), myPixels);
+        return segs;
+    };
+    if (auto ok = send(); !ok)
         return ok.failure();
-    std::vector<std::span<const glm::vec4>> segs;
-    for (int b : order)
-        segs.emplace_back(received.data() + myPixels * std::size_t(b), myPixels);
-    if (restarts(frame, rerender, size)) {
+    if (restart) {
         // Each rank finds the pixels of its band to render again, per block; they go back to the
-        // blocks' ranks (band r of block b's opacities to rank b), which render them and send
+        // blocks' ranks (band r of block b's opacities to b's rank), which render them and send
         // their bands again.
-        std::vector<float> opacities(myPixels * ranks);
+        std::vector<float> opacities(myPixels * o.blocks.size()); // by slot, as `received`
         std::vector<std::span<float>> op;
         for (int b : order)
-            op.emplace_back(opacities.data() + myPixels * std::size_t(b), myPixels);
-        auto found = myPixels > 0 ? restartOpacities(frame, segs, op) : Result<bool>(false);
+            op.emplace_back(opacities.data() + myPixels * std::size_t(o.slot[std::size_t(b)]), myPixels);
+        auto found = myPixels > 0 ? restartOpacities(frame, ordered(), op) : Result<bool>(false);
         int any = found && *found ? 1 : 0;
         if (auto ok = agree(comm, found ? Result<void>() : Result<void>(found.failure())); !ok)
             return ok.failure();
-        tx = Clock::now();
-        rc = MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, comm);
-        if (auto ok = agree(comm, checked(rc, "MPI_Allreduce")); !ok)
+        if (auto ok = mpiStep(MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, comm), "MPI_Allreduce"); !ok)
             return ok.failure();
         if (any != 0) {
+            // Sent to rank q: its blocks' opacities of this band, in q's order (contiguous by slot);
+            // received from rank r: this rank's blocks' opacities of band r, block by block.
             std::vector<int> oSendCounts(ranks), oSendOffsets(ranks), oRecvCounts(ranks), oRecvOffsets(ranks);
-            for (int r = 0; r < size; ++r) {
-                const auto [b, e] = band(count, size, r);
-                oSendCounts[std::size_t(r)] = int(myPixels);
-                oSendOffsets[std::size_t(r)] = int(myPixels * std::size_t(r));
-                oRecvCounts[std::size_t(r)] = int(e - b);
-                oRecvOffsets[std::size_t(r)] = int(b);
-                if (r != rank) {
-                    st.bytesSent += myPixels * sizeof(float);
-                    st.bytesReceived += (e - b) * sizeof(float);
+            for (std::size_t r = 0, got = 0; r < ranks; ++r) {
+                const auto [b, e] = band(count, size, int(r));
+                oSendCounts[r] = int(std::size_t(o.counts[r]) * myPixels);
+                oSendOffsets[r] = int(std::size_t(o.first[r]) * myPixels);
+                oRecvCounts[r] = int(local * (e - b));
+                oRecvOffsets[r] = int(got);
+                got += local * (e - b);
+                if (int(r) != rank) {
+                    st.bytesSent += std::size_t(o.counts[r]) * myPixels * sizeof(float);
+                    st.bytesReceived += local * (e - b) * sizeof(float);
                 }
             }
-            std::vector<float> mineOpacities(count);
-            rc = MPI_Alltoallv(opacities.data(), oSendCounts.data(), oSendOffsets.data(), MPI_FLOAT,
-                               mineOpacities.data(), oRecvCounts.data(), oRecvOffsets.data(), MPI_FLOAT, comm);
+            std::vector<float> byBand(local * count);
+            const auto tx = Clock::now();
+            const int rc = MPI_Alltoallv(opacities.data(), oSendCounts.data(), oSendOffsets.data(), MPI_FLOAT,
+                                         byBand.data(), oRecvCounts.data(), oRecvOffsets.data(), MPI_FLOAT, comm);
             st.exchangeSeconds += secondsSince(tx);
-            if (auto ok = agree(comm, checked(rc, "MPI_Alltoallv")); !ok)
+            if (auto ok = mpiStep(rc, "MPI_Alltoallv"); !ok)
                 return ok.failure();
-            std::vector<glm::vec4> again(segment.begin(), segment.end());
-            if (auto ok = agree(comm, restartMine(frame, rerender, mineOpacities, again, st)); !ok)
+            std::vector<float> mineOpacities(local * count); // whole images, block by block
+            for (std::size_t r = 0; r < ranks; ++r) {
+                const auto [b, e] = band(count, size, int(r));
+                for (std::size_t l = 0; l < local; ++l)
+                    std::copy_n(byBand.begin() + std::ptrdiff_t(std::size_t(oRecvOffsets[r]) + l * (e - b)), e - b,
+                                mineOpacities.begin() + std::ptrdiff_t(l * count + b));
+            }
+            if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, segments, st)); !ok)
                 return ok.failure();
-            tx = Clock::now();
-            rc = MPI_Alltoallv(&again.data()->x, sendCounts.data(), sendOffsets.data(), MPI_FLOAT,
-                               &received.data()->x, recvCounts.data(), recvOffsets.data(), MPI_FLOAT, comm);
-            st.exchangeSeconds += secondsSince(tx);
-            if (auto ok = agree(comm, checked(rc, "MPI_Alltoallv")); !ok)
+            if (auto ok = send(); !ok)
                 return ok.failure();
-            for (int r = 0; r < size; ++r)
-                if (r != rank) {
-                    const auto [b, e] = band(count, size, r);
-                    st.bytesSent += (e - b) * sizeof(glm::vec4);
-                    st.bytesReceived += myPixels * sizeof(glm::vec4);
-                }
         }
     }
     std::vector<glm::vec4> mineDone(myPixels);
-    Result<void> composited = myPixels > 0 ? compositeSegments(frame, background, segs, mineDone) : Result<void>();
+    Result<void> composited = myPixels > 0 ? compositeSegments(frame, background, ordered(), mineDone) : Result<void>();
     if (auto ok = agree(comm, composited); !ok)
         return ok.failure();
     // The bands to the root.
     std::vector<int> gatherCounts(ranks), gatherOffsets(ranks);
-    for (int r = 0; r < size; ++r) {
-        const auto [b, e] = band(count, size, r);
-        gatherCounts[std::size_t(r)] = int((e - b) * kFloats);
-        gatherOffsets[std::size_t(r)] = int(b * kFloats);
+    for (std::size_t r = 0; r < ranks; ++r) {
+        const auto [b, e] = band(count, size, int(r));
+        gatherCounts[r] = int((e - b) * kFloats);
+        gatherOffsets[r] = int(b * kFloats);
     }
-    tx = Clock::now();
-    rc = MPI_Gatherv(mineDone.data() ? &mineDone.data()->x : nullptr, int(myPixels * kFloats), MPI_FLOAT,
-                     rank == root ? &image.data()->x : nullptr, gatherCounts.data(), gatherOffsets.data(), MPI_FLOAT,
-                     root, comm);
+    const auto tx = Clock::now();
+    const int rc = MPI_Gatherv(mineDone.data() ? &mineDone.data()->x : nullptr, int(myPixels * kFloats), MPI_FLOAT,
+                               rank == root ? &image.data()->x : nullptr, gatherCounts.data(), gatherOffsets.data(),
+                               MPI_FLOAT, root, comm);
     st.exchangeSeconds += secondsSince(tx);
     if (rank != root)
         st.bytesSent += myPixels * sizeof(glm::vec4);
     else
         st.bytesReceived += (count - myPixels) * sizeof(glm::vec4);
-    if (auto ok = agree(comm, checked(rc, "MPI_Gatherv")); !ok)
+    if (auto ok = mpiStep(rc, "MPI_Gatherv"); !ok)
         return ok.failure();
     st.seconds = secondsSince(t0);
     return st;
+}
+
+Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, const Frame& frame, glm::dvec3 background,
+                                 glm::dvec3 eye, std::span<const glm::vec4> segment, std::span<glm::vec4> image,
+                                 int root, Method method, const Rerender& rerender)
+{
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    if (auto ok = agree(comm, d.blocks.size() == std::size_t(size)
+                                  ? Result<void>()
+                                  : fail("the decomposition has " + std::to_string(d.blocks.size()) + " blocks for " +
+                                         std::to_string(size) + " ranks"));
+        !ok)
+        return ok.failure();
+    const LocalBlock mine{rank, &frame, segment};
+    return composite(comm, d, std::span<const LocalBlock>(&mine, 1), background, eye, image, root, method, rerender);
 }
 
 } // namespace bccray::mpi

@@ -313,6 +313,23 @@ TEST_CASE("distributed: the blocks render alike on both backends")
 
 TEST_CASE("distributed: decompositions cover the lattice once, and bad input is refused")
 {
+    // Ranks take runs of consecutive blocks, every block once, as evenly as the counts allow.
+    for (int blocks : {1, 5, 7, 64})
+        for (int ranks = 1; ranks <= blocks; ranks += 2) {
+            int next = 0, fewest = blocks, most = 0;
+            for (int r = 0; r < ranks; ++r) {
+                const auto [first, last] = blocksOfRank(blocks, ranks, r);
+                CHECK(first == next);
+                next = last;
+                fewest = std::min(fewest, last - first);
+                most = std::max(most, last - first);
+            }
+            CHECK(next == blocks);
+            CHECK(fewest >= 1);
+            CHECK(most - fewest <= 1);
+        }
+    CHECK(blocksOfRank(4, 2, 2) == std::pair(0, 0));
+
     auto lat = syntheticLattice(Grid::BCC, 16);
     REQUIRE(lat.ok());
     for (int blocks : {1, 2, 3, 7, 16, 64}) {

@@ -218,7 +218,13 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
             checked = g.failure();
             return;
         }
-        auto dd = decompose(whole->lattice, whole->boxMin, whole->boxMax, size, *g);
+        const int blocks = dist.blocks > 0 ? dist.blocks : size;
+        if (blocks < size) {
+            checked = fail("--blocks " + std::to_string(blocks) + ": fewer blocks than the " + std::to_string(size) +
+                           " ranks (each rank renders at least one)");
+            return;
+        }
+        auto dd = decompose(whole->lattice, whole->boxMin, whole->boxMax, blocks, *g);
         if (!dd) {
             checked = dd.failure();
             return;
@@ -238,51 +244,71 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
     if (auto ok = mpi::agree(comm, opened); !ok)
         return stop(kExitUsage, ok.failure());
 
-    // This rank's block: read, prefiltered, prepared, rendered.
+    // This rank's blocks: read, prefiltered, prepared, rendered.
+    const auto [firstBlock, lastBlock] = blocksOfRank(int(d->blocks.size()), size, rank);
     const auto tLoad = std::chrono::steady_clock::now();
-    Result<void> stepOk;
-    std::optional<Volume> vol;
-    auto block = [&]() -> Result<Volume> {
-        try {
-            auto v = loadBlock(eff->volume, *whole, *d, rank);
-            if (!v || !schemeNeedsPrefilter(scheme))
-                return v;
-            return prefilterFor(*v, scheme); // the block's coefficients (docs/distributed.md: the margin)
-        } catch (const std::bad_alloc&) {
-            return fail(ErrorCode::out_of_host_memory, "block " + std::to_string(rank) + ": out of memory");
-        }
-    }();
-    if (block)
-        vol = std::move(*block);
-    else
-        stepOk = block.failure();
-    if (auto ok = mpi::agree(comm, stepOk); !ok)
+    std::vector<Volume> vols;
+    std::vector<Frame> frames;
+    Result<void> loaded;
+    for (int b = firstBlock; loaded && b < lastBlock; ++b) {
+        auto block = [&]() -> Result<Volume> {
+            try {
+                auto v = loadBlock(eff->volume, *whole, *d, b);
+                if (!v || !schemeNeedsPrefilter(scheme))
+                    return v;
+                return prefilterFor(*v, scheme); // the block's coefficients (docs/distributed.md: the margin)
+            } catch (const std::bad_alloc&) {
+                return fail(ErrorCode::out_of_host_memory, "block " + std::to_string(b) + ": out of memory");
+            }
+        }();
+        if (block)
+            vols.push_back(std::move(*block));
+        else
+            loaded = block.failure();
+    }
+    if (auto ok = mpi::agree(comm, loaded); !ok)
         return stop(kExitFailure, ok.failure());
     const double loadMs = msSince(tLoad);
-    auto frame = prepareBlockFrame(*vol, *d, rank, tf, rs, scheme);
-    if (auto ok = mpi::agree(comm, frame ? Result<void>() : Result<void>(frame.failure())); !ok)
+    Result<void> prepared;
+    for (int b = firstBlock; prepared && b < lastBlock; ++b) {
+        auto frame = prepareBlockFrame(vols[std::size_t(b - firstBlock)], *d, b, tf, rs, scheme);
+        if (frame)
+            frames.push_back(std::move(*frame));
+        else
+            prepared = frame.failure();
+    }
+    if (auto ok = mpi::agree(comm, prepared); !ok)
         return stop(kExitUsage, ok.failure());
 
     const auto tRender = std::chrono::steady_clock::now();
-    RenderOutput seg;
+    std::vector<RenderOutput> segs;
     std::string deviceName = "cpu";
     std::unique_ptr<VulkanSession> session;
     Result<void> rendered;
     if (eff->backend.vulkan()) {
-        auto s = eff->backend.open();
-        if (s) {
+        if (auto s = eff->backend.open(); s) {
             session = std::move(*s);
             deviceName = session->context->deviceName();
-            auto r = renderVulkan(*session, *vol, *frame, 1);
-            if (r)
-                seg = std::move(r->output);
-            else
-                rendered = r.failure();
         } else {
             rendered = s.failure();
         }
-    } else {
-        seg = renderCpu(*vol, *frame, eff->backend.threads);
+    }
+    // A block's frame (or its restart frame) on this rank's backend.
+    auto renderBlock = [&](int b, const Frame& frame) -> Result<RenderOutput> {
+        const Volume& vol = vols[std::size_t(b - firstBlock)];
+        if (!session)
+            return renderCpu(vol, frame, eff->backend.threads);
+        auto r = renderVulkan(*session, vol, frame, 1);
+        if (!r)
+            return r.failure();
+        return std::move(r->output);
+    };
+    for (int b = firstBlock; rendered && b < lastBlock; ++b) {
+        auto r = renderBlock(b, frames[std::size_t(b - firstBlock)]);
+        if (r)
+            segs.push_back(std::move(*r));
+        else
+            rendered = r.failure();
     }
     if (rendered && session)
         if (int v = validationStatus(session.get(), "no image written"); v != kExitOk)
@@ -290,6 +316,13 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
     const double renderMs = msSince(tRender);
     if (auto ok = mpi::agree(comm, rendered); !ok)
         return stop(kExitFailure, ok.failure());
+    std::uint64_t samples = 0;
+    std::vector<mpi::LocalBlock> mine;
+    for (int b = firstBlock; b < lastBlock; ++b) {
+        const RenderOutput& seg = segs[std::size_t(b - firstBlock)];
+        samples += seg.totalSamples();
+        mine.push_back({b, &frames[std::size_t(b - firstBlock)], seg.pixels});
+    }
 
     // Compositing, then the image at rank 0.
     std::vector<glm::vec4> image(rank == 0 ? std::size_t(rs.width) * std::size_t(rs.height) : 0);
@@ -297,15 +330,16 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
     MPI_Barrier(comm); // the compositing time excludes waiting for the slowest render
     // dvr with early termination: the pixels whose segment holds samples the single render leaves
     // out are rendered again on the same backend (docs/distributed.md#early-ray-termination).
-    const mpi::Rerender rerender = [&](const Frame& again) -> Result<std::vector<glm::vec4>> {
-        if (!session)
-            return renderCpu(*vol, again, eff->backend.threads).pixels;
-        auto r = renderVulkan(*session, *vol, again, 1);
+    const mpi::Rerender rerender = [&](const Frame& again, int b) -> Result<std::vector<glm::vec4>> {
+        auto r = renderBlock(b, again);
         if (!r)
             return r.failure();
-        return std::move(r->output.pixels);
+        if (session)
+            if (int v = validationStatus(session.get(), "no image written"); v != kExitOk)
+                return fail("the validation layer reported messages");
+        return std::move(r->pixels);
     };
-    auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method, rerender);
+    auto st = mpi::composite(comm, *d, mine, rs.background, rs.camera.eye, image, 0, method, rerender);
     if (!st)
         return stop(kExitFailure, st.failure());
     Result<void> written;
@@ -321,20 +355,21 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
     if (eff->stats) {
         // Per rank: render and load times, samples, bytes; rank 0 prints the summary.
         constexpr int kStats = 8;
-        double mine[kStats] = {renderMs,
-                               loadMs,
-                               st->seconds * 1e3,
-                               st->exchangeSeconds * 1e3,
-                               double(st->bytesSent),
-                               double(seg.totalSamples()),
-                               st->restartSeconds * 1e3,
-                               double(st->restartedPixels)};
+        double local[kStats] = {renderMs,
+                                loadMs,
+                                st->seconds * 1e3,
+                                st->exchangeSeconds * 1e3,
+                                double(st->bytesSent),
+                                double(samples),
+                                st->restartSeconds * 1e3,
+                                double(st->restartedPixels)};
         std::vector<double> all(rank == 0 ? kStats * std::size_t(size) : 0);
-        MPI_Gather(mine, kStats, MPI_DOUBLE, rank == 0 ? all.data() : nullptr, kStats, MPI_DOUBLE, 0, comm);
+        MPI_Gather(local, kStats, MPI_DOUBLE, rank == 0 ? all.data() : nullptr, kStats, MPI_DOUBLE, 0, comm);
         if (rank == 0) {
             nlohmann::json j;
             j["distributed"] = true;
             j["ranks"] = size;
+            j["blocks"] = d->blocks.size();
             j["composite"] = dist.composite;
             j["backend"] = eff->backend.backend;
             j["device"] = deviceName;
@@ -346,13 +381,18 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
             j["dims"] = {whole->lattice.dims.x, whole->lattice.dims.y, whole->lattice.dims.z};
             j["ghost"] = {d->ghost.x, d->ghost.y, d->ghost.z};
             nlohmann::json per = nlohmann::json::array();
-            double renderMax = 0.0, compMax = 0.0, exMax = 0.0, bytes = 0.0, samples = 0.0, restarted = 0.0;
+            double renderMax = 0.0, compMax = 0.0, exMax = 0.0, bytes = 0.0, allSamples = 0.0, restarted = 0.0;
             std::uint64_t stored = 0;
             for (int r = 0; r < size; ++r) {
                 const double* v = all.data() + kStats * r;
-                const Block& b = d->blocks[std::size_t(r)];
-                const glm::ivec3 n = b.storedHi - b.storedLo;
-                stored += std::uint64_t(n.x) * std::uint64_t(n.y) * std::uint64_t(n.z);
+                const auto [first, last] = blocksOfRank(int(d->blocks.size()), size, r);
+                std::uint64_t storedHere = 0;
+                for (int k = first; k < last; ++k) {
+                    const Block& b = d->blocks[std::size_t(k)];
+                    const glm::ivec3 n = b.storedHi - b.storedLo;
+                    storedHere += std::uint64_t(n.x) * std::uint64_t(n.y) * std::uint64_t(n.z);
+                }
+                stored += storedHere;
                 per.push_back({{"rank", r},
                                {"render_ms", v[0]},
                                {"load_ms", v[1]},
@@ -362,12 +402,13 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
                                {"samples", v[5]},
                                {"restart_ms", v[6]},
                                {"restarted_pixels", v[7]},
-                               {"stored", {n.x, n.y, n.z}}});
+                               {"blocks", last - first},
+                               {"stored_samples", storedHere}});
                 renderMax = std::max(renderMax, v[0]);
                 compMax = std::max(compMax, v[2]);
                 exMax = std::max(exMax, v[3]);
                 bytes += v[4];
-                samples += v[5];
+                allSamples += v[5];
                 restarted += v[7];
             }
             j["per_rank"] = per;
@@ -375,7 +416,7 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
             j["composite_ms"] = compMax;
             j["exchange_ms"] = exMax;
             j["bytes_exchanged"] = bytes;
-            j["samples"] = samples; // of the first pass
+            j["samples"] = allSamples; // of the first pass
             j["restarted_pixels"] = restarted; // rendered again, all ranks (composite_ms includes it)
             j["stored_samples"] = stored;
             j["lattice_samples"] = whole->lattice.sampleCount();

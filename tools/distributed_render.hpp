@@ -15,6 +15,7 @@ struct DistributedOptions
 {
     bool on = false;
     std::string composite = "direct-send"; // or "gather"
+    int blocks = 0;                        // blocks of the volume (0: one per rank)
 };
 
 // Runs under mpirun (or alone, as one rank); the exit status of this rank.

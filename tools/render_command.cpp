@@ -188,6 +188,10 @@ void addRenderCommand(CLI::App& app, int* exitCode)
                     "composites everything)")
         ->check(CLI::IsMember({"direct-send", "gather"}))
         ->capture_default_str();
+    cmd->add_option("--blocks", dist->blocks,
+                    "--distributed: split the volume into this many blocks, at least one per rank, each rank "
+                    "rendering a run of neighbouring ones (default: one per rank)")
+        ->check(CLI::Range(1, 4096));
     cmd->callback([o, dist, cmd, exitCode] {
         if (dist->on) {
 #ifdef BCCRAY_HAVE_MPI
@@ -197,8 +201,9 @@ void addRenderCommand(CLI::App& app, int* exitCode)
 #endif
             return;
         }
-        if (cmd->count("--composite")) {
-            *exitCode = error(kExitUsage, "--composite applies to --distributed renders only");
+        if (cmd->count("--composite") || cmd->count("--blocks")) {
+            *exitCode = error(kExitUsage, std::string(cmd->count("--composite") ? "--composite" : "--blocks") +
+                                              " applies to --distributed renders only");
             return;
         }
         *exitCode = runRender(*o, *cmd);

@@ -27,6 +27,7 @@
 
 #include <cstddef>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -81,6 +82,10 @@ Result<glm::ivec3> ghostSamples(const Lattice& lattice, Scheme scheme, const Ren
 // the lattice has cells to give (every block owns at least one index per axis).
 Result<Decomposition> decompose(const Lattice& lattice, glm::dvec3 boxMin, glm::dvec3 boxMax, int blocks,
                                 glm::ivec3 ghost);
+
+// The blocks [first, last) of `blocks` that rank `rank` of `ranks` renders where each rank takes
+// a run of consecutive blocks (neighbours in the k-d tree), as evenly as the counts allow.
+std::pair<int, int> blocksOfRank(int blocks, int ranks, int rank);
 
 // The blocks front to back as seen from `eye` (the camera's position): valid for every ray from
 // it, each ray meeting the blocks in this order (a ray crosses each split plane once).

@@ -98,7 +98,7 @@ int main(int argc, char** argv)
         auto dBlock = extractBlock(*vol, *dd, rank);
         auto dFrame = prepareBlockFrame(*dBlock, *dd, rank, opaque, dr, scheme);
         const RenderOutput dSeg = renderCpu(*dBlock, *dFrame, 1);
-        const mpi::Rerender rerender = [&](const Frame& again) -> Result<std::vector<glm::vec4>> {
+        const mpi::Rerender rerender = [&](const Frame& again, int) -> Result<std::vector<glm::vec4>> {
             return renderCpu(*dBlock, again, 1).pixels;
         };
         std::vector<std::vector<glm::vec4>> images;
@@ -127,7 +127,7 @@ int main(int argc, char** argv)
                   "dvr with early termination within " + std::to_string(bound) + " of the single render (" +
                       std::to_string(worst) + ")");
         }
-        const mpi::Rerender failing = [&](const Frame&) -> Result<std::vector<glm::vec4>> {
+        const mpi::Rerender failing = [&](const Frame&, int) -> Result<std::vector<glm::vec4>> {
             return fail(ErrorCode::out_of_device_memory, "no memory for the restart");
         };
         std::vector<glm::vec4> image(rank == 0 ? dSingle.pixels.size() : 0);
@@ -136,6 +136,17 @@ int main(int argc, char** argv)
         check(restarted == 0 || (!bad.ok() && bad.code() == ErrorCode::out_of_device_memory &&
                                  bad.error().find(": no memory for the restart") != std::string::npos),
               worldRank, "composite: a failing rerender reported on every rank, with its code");
+    }
+
+    // Blocks held twice, or by no rank, are refused on every rank.
+    if (size > 1) {
+        const mpi::LocalBlock first{0, &*frame, seg.pixels};
+        std::vector<glm::vec4> img(rank == 0 ? single.pixels.size() : 0);
+        auto twice = mpi::composite(comm, *d, std::span<const mpi::LocalBlock>(&first, 1), rs.background,
+                                    rs.camera.eye, img);
+        check(!twice.ok() && twice.error().find("block 0 is held by ranks 0 and 1") != std::string::npos, worldRank,
+              "composite: a block held by two ranks refused on every rank (" +
+                  (twice.ok() ? std::string("ok") : twice.error()) + ")");
     }
 
     // One rank fails: every rank gets its error.

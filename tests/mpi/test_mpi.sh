@@ -4,7 +4,8 @@
 # flags (mip and iso: the same PNG byte for byte; dvr: within the bound docs/distributed.md
 # derives, 1 level, early termination included: the restart pass renders again the pixels whose
 # segment holds samples the single render leaves out); then
-# failing ranks: one rank given a file it cannot open, and a refused flag - every rank ends,
+# several blocks per rank (--blocks); failing ranks: one rank given a file it cannot open, a
+# refused flag, fewer blocks than ranks - every rank ends,
 # the error is one line naming the rank, the exit status is non-zero and no image is written.
 #   test_mpi.sh BCCRAY_BINARY WORK_DIR [MPI_API_BINARY]  (the last: tests/mpi/mpi_api.cpp, run first)
 set -euo pipefail
@@ -61,6 +62,12 @@ cpu=(--backend cpu --threads 1 --size 96x80 --res 28)
 check bcc-sheared-dvr 1 1 2 3 4 8 -- "${cpu[@]}"
 dist=(--composite gather)
 check bcc-sheared-dvr-gather 1 3 -- "${cpu[@]}" --ert 0.95
+# Several blocks per rank (--blocks): each rank renders a run of neighbouring blocks.
+dist=(--blocks 5)
+check bcc-sheared-dvr-5-blocks 1 1 2 -- "${cpu[@]}" --ert 0.95
+check cc-trilinear-mip-5-blocks 0 3 -- "${cpu[@]}" --grid cc --mode mip --azimuth 70 --elevation -20
+dist=(--blocks 7 --composite gather)
+check bcc-boxqi-iso-7-blocks 0 3 -- "${cpu[@]}" --interp box-spline-qi --mode iso --iso 0.45
 dist=()
 check bcc-sheared-dvr-noert 1 2 5 -- "${cpu[@]}" --ert 1
 check cc-trilinear-mip 0 1 2 3 4 8 -- "${cpu[@]}" --grid cc --mode mip --azimuth 70 --elevation -20
@@ -122,6 +129,8 @@ fail_case missing-file "rank 2: .*missing.raw" \
   -np 2 "$bccray" "${flags[@]}" --volume "$work/ramp.raw" -o "$work/missing-file.png" : \
   -np 1 "$bccray" "${flags[@]}" --volume "$work/missing.raw" -o "$work/missing-file.png"
 fail_case bad-flag "composite" -np 2 "$bccray" render --distributed --composite nonsense -o "$work/bad-flag.png"
+fail_case too-few-blocks "fewer blocks than the 3 ranks" -np 3 "$bccray" render --distributed --blocks 2 \
+  --backend cpu --size 32x32 --res 16 -o "$work/too-few-blocks.png"
 
 if [ "$failures" -ne 0 ]; then
   echo "test_mpi: $failures failed"
