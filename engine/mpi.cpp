@@ -119,6 +119,34 @@ Result<void> restartMine(std::span<const LocalBlock> mine, const Rerender& reren
     return {};
 }
 
+// The pixels of this rank's segments that were rendered again (opacity >= 0), block by block,
+// those of pixels [begin, end) of each.
+void packRestarted(const std::vector<std::vector<glm::vec4>>& segments, std::span<const float> opacities,
+                   std::size_t count, std::size_t begin, std::size_t end, std::vector<glm::vec4>& out)
+{
+    for (std::size_t l = 0; l < segments.size(); ++l)
+        for (std::size_t i = begin; i < end; ++i)
+            if (opacities[l * count + i] >= 0.0f)
+                out.push_back(segments[l][i]);
+}
+
+// How many pixels of `n` consecutive slots (`per` pixels each, from slot `first`) were rendered again.
+int restartedIn(std::span<const float> opacities, std::size_t first, std::size_t n, std::size_t per)
+{
+    return int(std::count_if(opacities.begin() + std::ptrdiff_t(first * per),
+                             opacities.begin() + std::ptrdiff_t((first + n) * per), [](float o) { return o >= 0.0f; }));
+}
+
+// Unpacks what packRestarted sent into `into` (slot by slot, `per` pixels each).
+void unpackRestarted(std::span<const glm::vec4> in, std::span<const float> opacities, std::size_t first,
+                     std::size_t n, std::size_t per, std::span<glm::vec4> into)
+{
+    std::size_t next = 0;
+    for (std::size_t i = first * per; i < (first + n) * per; ++i)
+        if (opacities[i] >= 0.0f)
+            into[i] = in[next++];
+}
+
 } // namespace
 
 Result<void> agree(MPI_Comm comm, const Result<void>& local)
@@ -272,8 +300,31 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
                     return ok.failure();
                 if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, segments, st)); !ok)
                     return ok.failure();
-                if (auto ok = gather(); !ok)
+                // Only the pixels rendered again go to the root.
+                std::vector<glm::vec4> packed;
+                packRestarted(segments, mineOpacities, count, 0, count, packed);
+                std::vector<int> againCounts(ranks), againOffsets(ranks);
+                int total = 0;
+                for (std::size_t r = 0; rank == root && r < ranks; ++r) {
+                    againCounts[r] = kFloats * restartedIn(opacities, std::size_t(o.first[r]),
+                                                           std::size_t(o.counts[r]), count);
+                    againOffsets[r] = total;
+                    total += againCounts[r];
+                }
+                std::vector<glm::vec4> again(std::size_t(total / kFloats));
+                const auto ty = Clock::now();
+                const int rg = MPI_Gatherv(packed.empty() ? nullptr : &packed.data()->x, int(packed.size()) * kFloats,
+                                           MPI_FLOAT, again.empty() ? nullptr : &again.data()->x, againCounts.data(),
+                                           againOffsets.data(), MPI_FLOAT, root, comm);
+                st.exchangeSeconds += secondsSince(ty);
+                if (rank != root)
+                    st.bytesSent += packed.size() * sizeof(glm::vec4);
+                else
+                    st.bytesReceived += (again.size() - packed.size()) * sizeof(glm::vec4);
+                if (auto ok = mpiStep(rg, "MPI_Gatherv"); !ok)
                     return ok.failure();
+                if (rank == root)
+                    unpackRestarted(again, opacities, 0, o.blocks.size(), count, all);
             }
         }
         if (rank == root)
@@ -371,8 +422,35 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
             }
             if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, segments, st)); !ok)
                 return ok.failure();
-            if (auto ok = send(); !ok)
+            // Only the pixels rendered again go to the bands' ranks.
+            std::vector<glm::vec4> packed;
+            std::vector<int> aSendCounts(ranks), aSendOffsets(ranks), aRecvCounts(ranks), aRecvOffsets(ranks);
+            for (std::size_t r = 0, got = 0; r < ranks; ++r) {
+                const auto [b, e] = band(count, size, int(r));
+                const std::size_t before = packed.size();
+                packRestarted(segments, mineOpacities, count, b, e, packed);
+                aSendCounts[r] = int((packed.size() - before) * kFloats);
+                aSendOffsets[r] = int(before * kFloats);
+                aRecvCounts[r] =
+                    kFloats * restartedIn(opacities, std::size_t(o.first[r]), std::size_t(o.counts[r]), myPixels);
+                aRecvOffsets[r] = int(got);
+                got += std::size_t(aRecvCounts[r]);
+                if (int(r) != rank) {
+                    st.bytesSent += (packed.size() - before) * sizeof(glm::vec4);
+                    st.bytesReceived += std::size_t(aRecvCounts[r] / kFloats) * sizeof(glm::vec4);
+                }
+            }
+            std::vector<glm::vec4> again(std::size_t(aRecvOffsets[ranks - 1] + aRecvCounts[ranks - 1]) / kFloats);
+            const auto ty = Clock::now();
+            const int ra = MPI_Alltoallv(packed.empty() ? nullptr : &packed.data()->x, aSendCounts.data(),
+                                         aSendOffsets.data(), MPI_FLOAT, again.empty() ? nullptr : &again.data()->x,
+                                         aRecvCounts.data(), aRecvOffsets.data(), MPI_FLOAT, comm);
+            st.exchangeSeconds += secondsSince(ty);
+            if (auto ok = mpiStep(ra, "MPI_Alltoallv"); !ok)
                 return ok.failure();
+            for (std::size_t r = 0; r < ranks; ++r)
+                unpackRestarted(std::span<const glm::vec4>(again).subspan(std::size_t(aRecvOffsets[r] / kFloats)),
+                                opacities, std::size_t(o.first[r]), std::size_t(o.counts[r]), myPixels, received);
         }
     }
     std::vector<glm::vec4> mineDone(myPixels);
