@@ -231,10 +231,18 @@ RenderOutput renderCpuImpl(const Volume& vol, const Frame& frame, Scheme scheme,
 
 glm::vec4 classifyCpu(const Frame& frame, float value)
 {
-    sh::CpuKernel k;
+    glm::vec4 c;
+    classifyCpu(frame, std::span<const float>(&value, 1), std::span<glm::vec4>(&c, 1));
+    return c;
+}
+
+void classifyCpu(const Frame& frame, std::span<const float> values, std::span<glm::vec4> out)
+{
+    sh::CpuKernel k; // one copy of the parameter block for the whole batch
     k.P = detail::paramsOf(frame);
     k.tfTable = frame.tf.entries.data();
-    return k.classify(value, 0);
+    for (std::size_t i = 0; i < values.size() && i < out.size(); ++i)
+        out[i] = k.classify(values[i], 0);
 }
 
 std::vector<float> probeCpu(const Volume& vol, const ProbeFrame& at, Scheme scheme,

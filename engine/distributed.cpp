@@ -292,6 +292,18 @@ Result<Frame> prepareBlockFrame(const Volume& block, const Decomposition& d, int
     return frame;
 }
 
+namespace {
+
+// A segment pixel that adds nothing: no sample of its block met the ray (or none with opacity).
+// Skipping it is exact: rgb + (1 - A)·0 and A + (1 - A)·0 are rgb and A, and 0 never reaches a
+// stop opacity (above 0 wherever A < ert).
+bool empty(glm::vec4 s)
+{
+    return s.w == 0.0f && s.x == 0.0f && s.y == 0.0f && s.z == 0.0f;
+}
+
+} // namespace
+
 Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
                                std::span<const std::span<const glm::vec4>> frontToBack, std::span<glm::vec4> out)
 {
@@ -303,24 +315,34 @@ Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
     const int mode = detail::paramsOf(frame).features.x;
     const float ert = detail::paramsOf(frame).boxMax.w;
     const glm::vec3 bg(background);
+    if (mode == BCC_MODE_MIP) {
+        // The largest maximum per pixel (a segment with samples has w > 0), classified in one
+        // batch; pixels no block's samples met stay transparent.
+        std::vector<float> vMax(out.size(), -3.0e38f);
+        std::vector<unsigned char> any(out.size(), 0);
+        for (const auto& seg : frontToBack)
+            for (std::size_t i = 0; i < out.size(); ++i)
+                if (seg[i].w > 0.0f) {
+                    any[i] = 1;
+                    if (seg[i].x > vMax[i])
+                        vMax[i] = seg[i].x;
+                }
+        classifyCpu(frame, vMax, out);
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            glm::vec3 rgb(0.0f);
+            float alpha = 0.0f;
+            if (any[i] != 0) {
+                rgb = glm::vec3(out[i]) * out[i].w;
+                alpha = out[i].w;
+            }
+            out[i] = glm::vec4(rgb + (1.0f - alpha) * bg, alpha);
+        }
+        return {};
+    }
     for (std::size_t i = 0; i < out.size(); ++i) {
         glm::vec3 rgb(0.0f);
         float alpha = 0.0f;
-        if (mode == BCC_MODE_MIP) {
-            bool any = false;
-            float vMax = -3.0e38f;
-            for (const auto& seg : frontToBack)
-                if (seg[i].w > 0.0f) {
-                    any = true;
-                    if (seg[i].x > vMax)
-                        vMax = seg[i].x;
-                }
-            if (any) {
-                const glm::vec4 c = classifyCpu(frame, vMax);
-                rgb = glm::vec3(c) * c.w;
-                alpha = c.w;
-            }
-        } else if (mode == BCC_MODE_ISO) {
+        if (mode == BCC_MODE_ISO) {
             for (const auto& seg : frontToBack)
                 if (seg[i].w > 0.0f) {
                     rgb = glm::vec3(seg[i]);
@@ -329,13 +351,16 @@ Result<void> compositeSegments(const Frame& frame, glm::dvec3 background,
                 }
         } else {
             for (const auto& seg : frontToBack) {
+                const glm::vec4 s = seg[i];
+                if (empty(s))
+                    continue;
                 if (alpha >= ert)
                     break;
                 const float stop = segmentStopOpacity(alpha, ert);
                 const float through = 1.0f - alpha;
-                rgb = rgb + through * glm::vec3(seg[i]);
-                alpha = alpha + through * seg[i].w;
-                if (seg[i].w >= stop)
+                rgb = rgb + through * glm::vec3(s);
+                alpha = alpha + through * s.w;
+                if (s.w >= stop)
                     break; // the single render stops inside this segment
             }
         }
@@ -380,6 +405,8 @@ Result<bool> restartOpacities(const Frame& frame, std::span<const std::span<cons
     for (std::size_t i = 0; i < n; ++i) {
         float alpha = 0.0f;
         for (std::size_t j = 0; j < frontToBack.size(); ++j) {
+            if (empty(frontToBack[j][i]))
+                continue;
             if (alpha >= ert)
                 break;
             const float w = frontToBack[j][i].w;

@@ -94,40 +94,43 @@ Result<Owners> owners(MPI_Comm comm, int size, const Decomposition& d, std::span
     return o;
 }
 
-// This rank's segments with the pixels of `opacities` (one whole-image span per local block)
-// rendered again, where any is to be.
+// This rank's blocks' pixels of `opacities` (one whole-image span per local block) rendered
+// again: `again[l]` holds block l's restart render, empty where none of its pixels is to be.
 Result<void> restartMine(std::span<const LocalBlock> mine, const Rerender& rerender, std::span<const float> opacities,
-                         std::size_t count, std::vector<std::vector<glm::vec4>>& segments, CompositeStats& st)
+                         std::size_t count, std::vector<std::vector<glm::vec4>>& again, CompositeStats& st)
 {
     const auto t0 = Clock::now();
+    again.assign(mine.size(), {});
     for (std::size_t l = 0; l < mine.size(); ++l) {
         const std::span<const float> op = opacities.subspan(l * count, count);
         const auto n = std::size_t(std::count_if(op.begin(), op.end(), [](float o) { return o >= 0.0f; }));
         if (n == 0)
             continue;
-        auto again = restartFrame(*mine[l].frame, op);
-        if (!again)
-            return fail(again.failure(), "block " + std::to_string(mine[l].block));
-        auto pixels = rerender(*again, mine[l].block);
+        auto frame = restartFrame(*mine[l].frame, op);
+        if (!frame)
+            return fail(frame.failure(), "block " + std::to_string(mine[l].block));
+        auto pixels = rerender(*frame, mine[l].block);
         if (!pixels)
             return pixels.failure();
-        if (auto ok = mergeRestart(segments[l], *pixels, op); !ok)
-            return ok;
+        if (pixels->size() != count)
+            return fail("the restart render of block " + std::to_string(mine[l].block) + " holds " +
+                        std::to_string(pixels->size()) + " pixels, the frame " + std::to_string(count));
+        again[l] = std::move(*pixels);
         st.restartedPixels += n;
     }
     st.restartSeconds += secondsSince(t0);
     return {};
 }
 
-// The pixels of this rank's segments that were rendered again (opacity >= 0), block by block,
+// The pixels of this rank's blocks that were rendered again (opacity >= 0), block by block,
 // those of pixels [begin, end) of each.
-void packRestarted(const std::vector<std::vector<glm::vec4>>& segments, std::span<const float> opacities,
+void packRestarted(const std::vector<std::vector<glm::vec4>>& again, std::span<const float> opacities,
                    std::size_t count, std::size_t begin, std::size_t end, std::vector<glm::vec4>& out)
 {
-    for (std::size_t l = 0; l < segments.size(); ++l)
+    for (std::size_t l = 0; l < again.size(); ++l)
         for (std::size_t i = begin; i < end; ++i)
             if (opacities[l * count + i] >= 0.0f)
-                out.push_back(segments[l][i]);
+                out.push_back(again[l][i]);
 }
 
 // How many pixels of `n` consecutive slots (`per` pixels each, from slot `first`) were rendered again.
@@ -223,9 +226,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
     const std::vector<int> order = visibilityOrder(d, eye); // front to back
     const Frame& frame = *mine[0].frame;
     const std::size_t local = mine.size();
-    std::vector<std::vector<glm::vec4>> segments; // this rank's, restarted pixels merged in
-    for (const LocalBlock& b : mine)
-        segments.emplace_back(b.segment.begin(), b.segment.end());
+    std::vector<std::vector<glm::vec4>> again; // the restart pass's renders of this rank's blocks
     const bool restart = restarts(frame, rerender, d.blocks.size());
     auto mpiStep = [&](int rc, const char* call) { return agree(comm, checked(rc, call)); };
 
@@ -238,12 +239,14 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
         }
         std::vector<glm::vec4> all(rank == root ? count * o.blocks.size() : 0);
         auto gather = [&]() -> Result<void> {
+            // One block: its segment as it is (a copy of a whole image costs its page faults).
             std::vector<glm::vec4> packed;
-            packed.reserve(local * count);
-            for (const auto& seg : segments)
-                packed.insert(packed.end(), seg.begin(), seg.end());
+            if (local > 1)
+                for (const LocalBlock& b : mine)
+                    packed.insert(packed.end(), b.segment.begin(), b.segment.end());
+            const float* from = local > 1 ? &packed.data()->x : &mine[0].segment.data()->x;
             const auto tx = Clock::now();
-            const int rc = MPI_Gatherv(&packed.data()->x, int(local * count * kFloats), MPI_FLOAT,
+            const int rc = MPI_Gatherv(from, int(local * count * kFloats), MPI_FLOAT,
                                        rank == root ? &all.data()->x : nullptr, recvCounts.data(), recvOffsets.data(),
                                        MPI_FLOAT, root, comm);
             st.exchangeSeconds += secondsSince(tx);
@@ -298,11 +301,11 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
                     st.bytesReceived += local * count * sizeof(float);
                 if (auto ok = mpiStep(rc, "MPI_Scatterv"); !ok)
                     return ok.failure();
-                if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, segments, st)); !ok)
+                if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, again, st)); !ok)
                     return ok.failure();
                 // Only the pixels rendered again go to the root.
                 std::vector<glm::vec4> packed;
-                packRestarted(segments, mineOpacities, count, 0, count, packed);
+                packRestarted(again, mineOpacities, count, 0, count, packed);
                 std::vector<int> againCounts(ranks), againOffsets(ranks);
                 int total = 0;
                 for (std::size_t r = 0; rank == root && r < ranks; ++r) {
@@ -311,20 +314,20 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
                     againOffsets[r] = total;
                     total += againCounts[r];
                 }
-                std::vector<glm::vec4> again(std::size_t(total / kFloats));
+                std::vector<glm::vec4> got(std::size_t(total / kFloats));
                 const auto ty = Clock::now();
                 const int rg = MPI_Gatherv(packed.empty() ? nullptr : &packed.data()->x, int(packed.size()) * kFloats,
-                                           MPI_FLOAT, again.empty() ? nullptr : &again.data()->x, againCounts.data(),
+                                           MPI_FLOAT, got.empty() ? nullptr : &got.data()->x, againCounts.data(),
                                            againOffsets.data(), MPI_FLOAT, root, comm);
                 st.exchangeSeconds += secondsSince(ty);
                 if (rank != root)
                     st.bytesSent += packed.size() * sizeof(glm::vec4);
                 else
-                    st.bytesReceived += (again.size() - packed.size()) * sizeof(glm::vec4);
+                    st.bytesReceived += (got.size() - packed.size()) * sizeof(glm::vec4);
                 if (auto ok = mpiStep(rg, "MPI_Gatherv"); !ok)
                     return ok.failure();
                 if (rank == root)
-                    unpackRestarted(again, opacities, 0, o.blocks.size(), count, all);
+                    unpackRestarted(got, opacities, 0, o.blocks.size(), count, all);
             }
         }
         if (rank == root)
@@ -350,19 +353,21 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
     // Received: block b's band at slot[b] * myPixels (ranks in order, each rank's blocks in order).
     std::vector<glm::vec4> received(myPixels * o.blocks.size());
     auto send = [&]() -> Result<void> {
+        // One block: its segment is already band by band (a copy costs its page faults).
         std::vector<glm::vec4> packed;
-        packed.reserve(local * count);
         for (std::size_t r = 0; r < ranks; ++r) {
             const auto [b, e] = band(count, size, int(r));
-            for (const auto& seg : segments)
-                packed.insert(packed.end(), seg.begin() + std::ptrdiff_t(b), seg.begin() + std::ptrdiff_t(e));
+            for (std::size_t l = 0; local > 1 && l < local; ++l)
+                packed.insert(packed.end(), mine[l].segment.begin() + std::ptrdiff_t(b),
+                              mine[l].segment.begin() + std::ptrdiff_t(e));
             if (int(r) != rank) {
                 st.bytesSent += local * (e - b) * sizeof(glm::vec4);
                 st.bytesReceived += std::size_t(o.counts[r]) * myPixels * sizeof(glm::vec4);
             }
         }
         const auto tx = Clock::now();
-        const int rc = MPI_Alltoallv(&packed.data()->x, sendCounts.data(), sendOffsets.data(), MPI_FLOAT,
+        const float* from = local > 1 ? &packed.data()->x : &mine[0].segment.data()->x;
+        const int rc = MPI_Alltoallv(from, sendCounts.data(), sendOffsets.data(), MPI_FLOAT,
                                      received.empty() ? nullptr : &received.data()->x, recvCounts.data(),
                                      recvOffsets.data(), MPI_FLOAT, comm);
         st.exchangeSeconds += secondsSince(tx);
@@ -420,7 +425,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
                     std::copy_n(byBand.begin() + std::ptrdiff_t(std::size_t(oRecvOffsets[r]) + l * (e - b)), e - b,
                                 mineOpacities.begin() + std::ptrdiff_t(l * count + b));
             }
-            if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, segments, st)); !ok)
+            if (auto ok = agree(comm, restartMine(mine, rerender, mineOpacities, count, again, st)); !ok)
                 return ok.failure();
             // Only the pixels rendered again go to the bands' ranks.
             std::vector<glm::vec4> packed;
@@ -428,7 +433,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
             for (std::size_t r = 0, got = 0; r < ranks; ++r) {
                 const auto [b, e] = band(count, size, int(r));
                 const std::size_t before = packed.size();
-                packRestarted(segments, mineOpacities, count, b, e, packed);
+                packRestarted(again, mineOpacities, count, b, e, packed);
                 aSendCounts[r] = int((packed.size() - before) * kFloats);
                 aSendOffsets[r] = int(before * kFloats);
                 aRecvCounts[r] =
@@ -440,16 +445,16 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
                     st.bytesReceived += std::size_t(aRecvCounts[r] / kFloats) * sizeof(glm::vec4);
                 }
             }
-            std::vector<glm::vec4> again(std::size_t(aRecvOffsets[ranks - 1] + aRecvCounts[ranks - 1]) / kFloats);
+            std::vector<glm::vec4> got(std::size_t(aRecvOffsets[ranks - 1] + aRecvCounts[ranks - 1]) / kFloats);
             const auto ty = Clock::now();
             const int ra = MPI_Alltoallv(packed.empty() ? nullptr : &packed.data()->x, aSendCounts.data(),
-                                         aSendOffsets.data(), MPI_FLOAT, again.empty() ? nullptr : &again.data()->x,
+                                         aSendOffsets.data(), MPI_FLOAT, got.empty() ? nullptr : &got.data()->x,
                                          aRecvCounts.data(), aRecvOffsets.data(), MPI_FLOAT, comm);
             st.exchangeSeconds += secondsSince(ty);
             if (auto ok = mpiStep(ra, "MPI_Alltoallv"); !ok)
                 return ok.failure();
             for (std::size_t r = 0; r < ranks; ++r)
-                unpackRestarted(std::span<const glm::vec4>(again).subspan(std::size_t(aRecvOffsets[r] / kFloats)),
+                unpackRestarted(std::span<const glm::vec4>(got).subspan(std::size_t(aRecvOffsets[r] / kFloats)),
                                 opacities, std::size_t(o.first[r]), std::size_t(o.counts[r]), myPixels, received);
         }
     }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <bccray/gradients.hpp>
@@ -46,6 +47,8 @@ TransparencyCount countTransparentSamples(const Volume& vol, const Frame& frame)
 // opacity-weighted), as the shaders classify: what mip makes of a ray's maximum
 // (compositeSegments).
 glm::vec4 classifyCpu(const Frame& frame, float value);
+// The same for a batch: out[i] for values[i] (min of the two sizes).
+void classifyCpu(const Frame& frame, std::span<const float> values, std::span<glm::vec4> out);
 
 // Evaluates `scheme` at world positions (for tests and probing) with the lattice and shear frame of
 // `at` (probeFrame()); threads = 0 uses every core. With a frame: its scheme (Frame::scheme())
