@@ -367,8 +367,22 @@ BCC_INLINE RayResult finishRay(Trace tr, Ray r, int mode, uint leapt)
 // samples before it to the first sample past it: every sample outside lies in a skippable cell.
 BCC_INLINE RayResult castRay(int px, int py)
 {
-    Ray r = rayOfPixel(px, py);
     float ert = P.boxMax.w;
+    if (storedBlock() && P.ownedMax.w > 0.0f) {
+        // The restart pass of a distributed dvr render (<bccray/distributed.hpp>: restartFrame):
+        // the pixel's own early-termination opacity, after the macrocells in the frame's table;
+        // a pixel that is not rendered again (a negative one) is done before its ray is set up.
+        int cellCount = skippingEnabled() ? P.macro.x * P.macro.y * P.macro.z : 0;
+        ert = cellInfo(cellCount + py * P.image.x + px);
+        if (ert < 0.0f) {
+            RayResult none;
+            none.color = vec4(0.0f, 0.0f, 0.0f, 0.0f);
+            none.samples = 0u;
+            none.leapt = 0u;
+            return none;
+        }
+    }
+    Ray r = rayOfPixel(px, py);
     int mode = renderMode();
     bool adaptive = adaptiveEnabled() && mode == BCC_MODE_DVR;
     bool needQ = shadingEnabled() || preclassEnabled();
@@ -393,22 +407,13 @@ BCC_INLINE RayResult castRay(int px, int py)
             kEnd = min(s.steps, sampleIndexAt(s, c.y));
         }
     }
-    if (storedBlock() && P.ownedMax.w > 0.0f) {
-        // The restart pass of a distributed dvr render (<bccray/distributed.hpp>: restartFrame):
-        // the pixel's own early-termination opacity, after the macrocells in the frame's table;
-        // a pixel that is not rendered again (a negative one) takes no sample.
-        int cellCount = skippingEnabled() ? P.macro.x * P.macro.y * P.macro.z : 0;
-        ert = cellInfo(cellCount + py * P.image.x + px);
-        if (ert < 0.0f)
-            kEnd = k;
-    }
     if (storedBlock() && P.ownedMin.w > 0.0f && r.tNear <= r.tFar) {
         // Distributed rendering: the owned samples; where the first is not the ray's first, the
         // one before it only opens its interval (iso, refinement), as in the whole ray's march.
         // A ray that takes none of them evaluates nothing (the sample before an empty range may lie
         // anywhere, outside the stored samples).
         ivec2 o = ownedRange(r, s);
-        if (kEnd <= k || o.y <= max(o.x, k)) {
+        if (o.y <= max(o.x, k)) {
             kEnd = k;
         } else {
             if (o.x > k) {
