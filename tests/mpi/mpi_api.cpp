@@ -33,6 +33,31 @@ void check(bool ok, int worldRank, const std::string& what)
     }
 }
 
+// One scene on this rank: the single render of the whole volume, and this rank's block of a
+// decomposition into `size` blocks, its frame and its segment.
+struct Scene
+{
+    RenderOutput single;
+    Decomposition d;
+    Volume block;
+    Result<Frame> frame = fail("not prepared");
+    RenderOutput seg;
+};
+
+Scene setUp(const Volume& vol, const TransferFunction& tf, const RenderSettings& rs, Scheme scheme, int rank, int size)
+{
+    Scene sc;
+    auto whole = prepareFrame(vol, tf, rs, scheme);
+    sc.single = renderCpu(vol, *whole, 1);
+    auto ghost = ghostSamples(vol.lattice, scheme, rs);
+    sc.d = *decompose(vol.lattice, vol.boxMin, vol.boxMax, size, *ghost);
+    sc.block = *extractBlock(vol, sc.d, rank);
+    sc.frame = prepareBlockFrame(sc.block, sc.d, rank, tf, rs, scheme);
+    if (sc.frame)
+        sc.seg = renderCpu(sc.block, *sc.frame, 1);
+    return sc;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -60,15 +85,12 @@ int main(int argc, char** argv)
     rs.background = glm::dvec3(0.1, 0.2, 0.3);
     rs.camera = orbitCamera(*vol, OrbitView{});
     const Scheme scheme = defaultScheme(grid);
-    auto whole = prepareFrame(*vol, tf, rs, scheme);
-    const RenderOutput single = renderCpu(*vol, *whole, 1);
-
-    auto ghost = ghostSamples(vol->lattice, scheme, rs);
-    auto d = decompose(vol->lattice, vol->boxMin, vol->boxMax, size, *ghost);
-    auto block = extractBlock(*vol, *d, rank);
-    auto frame = prepareBlockFrame(*block, *d, rank, tf, rs, scheme);
+    const Scene sc = setUp(*vol, tf, rs, scheme, rank, size);
+    const RenderOutput& single = sc.single;
+    const Decomposition* d = &sc.d;
+    const Result<Frame>& frame = sc.frame;
     check(frame.ok(), worldRank, "a block frame on each rank");
-    const RenderOutput seg = renderCpu(*block, *frame, 1);
+    const RenderOutput& seg = sc.seg;
     for (mpi::Method method : {mpi::Method::DirectSend, mpi::Method::Gather}) {
         std::vector<glm::vec4> image(rank == 0 ? single.pixels.size() : 0);
         auto st = mpi::composite(comm, *d, *frame, rs.background, rs.camera.eye, seg.pixels, image, 0, method);
@@ -91,13 +113,12 @@ int main(int argc, char** argv)
         dr.ert = 0.9;
         TransferFunction opaque = tf;
         opaque.points[2].rgba.a = 1.0;
-        auto dWhole = prepareFrame(*vol, opaque, dr, scheme);
-        const RenderOutput dSingle = renderCpu(*vol, *dWhole, 1);
-        auto dGhost = ghostSamples(vol->lattice, scheme, dr);
-        auto dd = decompose(vol->lattice, vol->boxMin, vol->boxMax, size, *dGhost);
-        auto dBlock = extractBlock(*vol, *dd, rank);
-        auto dFrame = prepareBlockFrame(*dBlock, *dd, rank, opaque, dr, scheme);
-        const RenderOutput dSeg = renderCpu(*dBlock, *dFrame, 1);
+        const Scene ds = setUp(*vol, opaque, dr, scheme, rank, size);
+        const RenderOutput& dSingle = ds.single;
+        const Decomposition* dd = &ds.d;
+        const Volume* dBlock = &ds.block;
+        const Result<Frame>& dFrame = ds.frame;
+        const RenderOutput& dSeg = ds.seg;
         const mpi::Rerender rerender = [&](const Frame& again, int) -> Result<std::vector<glm::vec4>> {
             return renderCpu(*dBlock, again, 1).pixels;
         };
