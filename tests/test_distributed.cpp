@@ -369,6 +369,45 @@ TEST_CASE("distributed: decompositions cover the lattice once, and bad input is 
     REQUIRE_FALSE(wrong.ok());
     CHECK(wrong.error().find("not block 1") != std::string::npos);
     CHECK_FALSE(ghostSamples(vol.lattice, Scheme::BCCSheared, rs).ok());
+
+    // The restart pass refuses what is not a dvr block frame, and opacities that do not fit.
+    rs.ert = 0.9;
+    auto block = prepareBlockFrame(*b0, d, 0, test::airTransparent(), rs, Scheme::CCTrilinear);
+    REQUIRE(block.ok());
+    const std::size_t pixels = std::size_t(rs.width) * std::size_t(rs.height);
+    std::vector<float> op(pixels, -1.0f);
+    op[3] = 0.5f;
+    auto again = restartFrame(*block, op);
+    REQUIRE(again.ok());
+    CHECK(again->cells.size() == block->cells.size() + pixels);
+    auto refused = [&](const Result<Frame>& r, const char* text) {
+        REQUIRE_FALSE(r.ok());
+        CHECK_MESSAGE(r.error().find(text) != std::string::npos, r.error());
+    };
+    refused(restartFrame(*again, op), "a restart pass already");
+    refused(restartFrame(*block, std::span<const float>(op).first(pixels - 1)), "restart opacities for");
+    op[3] = 1.5f;
+    refused(restartFrame(*block, op), "not in (0, 1]");
+    op[3] = 0.0f;
+    refused(restartFrame(*block, op), "not in (0, 1]");
+    op[3] = 0.5f;
+    auto whole = prepareFrame(vol, test::airTransparent(), rs, Scheme::CCTrilinear);
+    REQUIRE(whole.ok());
+    refused(restartFrame(*whole, op), "needs a block's frame");
+    RenderSettings mipSettings = rs;
+    mipSettings.mode = RenderMode::MIP;
+    auto mip = prepareBlockFrame(*b0, d, 0, test::airTransparent(), mipSettings, Scheme::CCTrilinear);
+    REQUIRE(mip.ok());
+    refused(restartFrame(*mip, op), "only dvr");
+    std::vector<glm::vec4> seg(4), other(3);
+    CHECK_FALSE(mergeRestart(seg, other, std::vector<float>(4, 0.5f)).ok());
+    // The stop opacity: ert itself with nothing in front, 0 once the front reaches ert, none
+    // without early termination.
+    CHECK(segmentStopOpacity(0.0f, 0.99f) == 0.99f);
+    CHECK(segmentStopOpacity(0.99f, 0.99f) == 0.0f);
+    CHECK(segmentStopOpacity(0.5f, 0.9f) == doctest::Approx(0.8));
+    CHECK(segmentStopOpacity(0.5f, 2.0f) > 1.0f);
+
     rs.step = 0.0;
     CHECK_FALSE(ghostSamples(vol.lattice, Scheme::CCTrilinear, rs).ok());
 }
