@@ -202,7 +202,7 @@ TEST_CASE("box spline: the piecewise-polynomial form equals the definition")
 TEST_CASE("box spline: the 32-sample sum and its analytic gradient against a sum over every point")
 {
     const Volume vol = scheme_oracles::randomVolume(Grid::BCC, glm::ivec3(7, 7, 14), 31);
-    // gradientCpu takes world points: world = origin + q / scale (probeParams' lattice frame).
+    // gradientCpu takes world points: world = origin + q / scale (probeFrame's lattice frame).
     const ProbeFrame params = probeFrame(vol, ShearFrame{});
     const glm::dvec3 origin(detail::paramsOf(params).latticeOrigin), scale(detail::paramsOf(params).latticeScale);
     double worstV = 0.0, worstG = 0.0;
