@@ -43,6 +43,17 @@ bool restarts(const Frame& frame, const Rerender& rerender, std::size_t blocks)
     return rerender && blocks > 1 && frame.mode() == RenderMode::DVR && detail::paramsOf(frame).boxMax.w < 1.0f;
 }
 
+// Spans of `per` elements of `base` laid out by slot (Owners::slot), in the blocks' order `order`
+// (front to back): the segments or opacities compositeSegments and restartOpacities take.
+template <class T>
+std::vector<std::span<T>> inOrder(T* base, std::size_t per, const std::vector<int>& order, const std::vector<int>& slot)
+{
+    std::vector<std::span<T>> spans;
+    for (int b : order)
+        spans.emplace_back(base + per * std::size_t(slot[std::size_t(b)]), per);
+    return spans;
+}
+
 // Who holds which block: every rank's blocks in its order, and per block its rank and its place
 // among that rank's blocks.
 struct Owners
@@ -256,12 +267,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
                 st.bytesReceived += (o.blocks.size() - local) * count * sizeof(glm::vec4);
             return mpiStep(rc, "MPI_Gatherv");
         };
-        auto ordered = [&] {
-            std::vector<std::span<const glm::vec4>> segs;
-            for (int b : order)
-                segs.emplace_back(all.data() + count * std::size_t(o.slot[std::size_t(b)]), count);
-            return segs;
-        };
+        auto ordered = [&] { return inOrder<const glm::vec4>(all.data(), count, order, o.slot); };
         if (auto ok = gather(); !ok)
             return ok.failure();
         if (restart) {
@@ -271,10 +277,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
             int any = 0;
             Result<void> found;
             if (rank == root) {
-                std::vector<std::span<float>> op;
-                for (int b : order)
-                    op.emplace_back(opacities.data() + count * std::size_t(o.slot[std::size_t(b)]), count);
-                auto r = restartOpacities(frame, ordered(), op);
+                auto r = restartOpacities(frame, ordered(), inOrder(opacities.data(), count, order, o.slot));
                 if (r)
                     any = *r ? 1 : 0;
                 else
@@ -373,12 +376,7 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
         st.exchangeSeconds += secondsSince(tx);
         return mpiStep(rc, "MPI_Alltoallv");
     };
-    auto ordered = [&] {
-        std::vector<std::span<const glm::vec4>> segs;
-        for (int b : order)
-            segs.emplace_back(received.data() + myPixels * std::size_t(o.slot[std::size_t(b)]), myPixels);
-        return segs;
-    };
+    auto ordered = [&] { return inOrder<const glm::vec4>(received.data(), myPixels, order, o.slot); };
     if (auto ok = send(); !ok)
         return ok.failure();
     if (restart) {
@@ -386,10 +384,9 @@ Result<CompositeStats> composite(MPI_Comm comm, const Decomposition& d, std::spa
         // blocks' ranks (band r of block b's opacities to b's rank), which render them and send
         // their bands again.
         std::vector<float> opacities(myPixels * o.blocks.size()); // by slot, as `received`
-        std::vector<std::span<float>> op;
-        for (int b : order)
-            op.emplace_back(opacities.data() + myPixels * std::size_t(o.slot[std::size_t(b)]), myPixels);
-        auto found = myPixels > 0 ? restartOpacities(frame, ordered(), op) : Result<bool>(false);
+        auto found = myPixels > 0
+                         ? restartOpacities(frame, ordered(), inOrder(opacities.data(), myPixels, order, o.slot))
+                         : Result<bool>(false);
         int any = found && *found ? 1 : 0;
         if (auto ok = agree(comm, found ? Result<void>() : Result<void>(found.failure())); !ok)
             return ok.failure();
