@@ -178,6 +178,102 @@ TEST_CASE("gradients: CC trilinear's joint central differences equal six reconst
     CHECK(rounded >= 7 * 121 * 3); // the rounding cases are exercised, on every axis
 }
 
+TEST_CASE("gradients: BCC sheared's joint central differences equal six reconstructions, bit for bit")
+{
+    // Spacing 2 at the origin: lattice coordinates (half cube sides) are the world point itself.
+    Volume vol;
+    vol.lattice.grid = Grid::BCC;
+    vol.lattice.dims = glm::ivec3(6, 7, 13);
+    vol.lattice.spacing = glm::dvec3(2.0);
+    vol.lattice.origin = glm::dvec3(0.0);
+    vol.boxMin = vol.lattice.boundsMin();
+    vol.boxMax = vol.lattice.boundsMax();
+    vol.allocate(VoxelType::Float32);
+    test::Lcg rng{4242u};
+    for (std::size_t i = 0; i < vol.lattice.sampleCount(); ++i)
+        vol.floats()[i] = float(2.0 * rng.uniform01() - 1.0);
+    vol.updateRange();
+    const glm::vec3 hi(12.0f, 14.0f, 13.0f); // the lattice's extent in half units
+    int mismatches = 0;
+    for (int axis = 0; axis < 3; ++axis)
+        for (int signs = 0; signs < 4; ++signs) {
+            const ShearFrame shear{axis, (signs & 1) ? -1 : 1, (signs & 2) ? -1 : 1};
+            const int b = axis == 2 ? 0 : axis + 1;
+            const int c = axis == 0 ? 2 : axis - 1;
+            CAPTURE(axis);
+            CAPTURE(signs);
+            // What composite.h's gradientAt computed before the joint form (and still does for the
+            // other schemes): each neighbour's coordinate q +- 1.0f rounded, reconstructed on its own.
+            auto sixReconstructions = [&](glm::vec3 q) {
+                glm::vec3 g;
+                for (int k = 0; k < 3; ++k) {
+                    glm::vec3 up = q;
+                    glm::vec3 down = q;
+                    up[k] = up[k] + 1.0f;
+                    down[k] = down[k] - 1.0f;
+                    const float d = reconstructAtLattice(vol, Scheme::BCCSheared, up, shear) -
+                                    reconstructAtLattice(vol, Scheme::BCCSheared, down, shear);
+                    g[k] = d * (0.5f * 1.0f);
+                }
+                return g;
+            };
+            // Both neighbours along B leave q's cell where u's fraction lies within rounding of 1/2
+            // (reconBCCSheared's arithmetic: u = (q_B - sB*w)/2): that case is reconstructed on its
+            // own, and is searched for here among the floats next to such points.
+            auto leavesBoth = [](float qb, float w, int s) {
+                const float u = (qb - float(s) * w) * 0.5f;
+                const float up = ((qb + 1.0f) - float(s) * w) * 0.5f;
+                const float down = ((qb - 1.0f) - float(s) * w) * 0.5f;
+                return std::floor(up) > std::floor(u) && std::floor(down) < std::floor(u);
+            };
+            std::vector<glm::vec3> points;
+            int both = 0;
+            for (int i = 0; i < 3000; ++i) {
+                glm::vec3 q(float(-2.0 + (hi.x + 4.0) * rng.uniform01()), float(-2.0 + (hi.y + 4.0) * rng.uniform01()),
+                            float(-2.0 + (hi.z + 4.0) * rng.uniform01()));
+                if (i % 3 == 1) {
+                    // u (or v) at a half-integer, q_B - sB*w odd, and the floats around it: the
+                    // case needs q_B + 1 to round up, q_B just below a power of two.
+                    const int k = (i % 2 == 0) ? b : c;
+                    const int s = k == b ? shear.signB : shear.signC;
+                    const float w = q[axis];
+                    const float x = 2.0f * std::floor(q[k] * 0.5f) + 1.0f + float(s) * w;
+                    float below = x;
+                    float above = x;
+                    for (int j = 0; j < 12; ++j) {
+                        below = std::nextafter(below, -1e9f);
+                        above = std::nextafter(above, 1e9f);
+                        for (float y : {below, above}) {
+                            glm::vec3 r = q;
+                            r[k] = y;
+                            both += leavesBoth(y, w, s);
+                            points.push_back(r);
+                        }
+                    }
+                    continue;
+                }
+                points.push_back(q);
+            }
+            // The borders, where quads are clamped, and q +- 1 rounding onto an integer.
+            for (float x : {0.0f, -0.5f, 11.75f, 12.0f, std::nextafter(8.0f, 0.0f), std::nextafter(1.0f, 0.0f),
+                            -std::ldexp(1.0f, -25), -1.0f - std::ldexp(1.0f, -23)})
+                for (float y : {0.0f, 13.5f, std::nextafter(4.0f, 0.0f), -0.25f})
+                    for (float z : {0.0f, 12.5f, std::nextafter(2.0f, 0.0f), 6.0f})
+                        points.emplace_back(x, y, z);
+            for (const glm::vec3 q : points) {
+                const glm::vec3 got = gradientCpu(vol, Scheme::BCCSheared, q, shear);
+                const glm::vec3 want = sixReconstructions(q);
+                for (int k = 0; k < 3; ++k)
+                    if (std::bit_cast<std::uint32_t>(got[k]) != std::bit_cast<std::uint32_t>(want[k]) &&
+                        mismatches++ < 5)
+                        MESSAGE("axis " << axis << " signs " << signs << " q = (" << q.x << ", " << q.y << ", "
+                                        << q.z << ") component " << k << ": " << got[k] << " != " << want[k]);
+            }
+            CHECK(both > 0); // the case reconstructed on its own is exercised
+        }
+    CHECK(mismatches == 0);
+}
+
 TEST_CASE("gradients: the lattice estimators are exact for linear functions, in lattice units")
 {
     const glm::dvec3 a(0.7, -1.3, 2.1);

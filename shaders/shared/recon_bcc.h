@@ -174,6 +174,133 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     return ibilerp(e00, e10, e01, e11, tu, tv);
 }
 
+// The central differences of the sheared reconstruction one lattice unit apart around q, per axis
+// f(q + e_i) - f(q - e_i), where each f is what reconBCCSheared gives at q +- e_i (q's coordinate
+// plus or minus 1.0, rounded), with the same corners, fractions and order of operations; but the
+// four neighbours off the stack axis are computed from q's cell. Along B, q +- e_B moves u by
+// about half a cell and leaves v and w as they are: each neighbour's cell is q's or the next one
+// along u, so it shares q's sheared edges (the ilerps along w) and needs at most one column of
+// edges more. Of the two neighbours, at most one leaves q's cell, except where u's fraction lies
+// within rounding of 1/2, so one extra column (a quad per plane) serves whichever leaves. Along C
+// the same with v and a row. The neighbours along the stack axis move in u, v and w together and
+// share no edge; they, and where both neighbours along B (or C) leave q's cell the lower one, are
+// reconstructed on their own. The six then read 10 quads (12 one by one) and take 38 linear
+// interpolations (42), with fewer index computations. q's cell and the extra column and row are
+// one loop of three trips, and the neighbours reconstructed on their own another of 2-4, so that a
+// shader holds four quad reads here (ten written out took lavapipe 1.7x the time to build the
+// pipeline; docs/design.md#speed-on-lavapipe).
+BCC_INLINE vec3 bccShearedDifferences(vec3 q, int a, int sb, int sc)
+{
+    int b = a == 2 ? 0 : a + 1;
+    int c = a == 0 ? 2 : a - 1;
+    precise float w = q[a];
+    precise float u = (q[b] - float(sb) * w) * 0.5f;
+    precise float v = (q[c] - float(sc) * w) * 0.5f;
+    float fu = floor(u);
+    float fv = floor(v);
+    float fw = floor(w);
+    int iu = int(fu);
+    int iv = int(fv);
+    int iw = int(fw);
+    precise float tw = w - fw;
+    int b0 = 2 * iu + sb * iw;
+    int c0 = 2 * iv + sc * iw;
+    // The neighbours along B: their u, each from its own q_B +- 1.0 (v, w and tv are q's).
+    float qbUp = q[b] + 1.0f;
+    float qbDown = q[b] - 1.0f;
+    precise float uUp = (qbUp - float(sb) * w) * 0.5f;
+    precise float uDown = (qbDown - float(sb) * w) * 0.5f;
+    float fuUp = floor(uUp);
+    float fuDown = floor(uDown);
+    precise float tuUp = uUp - fuUp;
+    precise float tuDown = uDown - fuDown;
+    bool bUp = int(fuUp) > iu;     // its cell is the next along u: columns iu + 1, iu + 2
+    bool bDown = int(fuDown) < iu; // columns iu - 1, iu
+    // Along C: v from q_C +- 1.0 (u, w and tu are q's).
+    float qcUp = q[c] + 1.0f;
+    float qcDown = q[c] - 1.0f;
+    precise float vUp = (qcUp - float(sc) * w) * 0.5f;
+    precise float vDown = (qcDown - float(sc) * w) * 0.5f;
+    float fvUp = floor(vUp);
+    float fvDown = floor(vDown);
+    precise float tvUp = vUp - fvUp;
+    precise float tvDown = vDown - fvDown;
+    bool cUp = int(fvUp) > iv;
+    bool cDown = int(fvDown) < iv;
+    // q's cell (k = 0), its sheared edges at columns iu, iu + 1 and rows iv, iv + 1 as
+    // reconBCCSheared reads them; the extra column (k = 1: iu + 2 where the upper neighbour along
+    // B leaves q's cell, else iu - 1; column k lies at B = 2k + sB*iw in plane iw) and the extra
+    // row (k = 2, the same along C). A loop of three trips, one quad per plane each, so that a
+    // shader holds two quad reads here.
+    int xb = bUp ? 4 : -2;
+    int yc = cUp ? 4 : -2;
+    float e00 = 0.0f;
+    float e10 = 0.0f;
+    float e01 = 0.0f;
+    float e11 = 0.0f;
+    float ex0 = 0.0f;
+    float ex1 = 0.0f;
+    float ey0 = 0.0f;
+    float ey1 = 0.0f;
+    for (int k = 0; k < 3; ++k) {
+        int ob = k == 1 ? xb : 0;
+        int oc = k == 2 ? yc : 0;
+        vec4 r0 = fetchQuadBCC(a, unpermute(a, iw, b0 + ob, c0 + oc));
+        vec4 r1 = fetchQuadBCC(a, unpermute(a, iw + 1, b0 + ob + sb, c0 + oc + sc));
+        precise float g00 = ilerp(r0.x, r1.x, tw);
+        precise float g10 = ilerp(r0.y, r1.y, tw);
+        precise float g01 = ilerp(r0.z, r1.z, tw);
+        precise float g11 = ilerp(r0.w, r1.w, tw);
+        if (k == 0) {
+            e00 = g00;
+            e10 = g10;
+            e01 = g01;
+            e11 = g11;
+        } else if (k == 1) {
+            ex0 = g00;
+            ex1 = g01;
+        } else {
+            ey0 = g00;
+            ey1 = g10;
+        }
+    }
+    precise float tu = u - fu;
+    precise float tv = v - fv;
+    float fbUp = ibilerp(bUp ? e10 : e00, bUp ? ex0 : e10, bUp ? e11 : e01, bUp ? ex1 : e11, tuUp, tv);
+    float fbDown = ibilerp(bDown ? ex0 : e00, bDown ? e00 : e10, bDown ? ex1 : e01, bDown ? e01 : e11, tuDown, tv);
+    float fcUp = ibilerp(cUp ? e01 : e00, cUp ? e11 : e10, cUp ? ey0 : e01, cUp ? ey1 : e11, tu, tvUp);
+    float fcDown = ibilerp(cDown ? ey0 : e00, cDown ? ey1 : e10, cDown ? e00 : e01, cDown ? e10 : e11, tu, tvDown);
+    // On their own: the two along the stack axis, then the lower one along B and along C where
+    // both of a pair leave q's cell (the extra column or row is the upper one's).
+    bool bBoth = bUp && bDown;
+    bool cBoth = cUp && cDown;
+    int trips = 2 + (bBoth ? 1 : 0) + (cBoth ? 1 : 0);
+    float faUp = 0.0f;
+    float faDown = 0.0f;
+    for (int i = 0; i < trips; ++i) {
+        int axis = i < 2 ? a : ((i == 2 && bBoth) ? b : c);
+        vec3 qi = q;
+        qi[axis] = qi[axis] + (i == 0 ? 1.0f : -1.0f);
+        float r = reconBCCSheared(qi, a, sb, sc);
+        if (i == 0)
+            faUp = r;
+        else if (i == 1)
+            faDown = r;
+        else if (axis == b)
+            fbDown = r;
+        else
+            fcDown = r;
+    }
+    vec3 d = vec3(0.0f, 0.0f, 0.0f);
+    precise float da = faUp - faDown;
+    precise float db = fbUp - fbDown;
+    precise float dc = fcUp - fcDown;
+    d[a] = da;
+    d[b] = db;
+    d[c] = dc;
+    return d;
+}
+
 // Radial cubic B-spline (beyond the paper; its section 6 proposes radially symmetric filters):
 // the value at q is sum_p w_p f(p) / sum_p w_p over the lattice points p with |p - q| < 2, where
 // w_p = beta(|p - q| / s), beta the 1D cubic B-spline (support [-2, 2]) and s = 1 half cube side

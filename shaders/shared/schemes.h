@@ -77,11 +77,12 @@ BCC_INLINE vec3 gradientScheme(int s_, vec3 q)
 }
 
 // Schemes whose central differences (composite.h: gradientAt) have a form that reads the six
-// neighbours' samples together (ccTrilinearDifferences), with the same result.
+// neighbours' samples together (ccTrilinearDifferences, bccShearedDifferences), with the same
+// result.
 BCC_INLINE bool schemeHasDifferences(int s_)
 {
     const int s = BCC_PIPELINE_SCHEME(s_);
-    return s == BCC_SCHEME_CC_TRILINEAR;
+    return s == BCC_SCHEME_CC_TRILINEAR || s == BCC_SCHEME_BCC_SHEARED;
 }
 
 // Those differences at lattice coordinates q, f(q + e_i) - f(q - e_i) per axis.
@@ -90,6 +91,8 @@ BCC_INLINE vec3 differencesScheme(int s_, vec3 q)
     const int s = BCC_PIPELINE_SCHEME(s_);
     if (s == BCC_SCHEME_CC_TRILINEAR)
         return ccTrilinearDifferences(q);
+    if (s == BCC_SCHEME_BCC_SHEARED)
+        return bccShearedDifferences(q, stackAxis(), P.shear.y, P.shear.z);
     return vec3(0.0f, 0.0f, 0.0f);
 }
 
