@@ -28,7 +28,7 @@ endif()
 # The shaders compile to the same SPIR-V in every configuration, and the sanitizer and fuzzing
 # builds are extra builds beside a normal one: they can take its headers instead of compiling
 # them again (minutes). The directory must be up to date with shaders/ (a finished build's).
-set(BCCRAY_SPIRV_FROM "" CACHE PATH "Copy the *.spv.h headers from this generated/ directory of another build instead of compiling the shaders")
+set(BCCRAY_SPIRV_FROM "" CACHE PATH "Copy the *.spv.h headers from this generated/ directory of another build instead of compiling the shaders (they name that build's .spv files, which must stay)")
 if(BCCRAY_SPIRV_FROM AND NOT EXISTS ${BCCRAY_SPIRV_FROM}/target_rgba8.spv.h)
   message(FATAL_ERROR "BCCRAY_SPIRV_FROM=${BCCRAY_SPIRV_FROM} holds no SPIR-V headers (build that build first)")
 endif()
@@ -123,7 +123,8 @@ set(BCCRAY_SPIRV_INCLUDES "")
 set(BCCRAY_SPIRV_RAYCAST_CASES "")
 set(BCCRAY_SPIRV_PROBE_CASES "")
 # Each module: glslang without optimisation (a fraction of a second), then spirv-opt with
-# BCCRAY_SPIRV_OPT_PASSES, then spirv_embed writes the header. Optimised SPIR-V matters: lavapipe
+# BCCRAY_SPIRV_OPT_PASSES, then spirv_embed writes the header (a declaration, and the assembler's
+# .incbin of the module: an array initialiser of all 123 took GCC 6 s to parse). Optimised SPIR-V matters: lavapipe
 # builds a pipeline several times faster from it, and the code runs faster. The passes are those
 # of `glslangValidator -Os` (= `spirv-opt -Os`, SPIRV-Tools 2023.1), preceded by six that work on
 # each function before anything is inlined: they remove the branches that are already constant (the
@@ -222,7 +223,7 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
     set(keep ${BCCRAY_SPIRV_DONT_INLINE})
   endif()
   bccray_spirv(probe ${scheme} "-DBCC_SCHEME=${index}" ${BCCRAY_SPIRV_DONT_INLINE_ALL} ${keep})
-  string(APPEND BCCRAY_SPIRV_PROBE_CASES "    case ${index}: return bccray_spirv_probe_${scheme};\n")
+  string(APPEND BCCRAY_SPIRV_PROBE_CASES "    case ${index}: return {bccray_spirv_probe_${scheme}, bccray_spirv_probe_${scheme}_words};\n")
   set(fs 0)
   foreach(features IN LISTS BCCRAY_FEATURE_SETS)
     separate_arguments(f UNIX_COMMAND "${features}")
@@ -241,7 +242,7 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
     bccray_spirv(raycast ${scheme}_f${fs}
       "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}" ${keepHere})
     string(APPEND BCCRAY_SPIRV_RAYCAST_CASES
-      "    case ${index} * BCC_FEATURE_SET_COUNT + ${fs}: return bccray_spirv_raycast_${scheme}_f${fs};\n")
+      "    case ${index} * BCC_FEATURE_SET_COUNT + ${fs}:\n        return {bccray_spirv_raycast_${scheme}_f${fs}, bccray_spirv_raycast_${scheme}_f${fs}_words};\n")
     math(EXPR fs "${fs} + 1")
   endforeach()
 endforeach()
