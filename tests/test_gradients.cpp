@@ -38,6 +38,41 @@ Volume linearVolume(Grid grid, glm::dvec3 a, double h)
     return vol;
 }
 
+// Samples in [-1, 1) from rng on `grid` at the origin, spacing h: with h = 1 on CC and 2 on BCC, a
+// world point's lattice coordinates are the point itself.
+Volume noiseVolume(Grid grid, glm::ivec3 dims, double h, test::Lcg& rng)
+{
+    Volume vol;
+    vol.lattice.grid = grid;
+    vol.lattice.dims = dims;
+    vol.lattice.spacing = glm::dvec3(h);
+    vol.lattice.origin = glm::dvec3(0.0);
+    vol.boxMin = vol.lattice.boundsMin();
+    vol.boxMax = vol.lattice.boundsMax();
+    vol.allocate(VoxelType::Float32);
+    for (std::size_t i = 0; i < vol.lattice.sampleCount(); ++i)
+        vol.floats()[i] = float(2.0 * rng.uniform01() - 1.0);
+    vol.updateRange();
+    return vol;
+}
+
+// What composite.h's gradientAt computes without a joint form (and computed for CC trilinear and
+// BCC sheared before theirs), at lattice scale 1: each neighbour's coordinate q +- 1.0f rounded,
+// reconstructed on its own.
+glm::vec3 sixReconstructions(const Volume& vol, Scheme scheme, glm::vec3 q, ShearFrame shear = {})
+{
+    glm::vec3 g;
+    for (int a = 0; a < 3; ++a) {
+        glm::vec3 up = q;
+        glm::vec3 down = q;
+        up[a] = up[a] + 1.0f;
+        down[a] = down[a] - 1.0f;
+        const float d = reconstructAtLattice(vol, scheme, up, shear) - reconstructAtLattice(vol, scheme, down, shear);
+        g[a] = d * (0.5f * 1.0f);
+    }
+    return g;
+}
+
 bool interior(const Lattice& lat, glm::ivec3 idx)
 {
     // Where no neighbour of the estimators is clamped: CC two samples from every face; BCC one
@@ -118,34 +153,8 @@ TEST_CASE("gradients: a gradient's word decodes exactly, and rounds to the neare
 
 TEST_CASE("gradients: CC trilinear's joint central differences equal six reconstructions, bit for bit")
 {
-    // Unit spacing at the origin: the lattice coordinates of a world point are the point itself.
-    Volume vol;
-    vol.lattice.grid = Grid::CC;
-    vol.lattice.dims = glm::ivec3(9, 10, 11);
-    vol.lattice.spacing = glm::dvec3(1.0);
-    vol.lattice.origin = glm::dvec3(0.0);
-    vol.boxMin = vol.lattice.boundsMin();
-    vol.boxMax = vol.lattice.boundsMax();
-    vol.allocate(VoxelType::Float32);
     test::Lcg rng{12345u};
-    for (std::size_t i = 0; i < vol.lattice.sampleCount(); ++i)
-        vol.floats()[i] = float(2.0 * rng.uniform01() - 1.0);
-    vol.updateRange();
-    // What composite.h's gradientAt computed before the joint form: each neighbour's coordinate
-    // q +- 1.0f rounded, reconstructed on its own.
-    auto sixReconstructions = [&](glm::vec3 q) {
-        glm::vec3 g;
-        for (int a = 0; a < 3; ++a) {
-            glm::vec3 up = q;
-            glm::vec3 down = q;
-            up[a] = up[a] + 1.0f;
-            down[a] = down[a] - 1.0f;
-            const float d = reconstructAtLattice(vol, Scheme::CCTrilinear, up) -
-                            reconstructAtLattice(vol, Scheme::CCTrilinear, down);
-            g[a] = d * (0.5f * 1.0f);
-        }
-        return g;
-    };
+    const Volume vol = noiseVolume(Grid::CC, glm::ivec3(9, 10, 11), 1.0, rng);
     // Where q +- 1 rounds onto the next integer (the neighbour's fraction is then 0, its cube a
     // row further): the float just below 1, 2, 4, 8 (plus) and just below 0, -1, -3 (minus, the
     // ray outside the volume); and the borders, where rows and planes are clamped.
@@ -168,7 +177,7 @@ TEST_CASE("gradients: CC trilinear's joint central differences equal six reconst
             rounded += std::floor(q[a] + 1.0f) != std::floor(q[a]) + 1.0f ||
                        std::floor(q[a] - 1.0f) != std::floor(q[a]) - 1.0f;
         const glm::vec3 got = gradientCpu(vol, Scheme::CCTrilinear, q);
-        const glm::vec3 want = sixReconstructions(q);
+        const glm::vec3 want = sixReconstructions(vol, Scheme::CCTrilinear, q);
         for (int a = 0; a < 3; ++a)
             if (std::bit_cast<std::uint32_t>(got[a]) != std::bit_cast<std::uint32_t>(want[a]) && mismatches++ < 5)
                 MESSAGE("q = (" << q.x << ", " << q.y << ", " << q.z << ") axis " << a << ": " << got[a]
@@ -180,19 +189,8 @@ TEST_CASE("gradients: CC trilinear's joint central differences equal six reconst
 
 TEST_CASE("gradients: BCC sheared's joint central differences equal six reconstructions, bit for bit")
 {
-    // Spacing 2 at the origin: lattice coordinates (half cube sides) are the world point itself.
-    Volume vol;
-    vol.lattice.grid = Grid::BCC;
-    vol.lattice.dims = glm::ivec3(6, 7, 13);
-    vol.lattice.spacing = glm::dvec3(2.0);
-    vol.lattice.origin = glm::dvec3(0.0);
-    vol.boxMin = vol.lattice.boundsMin();
-    vol.boxMax = vol.lattice.boundsMax();
-    vol.allocate(VoxelType::Float32);
     test::Lcg rng{4242u};
-    for (std::size_t i = 0; i < vol.lattice.sampleCount(); ++i)
-        vol.floats()[i] = float(2.0 * rng.uniform01() - 1.0);
-    vol.updateRange();
+    const Volume vol = noiseVolume(Grid::BCC, glm::ivec3(6, 7, 13), 2.0, rng); // half cube sides
     const glm::vec3 hi(12.0f, 14.0f, 13.0f); // the lattice's extent in half units
     int mismatches = 0;
     for (int axis = 0; axis < 3; ++axis)
@@ -202,21 +200,6 @@ TEST_CASE("gradients: BCC sheared's joint central differences equal six reconstr
             const int c = axis == 0 ? 2 : axis - 1;
             CAPTURE(axis);
             CAPTURE(signs);
-            // What composite.h's gradientAt computed before the joint form (and still does for the
-            // other schemes): each neighbour's coordinate q +- 1.0f rounded, reconstructed on its own.
-            auto sixReconstructions = [&](glm::vec3 q) {
-                glm::vec3 g;
-                for (int k = 0; k < 3; ++k) {
-                    glm::vec3 up = q;
-                    glm::vec3 down = q;
-                    up[k] = up[k] + 1.0f;
-                    down[k] = down[k] - 1.0f;
-                    const float d = reconstructAtLattice(vol, Scheme::BCCSheared, up, shear) -
-                                    reconstructAtLattice(vol, Scheme::BCCSheared, down, shear);
-                    g[k] = d * (0.5f * 1.0f);
-                }
-                return g;
-            };
             // Both neighbours along B leave q's cell where u's fraction lies within rounding of 1/2
             // (reconBCCSheared's arithmetic: u = (q_B - sB*w)/2): that case is reconstructed on its
             // own, and is searched for here among the floats next to such points.
@@ -262,7 +245,7 @@ TEST_CASE("gradients: BCC sheared's joint central differences equal six reconstr
                         points.emplace_back(x, y, z);
             for (const glm::vec3 q : points) {
                 const glm::vec3 got = gradientCpu(vol, Scheme::BCCSheared, q, shear);
-                const glm::vec3 want = sixReconstructions(q);
+                const glm::vec3 want = sixReconstructions(vol, Scheme::BCCSheared, q, shear);
                 for (int k = 0; k < 3; ++k)
                     if (std::bit_cast<std::uint32_t>(got[k]) != std::bit_cast<std::uint32_t>(want[k]) &&
                         mismatches++ < 5)
