@@ -229,7 +229,7 @@ BCC_INLINE vec3 bccShearedDifferences(vec3 q, int a, int sb, int sc)
     bool cDown = int(fvDown) < iv;
     // q's cell (k = 0), its sheared edges at columns iu, iu + 1 and rows iv, iv + 1 as
     // reconBCCSheared reads them; the extra column (k = 1: iu + 2 where the upper neighbour along
-    // B leaves q's cell, else iu - 1; column k lies at B = 2k + sB*iw in plane iw) and the extra
+    // B leaves q's cell, else iu - 1; column j lies at B = 2j + sB*iw in plane iw) and the extra
     // row (k = 2, the same along C). A loop of three trips, one quad per plane each, so that a
     // shader holds two quad reads here.
     int xb = bUp ? 4 : -2;
