@@ -67,6 +67,18 @@ BCC_INLINE int bccIndex(ivec3 h)
     return (k * n.y + j) * n.x + i;
 }
 
+// bccIndex(h + 2 e_k) - bccIndex(h): two half units along axis k (one stored sample in x or y,
+// two planes in z) as the clamping makes it; only that axis's clamp changes.
+BCC_INLINE int bccStep(ivec3 h, int k)
+{
+    ivec2 n = storedRows();
+    ivec3 g = ivec3(h.x >> 1, h.y >> 1, h.z);
+    ivec3 last = ivec3(P.lattice.x - 1, P.lattice.y - 1, P.lattice.z - 1);
+    int from = clamp(g[k], 0, last[k]);
+    int to = clamp(g[k] + (k == 2 ? 2 : 1), 0, last[k]);
+    return (to - from) * (k == 0 ? 1 : (k == 1 ? n.x : n.x * n.y));
+}
+
 BCC_INLINE float fetchBCC(ivec3 h)
 {
     return fetchVoxel(bccIndex(h));
@@ -94,12 +106,7 @@ BCC_INLINE vec4 fetchQuadBCC(int axis, ivec3 h)
 {
     int b = axis == 2 ? 0 : axis + 1;
     int c = axis == 0 ? 2 : axis - 1;
-    ivec3 hb = h;
-    ivec3 hc = h;
-    hb[b] = hb[b] + 2;
-    hc[c] = hc[c] + 2;
-    int i00 = bccIndex(h);
-    return fetchQuad(i00, bccIndex(hb) - i00, bccIndex(hc) - i00);
+    return fetchQuad(bccIndex(h), bccStep(h, b), bccStep(h, c));
 }
 
 #endif
