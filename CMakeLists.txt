@@ -124,13 +124,14 @@ set(BCCRAY_SPIRV_RAYCAST_CASES "")
 set(BCCRAY_SPIRV_PROBE_CASES "")
 # Each module: glslang without optimisation (a fraction of a second), then spirv-opt with
 # BCCRAY_SPIRV_OPT_PASSES, then spirv_embed writes the header (a declaration, and the assembler's
-# .incbin of the module: an array initialiser of all 123 took GCC 6 s to parse). Optimised SPIR-V matters: lavapipe
-# builds a pipeline several times faster from it, and the code runs faster. The passes are those
-# of `glslangValidator -Os` (= `spirv-opt -Os`, SPIRV-Tools 2023.1), preceded by six that work on
-# each function before anything is inlined: they remove the branches that are already constant (the
-# scheme, the feature set: shaders/shared/schemes.h, BCC_PIPELINE_SCHEME) and the functions that
-# nothing calls then, and bring the locals into SSA form. -Os alone inlines first, so every call
-# site carried every scheme's code (a 117 KB module grew to 5.5 MB, 8.8 MB for the box splines),
+# .incbin of the module: array initialisers of all 123 took GCC 6 s to parse). Optimised SPIR-V
+# matters: lavapipe builds a pipeline several times faster from it, and the code runs faster. The
+# passes are those of `glslangValidator -Os` (= `spirv-opt -Os`, SPIRV-Tools 2023.1), preceded by
+# six that work on each function before anything is inlined: they remove the branches that are
+# already constant (the scheme, the feature set: shaders/shared/schemes.h, BCC_PIPELINE_SCHEME)
+# and the functions that nothing calls then, and bring the locals into SSA form. -Os alone
+# inlines first, so every call site carried every scheme's code (a 117 KB module grew to 5.5 MB,
+# 8.8 MB for the box splines),
 # and it took 10-25 s a module; these take 0.6-19 s (docs/building.md). In some of the box-spline
 # modules the reconstruction and gradient stay functions (BCCRAY_SPIRV_DONT_INLINE, marked
 # DontInline between glslang and spirv-opt; lavapipe inlines them when it builds the pipeline):
