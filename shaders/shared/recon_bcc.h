@@ -143,7 +143,22 @@ BCC_INLINE float reconBCCBarycentric(vec3 q)
 // every cell is a unit cube, and the scheme is trilinear interpolation there: first along the
 // sheared edges (w), then bilinearly in the resulting square (u, then v). The stack axis a and the
 // signs sb, sc are chosen per view so that the sheared edges are as parallel to the ray as possible.
-BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
+// q in sheared coordinates: its cell (iu, iv, iw), the fractions, and where the cell's first
+// corner lies in plane iw. Corner (du, dv, dw) lies at A = iw+dw, B = 2(iu+du) + sB(iw+dw),
+// C = 2(iv+dv) + sC(iw+dw).
+struct ShearedCell
+{
+    int iu;
+    int iv;
+    int iw;
+    float tu;
+    float tv;
+    float tw;
+    int b0;
+    int c0;
+};
+
+BCC_INLINE ShearedCell shearedCell(vec3 q, int a, int sb, int sc)
 {
     int b = a == 2 ? 0 : a + 1;
     int c = a == 0 ? 2 : a - 1;
@@ -153,15 +168,30 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     float fu = floor(u);
     float fv = floor(v);
     float fw = floor(w);
-    int iu = int(fu);
-    int iv = int(fv);
-    int iw = int(fw);
+    ShearedCell cell;
+    cell.iu = int(fu);
+    cell.iv = int(fv);
+    cell.iw = int(fw);
     precise float tu = u - fu;
     precise float tv = v - fv;
     precise float tw = w - fw;
-    // Corner (du, dv, dw) lies at A = iw+dw, B = 2(iu+du) + sB(iw+dw), C = 2(iv+dv) + sC(iw+dw).
-    int b0 = 2 * iu + sb * iw;
-    int c0 = 2 * iv + sc * iw;
+    cell.tu = tu;
+    cell.tv = tv;
+    cell.tw = tw;
+    cell.b0 = 2 * cell.iu + sb * cell.iw;
+    cell.c0 = 2 * cell.iv + sc * cell.iw;
+    return cell;
+}
+
+BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
+{
+    ShearedCell cell = shearedCell(q, a, sb, sc);
+    int iw = cell.iw;
+    float tu = cell.tu;
+    float tv = cell.tv;
+    float tw = cell.tw;
+    int b0 = cell.b0;
+    int c0 = cell.c0;
     int b1 = b0 + sb;
     int c1 = c0 + sc;
     // The two planes' quads (corners 00, 10, 01, 11 in u, v), one fetchQuadBCC each.
@@ -194,17 +224,13 @@ BCC_INLINE vec3 bccShearedDifferences(vec3 q, int a, int sb, int sc)
     int b = a == 2 ? 0 : a + 1;
     int c = a == 0 ? 2 : a - 1;
     precise float w = q[a];
-    precise float u = (q[b] - float(sb) * w) * 0.5f;
-    precise float v = (q[c] - float(sc) * w) * 0.5f;
-    float fu = floor(u);
-    float fv = floor(v);
-    float fw = floor(w);
-    int iu = int(fu);
-    int iv = int(fv);
-    int iw = int(fw);
-    precise float tw = w - fw;
-    int b0 = 2 * iu + sb * iw;
-    int c0 = 2 * iv + sc * iw;
+    ShearedCell cell = shearedCell(q, a, sb, sc);
+    int iu = cell.iu;
+    int iv = cell.iv;
+    int iw = cell.iw;
+    float tw = cell.tw;
+    int b0 = cell.b0;
+    int c0 = cell.c0;
     // The neighbours along B: their u, each from its own q_B +- 1.0 (v, w and tv are q's).
     float qbUp = q[b] + 1.0f;
     float qbDown = q[b] - 1.0f;
@@ -264,8 +290,8 @@ BCC_INLINE vec3 bccShearedDifferences(vec3 q, int a, int sb, int sc)
             ey1 = g10;
         }
     }
-    precise float tu = u - fu;
-    precise float tv = v - fv;
+    float tu = cell.tu;
+    float tv = cell.tv;
     float fbUp = ibilerp(bUp ? e10 : e00, bUp ? ex0 : e10, bUp ? e11 : e01, bUp ? ex1 : e11, tuUp, tv);
     float fbDown = ibilerp(bDown ? ex0 : e00, bDown ? e00 : e10, bDown ? ex1 : e01, bDown ? e01 : e11, tuDown, tv);
     float fcUp = ibilerp(cUp ? e01 : e00, cUp ? e11 : e10, cUp ? ey0 : e01, cUp ? ey1 : e11, tu, tvUp);
