@@ -1,8 +1,10 @@
 #include "frame_access.hpp"
 #include "macrocells.hpp"
+#include "parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <variant>
 
@@ -53,14 +55,15 @@ template <class T>
 void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
 {
     const glm::ivec3 ext = latticeExtent(l);
-    const auto sx = cellSpans(ext.x, g.cells.x, g.cellSize, g.marginBelow, g.marginAbove);
-    const auto sy = cellSpans(ext.y, g.cells.y, g.cellSize, g.marginBelow, g.marginAbove);
-    const auto sz = cellSpans(ext.z, g.cells.z, g.cellSize, g.marginBelow, g.marginAbove);
+    const glm::ivec3 mb = g.margins.below, ma = g.margins.above;
+    const auto sx = cellSpans(ext.x, g.cells.x, g.cellSize, mb.x, ma.x);
+    const auto sy = cellSpans(ext.y, g.cells.y, g.cellSize, mb.y, ma.y);
+    const auto sz = cellSpans(ext.z, g.cells.z, g.cellSize, mb.z, ma.z);
     // BCC: a point beyond the first or last plane is read from that plane, whose parity may differ:
     // the sample lies a unit off in x and y (shared/lattice.h), so those planes' samples reach a
     // unit further along x and y.
-    const auto sxEdge = cellSpans(ext.x, g.cells.x, g.cellSize, g.marginBelow + 1, g.marginAbove + 1);
-    const auto syEdge = cellSpans(ext.y, g.cells.y, g.cellSize, g.marginBelow + 1, g.marginAbove + 1);
+    const auto sxEdge = cellSpans(ext.x, g.cells.x, g.cellSize, mb.x + 1, ma.x + 1);
+    const auto syEdge = cellSpans(ext.y, g.cells.y, g.cellSize, mb.y + 1, ma.y + 1);
     const bool bcc = l.grid == Grid::BCC;
     const glm::ivec3 n = l.dims;
     std::size_t index = 0;
@@ -103,17 +106,22 @@ void accumulate(const std::vector<T>& data, const Lattice& l, MacrocellGrid& g)
 
 int macrocellSize(Grid g)
 {
-    // 3 CC voxels; BCC 6 half cube sides, about 4.2 CC voxels (a half cube side is 1/sqrt(2) of
-    // the equivalent CC spacing). docs/design.md#empty-space-skipping has the measurements that
-    // chose them.
-    return g == Grid::CC ? 3 : 6;
+    // 3 lattice units on both grids: CC voxels, and BCC half cube sides (about 2.1 CC voxels: a
+    // half cube side is 1/sqrt(2) of the equivalent CC spacing), finer because BCC's schemes read
+    // further (sheared: 3 units off its stack axis). docs/design.md#empty-space-skipping has the
+    // measurements that chose them.
+    static_cast<void>(g);
+    return 3;
 }
 
-glm::ivec2 macrocellMargins(Scheme s)
+namespace {
+
+// The reach of the scheme's footprint from a point q of the block, c*size <= q < (c+1)*size, and
+// no more: a leap leaves out only samples whose own coordinates lie in the blocks leapt
+// (shared/skipping.h: leapHolds), so rounding needs no margin. Off the stack axis for the schemes
+// with one (x: below, y: above).
+glm::ivec2 footprintMargins(Scheme s)
 {
-    // The reach of the scheme's footprint from a point q of the block, c*size <= q < (c+1)*size,
-    // and no more: a leap leaves out only samples whose own coordinates lie in the blocks leapt
-    // (shared/skipping.h: leapHolds), so rounding needs no margin.
     switch (s) {
     case Scheme::CCNearest:                     // round(q): c*size .. (c+1)*size
     case Scheme::CCTrilinear:                   // floor(q) .. floor(q) + 1
@@ -135,12 +143,36 @@ glm::ivec2 macrocellMargins(Scheme s)
     return {4, 4};
 }
 
-glm::ivec2 macrocellMargins(Grid g)
+// Whether the scheme interpolates between the planes of a stack along the frame's shear axis:
+// along that axis it reads the planes floor(q_A) and floor(q_A) + 1 only (recon_bcc.h:
+// reconBCCPlanes, reconBCCSheared), the margins of CC trilinear.
+bool stacked(Scheme s)
 {
-    glm::ivec2 m(0);
+    return s == Scheme::BCCSheared || s == Scheme::BCCBilinear || s == Scheme::BCCBilinearMid;
+}
+
+} // namespace
+
+MacrocellMargins macrocellMargins(Scheme s, int stackAxis)
+{
+    const glm::ivec2 m = footprintMargins(s);
+    MacrocellMargins r{glm::ivec3(m.x), glm::ivec3(m.y)};
+    if (stacked(s) && stackAxis >= 0 && stackAxis < 3) {
+        r.below[stackAxis] = 0;
+        r.above[stackAxis] = 0;
+    }
+    return r;
+}
+
+MacrocellMargins macrocellMargins(Grid g)
+{
+    MacrocellMargins m;
     for (Scheme s : allSchemes())
-        if (schemeGrid(s) == g)
-            m = glm::max(m, macrocellMargins(s));
+        if (schemeGrid(s) == g) {
+            const MacrocellMargins own = macrocellMargins(s);
+            m.below = glm::max(m.below, own.below);
+            m.above = glm::max(m.above, own.above);
+        }
     return m;
 }
 
@@ -153,13 +185,12 @@ glm::ivec3 macrocellCount(const Lattice& l)
 
 namespace {
 
-MacrocellGrid build(const Volume& vol, glm::ivec2 m)
+MacrocellGrid build(const Volume& vol, const MacrocellMargins& m)
 {
     MacrocellGrid g;
     g.cells = macrocellCount(vol.lattice);
     g.cellSize = macrocellSize(vol.lattice.grid);
-    g.marginBelow = m.x;
-    g.marginAbove = m.y;
+    g.margins = m;
     const std::size_t n = std::size_t(g.cells.x) * std::size_t(g.cells.y) * std::size_t(g.cells.z);
     g.lo.assign(n, std::numeric_limits<float>::infinity());
     g.hi.assign(n, -std::numeric_limits<float>::infinity());
@@ -182,9 +213,9 @@ MacrocellGrid buildMacrocells(const Volume& vol)
     return build(vol, macrocellMargins(vol.lattice.grid));
 }
 
-MacrocellGrid buildMacrocells(const Volume& vol, Scheme scheme)
+MacrocellGrid buildMacrocells(const Volume& vol, Scheme scheme, int stackAxis)
 {
-    return build(vol, macrocellMargins(scheme));
+    return build(vol, macrocellMargins(scheme, stackAxis));
 }
 
 glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme scheme)
@@ -240,25 +271,46 @@ std::vector<float> macrocellOccupancy(const MacrocellGrid& grid, const Frame& fr
         positive[std::size_t(e) + 1] = positive[std::size_t(e)] + (any ? 1 : 0);
     }
     const double last = double(perLevel - 1);
+    const double start = double(P.tfDomain.x), perUnit = double(P.tfDomain.y);
     auto entry = [&](float v) {
-        const double x = (double(v) - double(P.tfDomain.x)) * double(P.tfDomain.y);
-        return int(std::clamp(std::floor(x), 0.0, last)); // +-inf clamp to the ends
+        // floor(x) clamped to the table, +-inf to its ends: clamped first, so that truncation is
+        // the floor (and no libm call).
+        const double x = (double(v) - start) * perUnit;
+        return int(!(x > 0.0) ? 0.0 : x < last ? x : last);
     };
     // Pre-classified, a scheme interpolates the classified samples: zero opacity at every sample
     // it reads gives zero whatever the signs of its weights, so the samples' own range decides.
-    const bool pre = P.features.z != 0;
-    for (std::size_t i = 0; i < info.size(); ++i) {
-        const glm::vec2 r = pre ? glm::vec2(grid.lo[i], grid.hi[i]) : macrocellRange(grid, i, scheme);
-        const int e0 = std::max(entry(r.x) - 1, 0);
-        const int e1 = std::min(entry(r.y) + 2, perLevel - 1);
-        info[i] = positive[std::size_t(e1) + 1] - positive[std::size_t(e0)] > 0 ? 1.0f : 0.0f;
-    }
+    // Otherwise the scheme's range is the samples' own unless its weights can be negative.
+    const bool own = P.features.z != 0 || schemeWeightBound(scheme) <= 1.0;
+    // Plane by plane on the cores (each cell's entry depends on the cell alone).
+    const std::size_t plane = std::size_t(grid.cells.x) * std::size_t(grid.cells.y);
+    parallelFor(grid.cells.z, threadCount(0), [&](int z) {
+        const std::size_t end = std::min(info.size(), (std::size_t(z) + 1) * plane);
+        for (std::size_t i = std::size_t(z) * plane; i < end; ++i) {
+            const glm::vec2 r = own ? glm::vec2(grid.lo[i], grid.hi[i]) : macrocellRange(grid, i, scheme);
+            const int e0 = std::max(entry(r.x) - 1, 0);
+            const int e1 = std::min(entry(r.y) + 2, perLevel - 1);
+            info[i] = positive[std::size_t(e1) + 1] - positive[std::size_t(e0)] > 0 ? 1.0f : 0.0f;
+        }
+    });
     return info;
 }
 
 } // namespace bccray
 
 namespace bccray {
+
+namespace {
+
+// r[x] = min(r[x], n[x] + 1) along a row: n is a row of the padded grid at least a row away, so the
+// two do not overlap.
+void relaxRow(std::uint8_t* __restrict r, const std::uint8_t* __restrict n, int count)
+{
+    for (int x = 0; x < count; ++x)
+        r[x] = std::min(r[x], std::uint8_t(n[x] + 1));
+}
+
+} // namespace
 
 std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::ivec3 cells)
 {
@@ -269,24 +321,31 @@ std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::
     // (it is the length of the shortest 26-connected path): forward over the 13 neighbours that
     // come earlier in raster order, backward over the other 13. The grid is padded by one cell of
     // "far" on every side, so that no neighbour needs a bounds check. Both maps in one sweep: to
-    // the nearest occupied cell (for the skippable ones) and to the nearest skippable cell.
+    // the nearest occupied cell (for the skippable ones) and to the nearest skippable cell. The
+    // distances are bytes, capped at kMacrocellDistanceCap, so that a row's minima run 32 to a
+    // vector instead of 8 (a capped distance vouches for fewer cells than it could: still true).
+    using D = std::uint8_t;
     const int px = cells.x + 2, py = cells.y + 2, pz = cells.z + 2;
     const std::size_t padded = std::size_t(px) * std::size_t(py) * std::size_t(pz);
-    const int far = std::max({cells.x, cells.y, cells.z});
-    std::vector<int> toOccupied(padded, far), toEmpty(padded, far);
+    const D far = D(std::min(std::max({cells.x, cells.y, cells.z}), kMacrocellDistanceCap));
+    std::vector<D> toOccupied(padded, far), toEmpty(padded, far);
     auto at = [&](int x, int y, int z) { return (std::size_t(z) * std::size_t(py) + std::size_t(y)) * std::size_t(px) + std::size_t(x); };
     for (int z = 0; z < cells.z; ++z)
-        for (int y = 0; y < cells.y; ++y)
+        for (int y = 0; y < cells.y; ++y) {
+            const float* o = occupancy.data() + (std::size_t(z) * std::size_t(cells.y) + std::size_t(y)) * std::size_t(cells.x);
+            D* ra = toOccupied.data() + at(1, y + 1, z + 1);
+            D* rb = toEmpty.data() + at(1, y + 1, z + 1);
             for (int x = 0; x < cells.x; ++x) {
-                const bool occupied = occupancy[(std::size_t(z) * std::size_t(cells.y) + std::size_t(y)) * std::size_t(cells.x) + std::size_t(x)] > 0.5f;
-                const std::size_t i = at(x + 1, y + 1, z + 1);
-                toOccupied[i] = occupied ? 0 : far;
-                toEmpty[i] = occupied ? far : 0;
+                const bool occupied = o[x] > 0.5f;
+                ra[x] = occupied ? D(0) : far;
+                rb[x] = occupied ? far : D(0);
             }
+        }
     // Offsets of the 12 neighbours before a cell in raster order outside its own row (the row
     // before in its plane, the plane before); the 13th, the cell before in the row, is the scan
     // along the row that follows. Row by row, so that the 12 vectorise along the row: the same
-    // minima as cell by cell, in another order.
+    // minima as cell by cell, in another order. Every value stays at or below far, so + 1 does not
+    // wrap.
     std::ptrdiff_t before[12];
     int m = 0;
     for (int dz = -1; dz <= 0; ++dz)
@@ -296,41 +355,40 @@ std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::
                 if (o < 0 && (dz != 0 || dy != 0))
                     before[m++] = o;
             }
-    auto sweepRow = [&](std::size_t row, int sign) {
-        int* a = toOccupied.data();
-        int* b = toEmpty.data();
-        // (These read finished rows only, so their order along x does not matter.)
-        int* ra = a + row + 1;
-        int* rb = b + row + 1;
-        for (std::ptrdiff_t o : before) {
-            const int* na = ra + sign * o;
-            const int* nb = rb + sign * o;
+    // One map's two passes; the two maps are independent, one per thread.
+    auto chamfer = [&](D* a) {
+        auto sweepRow = [&](std::size_t row, int sign) {
+            // (These read finished rows only, so their order along x does not matter.)
+            D* r = a + row + 1;
+            for (std::ptrdiff_t o : before)
+                relaxRow(r, r + sign * o, cells.x);
+            // The 13th: the scan along the row, its last value in a register. (Every value is at
+            // most far, so min(a[i], prev + 1) is too.)
+            D* first = a + row + (sign > 0 ? 1 : std::size_t(cells.x));
+            D prev = first[-sign];
             for (int x = 0; x < cells.x; ++x) {
-                ra[x] = std::min(ra[x], na[x] + 1);
-                rb[x] = std::min(rb[x], nb[x] + 1);
+                D& v = first[std::ptrdiff_t(sign) * x];
+                v = std::min(v, D(prev + 1));
+                prev = v;
             }
-        }
-        for (int x = 1; x <= cells.x; ++x) {
-            const std::size_t i = row + std::size_t(sign > 0 ? x : cells.x + 1 - x);
-            const std::size_t j = std::size_t(std::ptrdiff_t(i) - sign);
-            a[i] = std::min(std::min(a[i], a[j] + 1), far);
-            b[i] = std::min(std::min(b[i], b[j] + 1), far);
-        }
+        };
+        for (int z = 1; z <= cells.z; ++z)
+            for (int y = 1; y <= cells.y; ++y)
+                sweepRow(at(0, y, z), 1);
+        for (int z = cells.z; z >= 1; --z)
+            for (int y = cells.y; y >= 1; --y)
+                sweepRow(at(0, y, z), -1);
     };
-    for (int z = 1; z <= cells.z; ++z)
-        for (int y = 1; y <= cells.y; ++y)
-            sweepRow(at(0, y, z), 1);
-    for (int z = cells.z; z >= 1; --z)
-        for (int y = cells.y; y >= 1; --y)
-            sweepRow(at(0, y, z), -1);
+    parallelFor(2, threadCount(0), [&](int i) { chamfer(i == 0 ? toOccupied.data() : toEmpty.data()); });
     std::vector<float> table(n);
     std::size_t c = 0;
     for (int z = 1; z <= cells.z; ++z)
-        for (int y = 1; y <= cells.y; ++y)
-            for (int x = 1; x <= cells.x; ++x, ++c) {
-                const std::size_t i = at(x, y, z);
-                table[c] = toOccupied[i] == 0 ? float(toEmpty[i]) : -float(toOccupied[i]);
-            }
+        for (int y = 1; y <= cells.y; ++y) {
+            const D* ra = toOccupied.data() + at(1, y, z);
+            const D* rb = toEmpty.data() + at(1, y, z);
+            for (int x = 0; x < cells.x; ++x, ++c)
+                table[c] = ra[x] == 0 ? float(rb[x]) : -float(ra[x]);
+        }
     return table;
 }
 
@@ -338,14 +396,24 @@ MacrocellBounds macrocellBounds(const std::vector<float>& occupancy, const Macro
 {
     MacrocellBounds b;
     glm::ivec3 lo(std::numeric_limits<int>::max()), hi(std::numeric_limits<int>::min());
-    std::size_t i = 0;
+    if (occupancy.size() != std::size_t(std::max(grid.cells.x, 0)) * std::size_t(std::max(grid.cells.y, 0)) *
+                                std::size_t(std::max(grid.cells.z, 0)))
+        return b; // not one entry per cell: nothing known to be occupied
+    // Row by row: the first and the last occupied cell of each row, found from either end.
+    const float* row = occupancy.data();
     for (int z = 0; z < grid.cells.z; ++z)
-        for (int y = 0; y < grid.cells.y; ++y)
-            for (int x = 0; x < grid.cells.x; ++x, ++i)
-                if (i < occupancy.size() && occupancy[i] > 0.5f) {
-                    lo = glm::min(lo, glm::ivec3(x, y, z));
-                    hi = glm::max(hi, glm::ivec3(x, y, z));
-                }
+        for (int y = 0; y < grid.cells.y; ++y, row += grid.cells.x) {
+            int first = 0;
+            while (first < grid.cells.x && !(row[first] > 0.5f))
+                ++first;
+            if (first == grid.cells.x)
+                continue;
+            int last = grid.cells.x - 1;
+            while (!(row[last] > 0.5f))
+                --last;
+            lo = glm::min(lo, glm::ivec3(first, y, z));
+            hi = glm::max(hi, glm::ivec3(last, y, z));
+        }
     if (lo.x > hi.x)
         return b; // nothing occupied
     b.empty = false;

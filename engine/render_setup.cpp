@@ -442,16 +442,16 @@ Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const 
     if (s.skipEmpty) {
         MacrocellGrid built;
         if (!cells) {
-            built = buildMacrocells(vol, scheme);
+            built = buildMacrocells(vol, scheme, fr.shear.axis);
             cells = &built;
         }
-        const glm::ivec2 need = macrocellMargins(scheme);
+        const MacrocellMargins need = macrocellMargins(scheme, fr.shear.axis);
         if (cells->cells != macrocellCount(vol.lattice) || cells->cellSize != macrocellSize(vol.lattice.grid) ||
             cells->count() != std::size_t(cells->cells.x) * std::size_t(cells->cells.y) * std::size_t(cells->cells.z))
             return fail("the macrocell grid was built for another volume");
-        if (cells->marginBelow < need.x || cells->marginAbove < need.y)
+        if (!cells->margins.holds(need))
             return fail("the macrocell grid's margins are narrower than scheme '" + std::string(interpName(scheme)) +
-                        "' reads: build it for this scheme or for the grid");
+                        "' reads in this view: build it for this scheme and the frame's stack axis, or for the grid");
         std::vector<float> info = macrocellOccupancy(*cells, fr, scheme);
         // mip skips cells below the ray's running maximum: a cell below the largest may be skipped.
         const bool mip = s.mode == RenderMode::MIP;

@@ -78,11 +78,13 @@ TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's ran
         for (Scheme scheme : allSchemes()) {
             if (schemeGrid(scheme) != grid)
                 continue;
-            // The scheme's own margins, the narrowest that must hold (the grid's are wider).
-            const MacrocellGrid g = buildMacrocells(vol, scheme);
-            CHECK(g.marginBelow <= wide.marginBelow);
-            CHECK(g.marginAbove <= wide.marginAbove);
-            for (int axis = 0; axis < 3; ++axis)
+            // The scheme's own margins for each stack axis, the narrowest that must hold (the
+            // scheme's for any view and the grid's are wider).
+            const MacrocellGrid any = buildMacrocells(vol, scheme);
+            CHECK(wide.margins.holds(any.margins));
+            for (int axis = 0; axis < 3; ++axis) {
+                const MacrocellGrid g = buildMacrocells(vol, scheme, axis);
+                CHECK(any.margins.holds(g.margins));
                 for (int i = 0; i < 1500; ++i) {
                     glm::vec3 q;
                     for (int a = 0; a < 3; ++a) {
@@ -108,6 +110,7 @@ TEST_CASE("macrocells: every reconstruction inside a cell lies in the cell's ran
                         ++outside;
                     ++checked;
                 }
+            }
         }
         MESSAGE(gridName(grid) << ": " << checked << " reconstructions inside their cell's range, " << outside
                                << " of them outside the samples' own range (catmull-rom)");
@@ -145,8 +148,12 @@ TEST_CASE("macrocells: each scheme's margins hold its footprint")
         for (Scheme scheme : allSchemes()) {
             if (schemeGrid(scheme) != grid)
                 continue;
-            const MacrocellGrid g = buildMacrocells(vol, scheme);
+            // The margins for each stack axis: the narrowest (for the schemes with a stack, 0
+            // along the stack axis).
+            const MacrocellGrid byAxis[3] = {buildMacrocells(vol, scheme, 0), buildMacrocells(vol, scheme, 1),
+                                             buildMacrocells(vol, scheme, 2)};
             for (int i = 0; i < 6000; ++i) {
+                const MacrocellGrid& g = byAxis[i % 3];
                 glm::vec3 q = spikes[std::size_t(i) % spikes.size()];
                 for (int a = 0; a < 3; ++a) {
                     q[a] += near(rng);
@@ -169,6 +176,23 @@ TEST_CASE("macrocells: each scheme's margins hold its footprint")
         }
         CHECK(nonzero > 1000);
     }
+    // The stack's margins: the BCC schemes that interpolate between the planes of a stack read
+    // along its axis only the two planes around q; the others reach alike on every axis.
+    for (Scheme scheme : allSchemes()) {
+        CAPTURE(interpName(scheme));
+        const MacrocellMargins any = macrocellMargins(scheme);
+        CHECK(any.below == glm::ivec3(any.below.x));
+        CHECK(any.above == glm::ivec3(any.above.x));
+        const bool stack = scheme == Scheme::BCCSheared || scheme == Scheme::BCCBilinear || scheme == Scheme::BCCBilinearMid;
+        for (int axis = 0; axis < 3; ++axis) {
+            const MacrocellMargins m = macrocellMargins(scheme, axis);
+            MacrocellMargins expect = any;
+            if (stack)
+                expect.below[axis] = expect.above[axis] = 0;
+            CHECK(m == expect);
+        }
+    }
+    CHECK(macrocellMargins(Scheme::BCCSheared, 1).below == glm::ivec3(2, 0, 2));
 }
 
 TEST_CASE("macrocells: what a frame may skip follows its transfer function and mode")
@@ -257,6 +281,33 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
     CHECK(tooNarrow.error().find("margins") != std::string::npos);
     CHECK(prepareFrame(vol, airTransparent(), rs, Scheme::CCTrilinear, &narrow).ok());
     CHECK(prepareFrame(vol, airTransparent(), rs, Scheme::CCCatmullRom, &g).ok());
+    // BCC sheared: a grid for the frame's stack axis serves it, one for another axis does not;
+    // without a grid, the frame builds the one for its axis (the same cells skipped).
+    {
+        const Volume bvol = ballVolume(Grid::BCC, 16);
+        RenderSettings bs;
+        bs.width = bs.height = 8;
+        bs.camera.eye = {0.3, -3.5, 0.2}; // along y: stack axis 1
+        auto own = prepareFrame(bvol, airTransparent(), bs, Scheme::BCCSheared);
+        REQUIRE_MESSAGE(own.ok(), own.error());
+        REQUIRE(own->shear.axis == 1);
+        REQUIRE(own->skipping());
+        const MacrocellGrid forAxis = buildMacrocells(bvol, Scheme::BCCSheared, 1);
+        const MacrocellGrid forOther = buildMacrocells(bvol, Scheme::BCCSheared, 2);
+        auto given = prepareFrame(bvol, airTransparent(), bs, Scheme::BCCSheared, &forAxis);
+        REQUIRE(given.ok());
+        CHECK(given->cells == own->cells);
+        auto otherAxis = prepareFrame(bvol, airTransparent(), bs, Scheme::BCCSheared, &forOther);
+        REQUIRE_FALSE(otherAxis.ok());
+        CHECK(otherAxis.error().find("stack axis") != std::string::npos);
+        const MacrocellGrid anyView = buildMacrocells(bvol, Scheme::BCCSheared);
+        auto wider = prepareFrame(bvol, airTransparent(), bs, Scheme::BCCSheared, &anyView);
+        REQUIRE(wider.ok());
+        const auto skippable = [](const Frame& fr) {
+            return std::count_if(fr.cells.begin(), fr.cells.end(), [](float v) { return v < 0.0f; });
+        };
+        CHECK(skippable(*own) > skippable(*wider)); // the stack's margins skip more
+    }
 
     // Nothing visible: every cell skipped, and no ray marches.
     TransferFunction clear;
@@ -286,9 +337,10 @@ TEST_CASE("macrocells: what a frame may skip follows its transfer function and m
 TEST_CASE("macrocells: the distance map is the exact Chebyshev distance, both ways")
 {
     std::mt19937 rng(5);
-    const glm::ivec3 shapes[] = {{1, 1, 1}, {7, 1, 1}, {1, 9, 4}, {6, 5, 7}, {13, 8, 11}};
+    // The last shape is longer than the cap (kMacrocellDistanceCap) along x.
+    const glm::ivec3 shapes[] = {{1, 1, 1}, {7, 1, 1}, {1, 9, 4}, {6, 5, 7}, {13, 8, 11}, {300, 2, 1}};
     for (glm::ivec3 n : shapes)
-        for (double density : {0.0, 0.02, 0.3, 0.9, 1.0}) {
+        for (double density : {0.0, 0.002, 0.02, 0.3, 0.9, 1.0}) {
             CAPTURE(n.x);
             CAPTURE(n.y);
             CAPTURE(n.z);
@@ -299,7 +351,7 @@ TEST_CASE("macrocells: the distance map is the exact Chebyshev distance, both wa
                 v = occupied(rng) ? 1.0f : 0.0f;
             const std::vector<float> d = macrocellDistances(occ, n);
             REQUIRE(d.size() == occ.size());
-            const int far = std::max({n.x, n.y, n.z});
+            const int far = std::min(std::max({n.x, n.y, n.z}), kMacrocellDistanceCap);
             auto idx = [&](int x, int y, int z) {
                 return (std::size_t(z) * std::size_t(n.y) + std::size_t(y)) * std::size_t(n.x) + std::size_t(x);
             };

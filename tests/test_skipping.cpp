@@ -94,15 +94,22 @@ void imagesUnchanged(Grid grid)
                     rs.camera.eye = {0.0, 0.0, 3.5};
                     rs.camera.up = {0, 1, 0};
                 }
-                auto on = prepareFrame(vol, tf, rs, scheme, &cells);
-                REQUIRE_MESSAGE(on.ok(), on.error());
-                REQUIRE(on->skipping());
+                // The scheme's own margins for the frame's stack axis (the narrowest), and on the
+                // CPU the grid's widest too (every scheme, every view).
                 rs.skipEmpty = false;
                 auto off = prepareFrame(vol, tf, rs, scheme);
                 REQUIRE(off.ok());
                 REQUIRE(!off->skipping());
+                rs.skipEmpty = true;
+                const MacrocellGrid own = buildMacrocells(vol, scheme, off->shear.axis);
+                auto on = prepareFrame(vol, tf, rs, scheme, &own);
+                REQUIRE_MESSAGE(on.ok(), on.error());
+                REQUIRE(on->skipping());
+                auto onWide = prepareFrame(vol, tf, rs, scheme, &cells);
+                REQUIRE_MESSAGE(onWide.ok(), onWide.error());
                 const RenderOutput a = renderCpu(vol, *on);
                 const RenderOutput b = renderCpu(vol, *off);
+                CHECK(test::compareImages(renderCpu(vol, *onWide), b).maxFloat == 0.0f);
                 const test::ImageDiff d = test::compareImages(a, b);
                 CHECK_MESSAGE(d.maxFloat == 0.0f, "skipping changed the image: max float diff " << d.maxFloat
                                                       << " first at (" << d.firstX << ", " << d.firstY << ") "
@@ -169,18 +176,19 @@ TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, l
             vol.boxMin = glm::dvec3(-1.0);
             vol.boxMax = glm::dvec3(1.0);
             const int cs = macrocellSize(grid);
-            const glm::ivec2 m = macrocellMargins(scheme);
+            // The view is along x, sheared's stack axis then.
+            const MacrocellMargins m = macrocellMargins(scheme, 0);
             // Air wherever the gap's cells read (widened by the margins, and a unit more).
-            const double air0 = 3.0 * cs - m.x - 1.0, air1 = (3.0 + n) * cs + m.y + 1.0;
+            const double air0 = 3.0 * cs - m.below.x - 1.0, air1 = (3.0 + n) * cs + m.above.x + 1.0;
             const double scale = vol.lattice.latticeScale().x, origin = vol.lattice.origin.x;
             auto& data = vol.samples.emplace<std::vector<float>>(vol.lattice.sampleCount());
             for (std::size_t i = 0; i < data.size(); ++i) {
                 const glm::dvec3 p = vol.lattice.position(vol.lattice.indexOf(i));
-                const double q = (p.x - origin) * scale;
+                const double q = std::round((p.x - origin) * scale); // an integer, up to rounding
                 data[i] = q < air0 || q > air1 ? 0.1f : 0.0f;
             }
             vol.updateRange();
-            const MacrocellGrid cells = buildMacrocells(vol, scheme);
+            const MacrocellGrid cells = buildMacrocells(vol, scheme, 0);
             REQUIRE(cells.cells.x > 4 + n);
             RenderSettings rs;
             rs.width = rs.height = 24;
@@ -190,8 +198,11 @@ TEST_CASE("skipping: a one-cell gap is marched through where cells are narrow, l
             auto on = prepareFrame(vol, airTransparent(), rs, scheme, &cells);
             REQUIRE_MESSAGE(on.ok(), on.error());
             REQUIRE(on->skipping());
+            REQUIRE(on->shear.axis == 0);
             CHECK(detail::paramsOf(*on).cellShift.w >= 1.0f);
-            CHECK(detail::paramsOf(*on).cellShift.w < 3.0f);
+            // (At most the three of n = 3, so that its middle cell, at distance 2, is what ends
+            // the run there.)
+            CHECK(detail::paramsOf(*on).cellShift.w <= 3.0f);
             // The construction: the gap's cells skippable (at distance 1, 2, 1 for n = 3), the
             // cells either side occupied.
             for (int z = 0; z < cells.cells.z; ++z)

@@ -197,16 +197,20 @@ int runSkippingBench(const SkippingBenchOptions& o)
         const Volume& vol = *job.vol;
         const Scheme scheme = job.scheme;
         const bool shaded = job.settings.shading.enabled && job.settings.mode != RenderMode::MIP;
-        const MacrocellGrid cells = buildMacrocells(vol, scheme);
         RenderSettings rs = job.settings;
+        rs.skipEmpty = false;
+        auto off = prepareFrame(vol, *job.tf, rs, scheme);
+        if (!off)
+            return error(kExitUsage, off.error());
+        // The macrocells for the scheme and the view's stack axis, what prepareFrame builds.
+        const MacrocellGrid cells = buildMacrocells(vol, scheme, off->shear.axis);
         rs.skipEmpty = true;
         auto on = prepareFrame(vol, *job.tf, rs, scheme, &cells);
         rs.skipEmpty = false;
-        auto off = prepareFrame(vol, *job.tf, rs, scheme);
         rs.shading.enabled = false; // the count does not depend on shading
         auto counting = prepareFrame(vol, *job.tf, rs, scheme);
-        if (!on || !off || !counting)
-            return error(kExitUsage, !on ? on.error() : !off ? off.error() : counting.error());
+        if (!on || !counting)
+            return error(kExitUsage, !on ? on.error() : counting.error());
         const TransparencyCount empty = rs.mode == RenderMode::DVR ? countTransparentSamples(vol, *counting)
                                                                     : TransparencyCount{};
         // What a transfer-function change rebuilds: the occupancy, the distance map and the box

@@ -7,11 +7,12 @@
 // last block of an axis extend to infinity (points outside the lattice read its border samples).
 // A block's range is the minimum and maximum of every stored sample whose lattice position lies
 // within the margins of the block: the reach of the scheme's footprint from a point of the block
-// (macrocellMargins; docs/design.md#empty-space-skipping has the table). Nothing is added for
+// (macrocellMargins, per axis; docs/design.md#empty-space-skipping has the table). Nothing is added for
 // rounding: a ray leaves out only samples whose own lattice coordinates, as their reconstruction
 // computes them, lie in the blocks it leaps (shared/skipping.h checks each leap). A grid built with
-// the grid's margins, the widest of its schemes', serves every scheme of the volume; one built for
-// a scheme skips more. The range is widened by a relative 1e-5 so that interpolation rounding
+// the grid's margins, the widest of its schemes', serves every scheme of the volume and every view;
+// one built for a scheme skips more, and one built for a scheme and a stack axis (the BCC schemes
+// that interpolate between the planes of a stack: sheared, bilinear, bilinear-mid) more still. The range is widened by a relative 1e-5 so that interpolation rounding
 // stays inside it too. A scheme with negative weights (catmull-rom) can leave its samples' range:
 // macrocellRange() widens a block's range about its centre by the scheme's weight bound
 // (schemeWeightBound).
@@ -28,11 +29,24 @@ namespace bccray {
 struct Frame;
 enum class Scheme;
 
+// Lattice units a block's range reaches below and above the block, per axis.
+struct MacrocellMargins
+{
+    glm::ivec3 below{0}, above{0};
+
+    bool operator==(const MacrocellMargins&) const = default;
+    // Whether a grid with these margins holds what `need` reads (at least as wide on every axis).
+    bool holds(const MacrocellMargins& need) const
+    {
+        return glm::all(glm::greaterThanEqual(below, need.below)) && glm::all(glm::greaterThanEqual(above, need.above));
+    }
+};
+
 struct MacrocellGrid
 {
     glm::ivec3 cells{0}; // blocks along x, y, z
     int cellSize = 0;    // lattice units per block edge
-    int marginBelow = 0, marginAbove = 0; // lattice units a block's range reaches beyond the block
+    MacrocellMargins margins;
     std::vector<float> lo, hi; // widened range per block, index (z*cells.y + y)*cells.x + x
                                // (-inf/+inf for a block that reads a NaN or an infinity)
 
@@ -41,18 +55,22 @@ struct MacrocellGrid
 
 // Block edge for a grid (lattice units).
 int macrocellSize(Grid g);
-// A scheme's margins (below, above; lattice units): the reach of its footprint.
-glm::ivec2 macrocellMargins(Scheme s);
+// A scheme's margins: the reach of its footprint. The schemes that interpolate between the planes
+// of a stack (BCC sheared, bilinear, bilinear-mid) reach less along the stack axis, the frame's
+// shear axis (Frame::shear.axis, shearFrameWithOverrides); stackAxis -1 (any view) gives their
+// widest, and other schemes ignore it.
+MacrocellMargins macrocellMargins(Scheme s, int stackAxis = -1);
 // The largest of the grid's schemes' margins: a grid built with them serves every scheme.
-glm::ivec2 macrocellMargins(Grid g);
+MacrocellMargins macrocellMargins(Grid g);
 // Blocks along each axis for a lattice (at least one).
 glm::ivec3 macrocellCount(const Lattice& l);
 
-// One pass over the samples, with the grid's margins (for every scheme of the grid) or one
-// scheme's (narrower where its footprint is: more cells can be skipped). prepareFrame accepts a
-// grid whose margins are at least the scheme's.
+// One pass over the samples, with the grid's margins (for every scheme of the grid), one scheme's
+// for any view (narrower where its footprint is: more cells can be skipped), or one scheme's for
+// one stack axis (stackAxis 0, 1, 2; narrower still for the schemes with a stack). prepareFrame
+// accepts a grid whose margins hold the scheme's for the frame's stack axis.
 MacrocellGrid buildMacrocells(const Volume& vol);
-MacrocellGrid buildMacrocells(const Volume& vol, Scheme scheme);
+MacrocellGrid buildMacrocells(const Volume& vol, Scheme scheme, int stackAxis = -1);
 
 // What the render shader tests per block for the frame's mode (RenderParams.macro):
 //   dvr: 1 where some point of the block can get a non-zero opacity at any refinement level of the
@@ -75,11 +93,14 @@ glm::vec2 macrocellRange(const MacrocellGrid& grid, std::size_t cell, Scheme sch
 // gives a leap across that cube), +e for an occupied cell whose nearest skippable cell is e away
 // (the ray marches at least to the edge of that cube before it tests again). Without a cell of
 // the other kind, the distance is the largest cell count of an axis (a cube over the whole grid).
-// Empty where the occupancy does not hold one entry per cell.
+// Distances are capped at kMacrocellDistanceCap (a smaller distance vouches for fewer cells, so
+// the map stays true). Empty where the occupancy does not hold one entry per cell.
+inline constexpr int kMacrocellDistanceCap = 254;
 std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::ivec3 cells);
 
 // The box, in lattice coordinates, of the occupied cells (the outer cells extending to infinity):
-// every sample that can change the image lies inside it.
+// every sample that can change the image lies inside it. An occupancy without one entry per cell
+// gives an empty box.
 struct MacrocellBounds
 {
     bool empty = true; // no cell is occupied

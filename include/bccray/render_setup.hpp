@@ -219,8 +219,9 @@ ProbeFrame probeFrame(const Volume& vol, ShearFrame shear);
 
 // Validates the settings (and the transfer function: TransferFunction::validate) against the
 // volume and builds the frame for `scheme`. With skipping on,
-// `cells` is the volume's macrocell grid (buildMacrocells(vol)): pass it when rendering several
-// frames of one volume, or leave it null and it is built here. Skipping stays off in a frame where
+// `cells` is the volume's macrocell grid (buildMacrocells(vol), or buildMacrocells(vol, scheme,
+// axis) for the frame's stack axis, which skips more): pass it when rendering several frames of one
+// volume, or leave it null and the narrowest is built here. Skipping stays off in a frame where
 // no macrocell could be skipped.
 Result<Frame> prepareFrame(const Volume& vol, const TransferFunction& tf, const RenderSettings& s,
                            Scheme scheme, const MacrocellGrid* cells = nullptr);

@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -342,8 +343,23 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
     model.grid = job.volume.lattice.grid;
     model.boxMin = job.volume.boxMin;
     model.boxMax = job.volume.boxMax;
-    // The volume's macrocells, built once: a transfer-function edit only reclassifies them.
-    MacrocellGrid cells = buildMacrocells(job.volume, job.scheme);
+    // The volume's macrocells, built once per stack axis the view takes (the BCC schemes that
+    // interpolate between planes skip more with the margins of the frame's axis; for the others
+    // the three are one): a transfer-function edit only reclassifies them.
+    std::array<MacrocellGrid, 3> cellsByAxis;
+    auto cellsFor = [&](const RenderSettings& settings) -> const MacrocellGrid* {
+        const glm::dvec3 dir = settings.camera.center - settings.camera.eye;
+        if (!settings.skipEmpty || !(glm::length(dir) > 0.0))
+            return nullptr; // no skipping, or a camera prepareFrame refuses
+        const int axis = shearFrameWithOverrides(glm::normalize(dir), settings).axis;
+        const MacrocellMargins need = macrocellMargins(job.scheme, axis);
+        for (const MacrocellGrid& g : cellsByAxis)
+            if (g.count() > 0 && g.margins == need)
+                return &g;
+        MacrocellGrid& g = cellsByAxis[std::size_t(std::clamp(axis, 0, 2))];
+        g = buildMacrocells(job.volume, job.scheme, axis);
+        return &g;
+    };
     std::string volumeText = describe(job.volume, job.scheme);
     if (auto u = upload(job.volume, job.settings.shading.gradients == Gradients::Lattice); !u)
         return error(kExitFailure, u.error());
@@ -438,7 +454,7 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
                 model.grid = job.volume.lattice.grid;
                 model.boxMin = job.volume.boxMin;
                 model.boxMax = job.volume.boxMax;
-                cells = buildMacrocells(job.volume, job.scheme);
+                cellsByAxis = {};
                 volumeText = describe(job.volume, job.scheme);
                 if (auto u = upload(job.volume, job.settings.shading.gradients == Gradients::Lattice); !u)
                     return error(kExitFailure, u.error());
@@ -483,7 +499,7 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
             RenderSettings settings = *rs;
             settings.width = std::max(1, (settings.width + reduction - 1) / reduction);
             settings.height = std::max(1, (settings.height + reduction - 1) / reduction);
-            auto frame = prepareFrame(job.volume, model.tf, settings, job.scheme, &cells);
+            auto frame = prepareFrame(job.volume, model.tf, settings, job.scheme, cellsFor(settings));
             if (!frame) { // an edit the renderer refuses: shown, and back to the last that rendered
                 model.status = frame.error();
                 model.options = lastGood;
