@@ -332,7 +332,8 @@ std::vector<float> macrocellDistances(const std::vector<float>& occupancy, glm::
     auto at = [&](int x, int y, int z) { return (std::size_t(z) * std::size_t(py) + std::size_t(y)) * std::size_t(px) + std::size_t(x); };
     for (int z = 0; z < cells.z; ++z)
         for (int y = 0; y < cells.y; ++y) {
-            const float* o = occupancy.data() + (std::size_t(z) * std::size_t(cells.y) + std::size_t(y)) * std::size_t(cells.x);
+            const float* o =
+                occupancy.data() + (std::size_t(z) * std::size_t(cells.y) + std::size_t(y)) * std::size_t(cells.x);
             D* ra = toOccupied.data() + at(1, y + 1, z + 1);
             D* rb = toEmpty.data() + at(1, y + 1, z + 1);
             for (int x = 0; x < cells.x; ++x) {

@@ -183,7 +183,8 @@ TEST_CASE("macrocells: each scheme's margins hold its footprint")
         const MacrocellMargins any = macrocellMargins(scheme);
         CHECK(any.below == glm::ivec3(any.below.x));
         CHECK(any.above == glm::ivec3(any.above.x));
-        const bool stack = scheme == Scheme::BCCSheared || scheme == Scheme::BCCBilinear || scheme == Scheme::BCCBilinearMid;
+        const bool stack =
+            scheme == Scheme::BCCSheared || scheme == Scheme::BCCBilinear || scheme == Scheme::BCCBilinearMid;
         for (int axis = 0; axis < 3; ++axis) {
             const MacrocellMargins m = macrocellMargins(scheme, axis);
             MacrocellMargins expect = any;

@@ -6,14 +6,15 @@
 // coordinates q: block c covers c*cellSize <= q < (c+1)*cellSize on each axis; the first and the
 // last block of an axis extend to infinity (points outside the lattice read its border samples).
 // A block's range is the minimum and maximum of every stored sample whose lattice position lies
-// within the margins of the block: the reach of the scheme's footprint from a point of the block
-// (macrocellMargins, per axis; docs/design.md#empty-space-skipping has the table). Nothing is added for
-// rounding: a ray leaves out only samples whose own lattice coordinates, as their reconstruction
-// computes them, lie in the blocks it leaps (shared/skipping.h checks each leap). A grid built with
-// the grid's margins, the widest of its schemes', serves every scheme of the volume and every view;
-// one built for a scheme skips more, and one built for a scheme and a stack axis (the BCC schemes
-// that interpolate between the planes of a stack: sheared, bilinear, bilinear-mid) more still. The range is widened by a relative 1e-5 so that interpolation rounding
-// stays inside it too. A scheme with negative weights (catmull-rom) can leave its samples' range:
+// within the margins of the block: the reach of the scheme's footprint from a point of the block,
+// per axis (macrocellMargins; docs/design.md#empty-space-skipping has the table). Nothing is added
+// for rounding: a ray leaves out only samples whose own lattice coordinates, as their
+// reconstruction computes them, lie in the blocks it leaps (shared/skipping.h checks each leap). A
+// grid built with the grid's margins, the widest of its schemes', serves every scheme of the volume
+// and every view; one built for a scheme skips more, and one built for a scheme and a stack axis
+// more still (the BCC schemes that interpolate between the planes of a stack: sheared, bilinear,
+// bilinear-mid). The range is widened by a relative 1e-5 so that interpolation rounding stays
+// inside it too. A scheme with negative weights (catmull-rom) can leave its samples' range:
 // macrocellRange() widens a block's range about its centre by the scheme's weight bound
 // (schemeWeightBound).
 #pragma once
@@ -46,7 +47,7 @@ struct MacrocellGrid
 {
     glm::ivec3 cells{0}; // blocks along x, y, z
     int cellSize = 0;    // lattice units per block edge
-    MacrocellMargins margins;
+    MacrocellMargins margins; // what the ranges reach beyond each block (buildMacrocells)
     std::vector<float> lo, hi; // widened range per block, index (z*cells.y + y)*cells.x + x
                                // (-inf/+inf for a block that reads a NaN or an infinity)
 
