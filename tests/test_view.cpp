@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli_support.hpp"
 #include "scratch.hpp"
 
@@ -96,6 +98,29 @@ TEST_CASE("view: a scripted drag changes the view, its saved scene renders it, a
     r = runBccray("render --scene '" + dir + "/after.json' -o '" + dir + "/after-render.png'", dir);
     REQUIRE(r.code == 0);
     CHECK(bytes(dir + "/after-render.png") == bytes(dir + "/after.png"));
+}
+
+// The default scene is BCC sheared, whose macrocells the viewer keeps per stack axis (their
+// margins differ, and prepareFrame refuses a grid built for another axis): a view turned from stack
+// axis x (azimuth 30, elevation 35) to z (elevation 51) still renders, equal to its saved scene.
+TEST_CASE("view: a view turned onto another stack axis skips with that axis's macrocells")
+{
+    const std::string dir = bccray::test::scratchDir("view-axis");
+    writeFile(dir + "/script.txt",
+              "drag 40 10 40 50 200\n" // 40 pixels up: 16 degrees of elevation
+              "screenshot " + dir + "/turned.png\n"
+              "save-scene " + dir + "/turned.json\n"
+              "close\n");
+    Run r = view("--synth ml --res 24 --size 80x60 --no-panel --validate --script '" + dir + "/script.txt'", dir);
+    CAPTURE(r.err);
+    REQUIRE(r.code == 0);
+    // The view did turn (a refused frame would have put the last one back).
+    const nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir + "/turned.json"));
+    CHECK(scene["camera"]["elevation"].get<double>() > 47.0);
+    r = runBccray("render --scene '" + dir + "/turned.json' --stats -o '" + dir + "/turned-render.png'", dir);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("\"skipping\":true") != std::string::npos);
+    CHECK(bytes(dir + "/turned-render.png") == bytes(dir + "/turned.png"));
 }
 
 TEST_CASE("view: switching grid, scheme and mode reloads, and the view still equals its saved scene's render")
