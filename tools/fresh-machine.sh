@@ -1,21 +1,23 @@
 #!/usr/bin/env bash
 # fresh-machine.sh [--bare] [DIR] - times the README's first command on a fresh Debian 12 system:
-# a debootstrap chroot (minbase bookworm) in DIR (default /tmp/bccray-fresh, removed first), into
-# which a clean clone of this repository's HEAD goes. Then, inside the chroot, it times each part of
+# a debootstrap chroot (minbase bookworm) in DIR (default /tmp/bccray-fresh: a new directory, or
+# one this script made, which it removes first), into which a clean clone of this repository's
+# HEAD goes. Then, inside the chroot, it times each part of
 #   tools/install-deps.sh && cmake -S . -B build -DCMAKE_BUILD_TYPE=Release &&
 #   cmake --build build -j2 && build/bccray render -o bccray.png --stats
 # and prints one line per part and the total. Before the timed command the chroot gets what the
 # project's machines come with (g++, cmake, make, git), unless --bare (then install-deps.sh
 # installs the toolchain too, inside the time).
 # Needs root, debootstrap and network access to deb.debian.org; shares the host's cores (run it on
-# an otherwise idle machine). docs/building.md#build-times has the figures.
+# an otherwise idle machine). DIR stays afterwards, unmounted (rm -rf --one-file-system DIR, or
+# the next run, removes it). docs/building.md#build-times has the figures.
 set -euo pipefail
 bare=0
 if [ "${1:-}" = "--bare" ]; then
   bare=1
   shift
 fi
-dir=${1:-/tmp/bccray-fresh}
+dir=$(realpath -m "${1:-/tmp/bccray-fresh}")
 root=$dir/root
 repo=$(git -C "$(dirname "$0")/.." rev-parse --show-toplevel)
 [ "$(id -u)" -eq 0 ] || { echo "fresh-machine: run as root (debootstrap, chroot)" >&2; exit 2; }
@@ -27,9 +29,20 @@ cleanup() {
   done
 }
 trap cleanup EXIT
+# DIR is removed first only if this script made it (its marker file), never anything else.
+if [ -e "$dir" ] && [ ! -f "$dir/.bccray-fresh" ]; then
+  echo "fresh-machine: $dir exists and was not made by fresh-machine.sh: give a new directory" >&2
+  exit 2
+fi
 cleanup
-rm -rf "$dir"
+# Nothing of the host may stay mounted in the chroot when it goes (its /dev is bound there).
+if grep -q " $root/" /proc/mounts; then
+  echo "fresh-machine: $root still has mounts (see /proc/mounts): unmount them first" >&2
+  exit 1
+fi
+rm -rf --one-file-system "$dir"
 mkdir -p "$dir"
+touch "$dir/.bccray-fresh"
 echo "fresh-machine: debootstrap bookworm into $root"
 debootstrap --variant=minbase bookworm "$root" http://deb.debian.org/debian >"$dir/debootstrap.log" 2>&1
 # The same sources as a Debian 12 machine: main, updates and security.
