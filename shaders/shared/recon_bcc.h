@@ -204,6 +204,36 @@ BCC_INLINE float reconBCCSheared(vec3 q, int a, int sb, int sc)
     return ibilerp(e00, e10, e01, e11, tu, tv);
 }
 
+// The two neighbours of q one lattice unit apart along an axis off the stack axis (x: q's
+// coordinate there, s: that axis's shear sign, w: q_A, i: q's cell along the sheared coordinate):
+// each one's fraction along the sheared coordinate, from its own x +- 1.0, as reconBCCSheared
+// computes it, and whether its cell is the next one up (columns i + 1, i + 2) or down (i - 1, i).
+struct ShearedPair
+{
+    float tUp;
+    float tDown;
+    bool up;
+    bool down;
+};
+
+BCC_INLINE ShearedPair shearedPair(float x, int s, float w, int i)
+{
+    float xUp = x + 1.0f;
+    float xDown = x - 1.0f;
+    precise float uUp = (xUp - float(s) * w) * 0.5f;
+    precise float uDown = (xDown - float(s) * w) * 0.5f;
+    float fUp = floor(uUp);
+    float fDown = floor(uDown);
+    precise float tUp = uUp - fUp;
+    precise float tDown = uDown - fDown;
+    ShearedPair p;
+    p.tUp = tUp;
+    p.tDown = tDown;
+    p.up = int(fUp) > i;
+    p.down = int(fDown) < i;
+    return p;
+}
+
 // The central differences of the sheared reconstruction one lattice unit apart around q, per axis
 // f(q + e_i) - f(q - e_i), where each f is what reconBCCSheared gives at q +- e_i (q's coordinate
 // plus or minus 1.0, rounded), with the same corners, fractions and order of operations; but the
@@ -231,35 +261,17 @@ BCC_INLINE vec3 bccShearedDifferences(vec3 q, int a, int sb, int sc)
     float tw = cell.tw;
     int b0 = cell.b0;
     int c0 = cell.c0;
-    // The neighbours along B: their u, each from its own q_B +- 1.0 (v, w and tv are q's).
-    float qbUp = q[b] + 1.0f;
-    float qbDown = q[b] - 1.0f;
-    precise float uUp = (qbUp - float(sb) * w) * 0.5f;
-    precise float uDown = (qbDown - float(sb) * w) * 0.5f;
-    float fuUp = floor(uUp);
-    float fuDown = floor(uDown);
-    precise float tuUp = uUp - fuUp;
-    precise float tuDown = uDown - fuDown;
-    bool bUp = int(fuUp) > iu;     // its cell is the next along u: columns iu + 1, iu + 2
-    bool bDown = int(fuDown) < iu; // columns iu - 1, iu
-    // Along C: v from q_C +- 1.0 (u, w and tu are q's).
-    float qcUp = q[c] + 1.0f;
-    float qcDown = q[c] - 1.0f;
-    precise float vUp = (qcUp - float(sc) * w) * 0.5f;
-    precise float vDown = (qcDown - float(sc) * w) * 0.5f;
-    float fvUp = floor(vUp);
-    float fvDown = floor(vDown);
-    precise float tvUp = vUp - fvUp;
-    precise float tvDown = vDown - fvDown;
-    bool cUp = int(fvUp) > iv;
-    bool cDown = int(fvDown) < iv;
+    // The neighbours along B: their u, each from its own q_B +- 1.0 (v, w and tv are q's); along C
+    // their v from q_C +- 1.0 (u, w and tu are q's).
+    ShearedPair pb = shearedPair(q[b], sb, w, iu);
+    ShearedPair pc = shearedPair(q[c], sc, w, iv);
     // q's cell (k = 0), its sheared edges at columns iu, iu + 1 and rows iv, iv + 1 as
     // reconBCCSheared reads them; the extra column (k = 1: iu + 2 where the upper neighbour along
     // B leaves q's cell, else iu - 1; column j lies at B = 2j + sB*iw in plane iw) and the extra
     // row (k = 2, the same along C). A loop of three trips, one quad per plane each, so that a
     // shader holds two quad reads here.
-    int xb = bUp ? 4 : -2;
-    int yc = cUp ? 4 : -2;
+    int xb = pb.up ? 4 : -2;
+    int yc = pc.up ? 4 : -2;
     float e00 = 0.0f;
     float e10 = 0.0f;
     float e01 = 0.0f;
@@ -292,14 +304,16 @@ BCC_INLINE vec3 bccShearedDifferences(vec3 q, int a, int sb, int sc)
     }
     float tu = cell.tu;
     float tv = cell.tv;
-    float fbUp = ibilerp(bUp ? e10 : e00, bUp ? ex0 : e10, bUp ? e11 : e01, bUp ? ex1 : e11, tuUp, tv);
-    float fbDown = ibilerp(bDown ? ex0 : e00, bDown ? e00 : e10, bDown ? ex1 : e01, bDown ? e01 : e11, tuDown, tv);
-    float fcUp = ibilerp(cUp ? e01 : e00, cUp ? e11 : e10, cUp ? ey0 : e01, cUp ? ey1 : e11, tu, tvUp);
-    float fcDown = ibilerp(cDown ? ey0 : e00, cDown ? ey1 : e10, cDown ? e00 : e01, cDown ? e10 : e11, tu, tvDown);
+    float fbUp = ibilerp(pb.up ? e10 : e00, pb.up ? ex0 : e10, pb.up ? e11 : e01, pb.up ? ex1 : e11, pb.tUp, tv);
+    float fbDown =
+        ibilerp(pb.down ? ex0 : e00, pb.down ? e00 : e10, pb.down ? ex1 : e01, pb.down ? e01 : e11, pb.tDown, tv);
+    float fcUp = ibilerp(pc.up ? e01 : e00, pc.up ? e11 : e10, pc.up ? ey0 : e01, pc.up ? ey1 : e11, tu, pc.tUp);
+    float fcDown =
+        ibilerp(pc.down ? ey0 : e00, pc.down ? ey1 : e10, pc.down ? e00 : e01, pc.down ? e10 : e11, tu, pc.tDown);
     // On their own: the two along the stack axis, then the lower one along B and along C where
     // both of a pair leave q's cell (the extra column or row is the upper one's).
-    bool bBoth = bUp && bDown;
-    bool cBoth = cUp && cDown;
+    bool bBoth = pb.up && pb.down;
+    bool cBoth = pc.up && pc.down;
     int trips = 2 + (bBoth ? 1 : 0) + (cBoth ? 1 : 0);
     float faUp = 0.0f;
     float faDown = 0.0f;
