@@ -122,6 +122,10 @@ set(BCCRAY_SPIRV_HEADERS)
 set(BCCRAY_SPIRV_INCLUDES "")
 set(BCCRAY_SPIRV_RAYCAST_CASES "")
 set(BCCRAY_SPIRV_PROBE_CASES "")
+set(BCCRAY_SPIRV_FILTERED_CASES "")
+set(BCCRAY_SPIRV_PROBE_FILTERED_CASES "")
+# The schemes of BCC_SCHEME_FILTERED (shaders/shared/interface.h), by module name.
+set(BCCRAY_FILTERED_SCHEMES cc_trilinear bcc_sheared)
 # Each module: glslang without optimisation (a fraction of a second), then spirv-opt with
 # BCCRAY_SPIRV_OPT_PASSES, then spirv_embed writes the header (a declaration, and the assembler's
 # .incbin of the module: array initialisers of all 123 took GCC 6 s to parse). Optimised SPIR-V
@@ -244,8 +248,20 @@ foreach(scheme IN LISTS BCCRAY_SCHEMES)
       "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=${preclass}" ${keepHere})
     string(APPEND BCCRAY_SPIRV_RAYCAST_CASES
       "    case ${index} * BCC_FEATURE_SET_COUNT + ${fs}:\n        return {bccray_spirv_raycast_${scheme}_f${fs}, bccray_spirv_raycast_${scheme}_f${fs}_words};\n")
+    # Hardware filtering (shaders/filtered.glsl): the schemes of BCC_SCHEME_FILTERED, feature sets
+    # without pre-classification (its channels are reconstructed from the samples).
+    if(scheme IN_LIST BCCRAY_FILTERED_SCHEMES AND NOT preclass)
+      bccray_spirv(raycast ${scheme}_filtered_f${fs}
+        "-DBCC_SCHEME=${index};-DBCC_MODE=${mode};-DBCC_SHADING=${shading};-DBCC_PRECLASS=0;-DBCC_FETCH_FILTERED=1" ${keepHere})
+      string(APPEND BCCRAY_SPIRV_FILTERED_CASES
+        "    case ${index} * BCC_FEATURE_SET_COUNT + ${fs}:\n        return {bccray_spirv_raycast_${scheme}_filtered_f${fs}, bccray_spirv_raycast_${scheme}_filtered_f${fs}_words};\n")
+    endif()
     math(EXPR fs "${fs} + 1")
   endforeach()
+  if(scheme IN_LIST BCCRAY_FILTERED_SCHEMES)
+    bccray_spirv(probe ${scheme}_filtered "-DBCC_SCHEME=${index};-DBCC_FETCH_FILTERED=1")
+    string(APPEND BCCRAY_SPIRV_PROBE_FILTERED_CASES "    case ${index}: return {bccray_spirv_probe_${scheme}_filtered, bccray_spirv_probe_${scheme}_filtered_words};\n")
+  endif()
 endforeach()
 foreach(scheme IN LISTS BCCRAY_SPIRV_ONLY)
   if(NOT scheme IN_LIST BCCRAY_SCHEMES)

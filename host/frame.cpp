@@ -134,7 +134,8 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         return fail("the frame is " + std::to_string(P.image.x) + "x" + std::to_string(P.image.y) +
                     ", the GpuFrame " + std::to_string(f.width) + "x" + std::to_string(f.height) +
                     ": create a new frame for a new image size");
-    const Variant variant = Variant::of(frame, vol.brickCount, vol.brickShift, vol.packedView != VK_NULL_HANDLE);
+    const Variant variant =
+        Variant::of(frame, vol.brickCount, vol.brickShift, vol.packedView != VK_NULL_HANDLE, vol.hasFilteredImages());
     if (variant.latticeGradients && !vol.gradientView)
         return fail("the frame shades with lattice gradients, and the volume was created without them "
                     "(VolumeUpload::latticeGradients)");
@@ -227,6 +228,7 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         f.inputBytes[i] = in.size;
     }
     f.pipeline = *p;
+    f.filtered = variant.filtered;
     f.scheme = frame.scheme();
     // The set is written only when what it names changed: rewriting a set invalidates command
     // buffers that have recorded it.
@@ -243,8 +245,10 @@ Result<void> Renderer::Impl::writeFrame(FrameData& f, const VolumeData& vol, con
         // there (an unsigned texel buffer too): only pipelines that read them read the binding.
         views[kRaycastGradients] = vol.gradientView ? vol.gradientView : vol.views[0];
         views[kRaycastPacked] = vol.packedView ? vol.packedView : vol.views[0];
+        const auto filtered = vol.filteredViews();
         pipes.writeKernelSet(pipes.raycast, f.set.set, bufs, views,
-                             std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)));
+                             std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)),
+                             std::span<const VkImageView>(filtered.data(), vol.hasFilteredImages() ? filtered.size() : 0));
         f.volume = vol.id;
     }
     return {};

@@ -49,6 +49,16 @@ Result<void> DeviceMemory::init(const Device& d, bool stageUploads)
     return {};
 }
 
+std::uint32_t DeviceMemory::typeFor(std::uint32_t allowed, std::uint32_t preferred, VkMemoryPropertyFlags need) const
+{
+    if (allowed & (1u << preferred))
+        return preferred;
+    for (std::uint32_t i = 0; i < mem_.memoryTypeCount; ++i)
+        if ((allowed & (1u << i)) && (mem_.memoryTypes[i].propertyFlags & need) == need)
+            return i;
+    return ~0u;
+}
+
 Result<GpuBuffer> DeviceMemory::createBuffer(Registry& reg, std::uint64_t owner, VkDeviceSize size, const char* n,
                                              VkBufferUsageFlags usage, Memory memory)
 {
@@ -69,15 +79,10 @@ Result<GpuBuffer> DeviceMemory::createBuffer(Registry& reg, std::uint64_t owner,
     // What the buffer's use needs: the host writes device memory directly unless it is staged.
     const VkMemoryPropertyFlags need =
         memory != Memory::Device ? kHost : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | (staged_ ? 0 : kHost);
-    if (!(req.memoryTypeBits & (1u << type))) {
-        type = ~0u;
-        for (std::uint32_t i = 0; i < mem_.memoryTypeCount && type == ~0u; ++i)
-            if ((req.memoryTypeBits & (1u << i)) && (mem_.memoryTypes[i].propertyFlags & need) == need)
-                type = i;
-        if (type == ~0u) {
-            destroyBuffer(reg, owner, b);
-            return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
-        }
+    type = typeFor(req.memoryTypeBits, type, need);
+    if (type == ~0u) {
+        destroyBuffer(reg, owner, b);
+        return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
     }
     VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     mai.allocationSize = req.size;
@@ -114,6 +119,80 @@ void DeviceMemory::destroyBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& 
         bytes_ -= b.allocated;
     }
     b = GpuBuffer{};
+}
+
+Result<GpuImage> DeviceMemory::createImage3D(Registry& reg, std::uint64_t owner, VkFormat format, VkExtent3D extent,
+                                             const char* n)
+{
+    const Device& d = *d_;
+    GpuImage im;
+    VkImageCreateInfo ici{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    ici.imageType = VK_IMAGE_TYPE_3D;
+    ici.format = format;
+    ici.extent = extent;
+    ici.mipLevels = 1;
+    ici.arrayLayers = 1;
+    ici.samples = VK_SAMPLE_COUNT_1_BIT;
+    ici.tiling = VK_IMAGE_TILING_OPTIMAL;
+    ici.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    ici.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    ici.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    if (VkResult e = d.vk.CreateImage(d.device(), &ici, d.alloc, &im.image); e != VK_SUCCESS)
+        return vk::error(std::string("vkCreateImage (") + n + ")", e);
+    reg.own(owner, VK_OBJECT_TYPE_IMAGE, im.image);
+    VkMemoryRequirements req;
+    d.vk.GetImageMemoryRequirements(d.device(), im.image, &req);
+    const std::uint32_t type = typeFor(req.memoryTypeBits, deviceType_, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    if (type == ~0u) {
+        destroyImage(reg, owner, im);
+        return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
+    }
+    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    mai.allocationSize = req.size;
+    mai.memoryTypeIndex = type;
+    if (VkResult e = d.vk.AllocateMemory(d.device(), &mai, d.alloc, &im.memory); e != VK_SUCCESS) {
+        im.memory = VK_NULL_HANDLE;
+        destroyImage(reg, owner, im);
+        return vk::error(std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n, e);
+    }
+    reg.own(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, im.memory);
+    im.allocated = req.size;
+    ++allocations_;
+    bytes_ += req.size;
+    if (VkResult e = d.vk.BindImageMemory(d.device(), im.image, im.memory, 0); e != VK_SUCCESS) {
+        destroyImage(reg, owner, im);
+        return vk::error("binding image memory", e);
+    }
+    VkImageViewCreateInfo vci{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vci.image = im.image;
+    vci.viewType = VK_IMAGE_VIEW_TYPE_3D;
+    vci.format = format;
+    vci.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    if (VkResult e = d.vk.CreateImageView(d.device(), &vci, d.alloc, &im.view); e != VK_SUCCESS) {
+        im.view = VK_NULL_HANDLE;
+        destroyImage(reg, owner, im);
+        return vk::error("vkCreateImageView", e);
+    }
+    reg.own(owner, VK_OBJECT_TYPE_IMAGE_VIEW, im.view);
+    d.name(VK_OBJECT_TYPE_IMAGE, im.image, n);
+    d.name(VK_OBJECT_TYPE_IMAGE_VIEW, im.view, n);
+    d.name(VK_OBJECT_TYPE_DEVICE_MEMORY, im.memory, n);
+    return im;
+}
+
+void DeviceMemory::destroyImage(Registry& reg, std::uint64_t owner, GpuImage& im)
+{
+    const Device& d = *d_;
+    if (reg.disown(owner, VK_OBJECT_TYPE_IMAGE_VIEW, im.view))
+        d.vk.DestroyImageView(d.device(), im.view, d.alloc);
+    if (reg.disown(owner, VK_OBJECT_TYPE_IMAGE, im.image))
+        d.vk.DestroyImage(d.device(), im.image, d.alloc);
+    if (reg.disown(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, im.memory)) {
+        d.vk.FreeMemory(d.device(), im.memory, d.alloc);
+        --allocations_;
+        bytes_ -= im.allocated;
+    }
+    im = GpuImage{};
 }
 
 Result<void> DeviceMemory::ensureBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& b, VkDeviceSize size,

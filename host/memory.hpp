@@ -1,5 +1,5 @@
 // memory.hpp - device memory: the choice of memory types and the allocator (one allocation per
-// buffer, owned through the Registry), with the accounting RendererStats reports.
+// buffer or image, owned through the Registry), with the accounting RendererStats reports.
 #pragma once
 
 #include <cstdint>
@@ -20,6 +20,15 @@ struct GpuBuffer
     VkDeviceSize size = 0;      // what the buffer holds
     VkDeviceSize allocated = 0; // the memory allocated for it
     void* mapped = nullptr;     // null for device-local memory that the host cannot map
+};
+
+// A 3D image in device-local memory, and its view (hardware filtering: host/upload.cpp).
+struct GpuImage
+{
+    VkImage image = VK_NULL_HANDLE;
+    VkImageView view = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkDeviceSize allocated = 0;
 };
 
 // Where a buffer lives: Device, volumes and the frames' inputs (host-writable unless staged);
@@ -49,10 +58,19 @@ public:
     Result<void> ensureBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& b, VkDeviceSize size, const char* name,
                               VkBufferUsageFlags usage, Memory memory);
 
+    // A sampled 3D image of one level that transfers write (optimal tiling, device-local memory)
+    // and its view, owned by `owner` until destroyImage.
+    Result<GpuImage> createImage3D(Registry& reg, std::uint64_t owner, VkFormat format, VkExtent3D extent,
+                                   const char* name);
+    void destroyImage(Registry& reg, std::uint64_t owner, GpuImage& image);
+
     std::size_t allocations() const { return allocations_; }
     VkDeviceSize bytes() const { return bytes_; }
 
 private:
+    // `preferred` where the resource allows it, else the first allowed type with `need` (~0u: none).
+    std::uint32_t typeFor(std::uint32_t allowed, std::uint32_t preferred, VkMemoryPropertyFlags need) const;
+
     const Device* d_ = nullptr;
     VkPhysicalDeviceMemoryProperties mem_{};
     std::uint32_t deviceType_ = 0, uploadType_ = 0, readbackType_ = 0;

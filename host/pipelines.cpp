@@ -39,7 +39,7 @@ std::uint32_t Variant::key() const
            std::uint32_t(voxelType) << 4 | std::uint32_t(mode) << 6 | std::uint32_t(shading) << 8 |
            std::uint32_t(preclass) << 9 | std::uint32_t(jitter) << 10 | std::uint32_t(skip) << 11 |
            std::uint32_t(bricks - 1) << 12 | std::uint32_t(brickShift) << 15 | std::uint32_t(latticeGradients) << 20 |
-           std::uint32_t(packed) << 21 | std::uint32_t(block) << 22;
+           std::uint32_t(packed) << 21 | std::uint32_t(block) << 22 | std::uint32_t(filtered) << 23;
 }
 
 int Variant::featureSet() const
@@ -56,7 +56,7 @@ bool schemeReadsPackedNeighbours(Scheme s)
            s == Scheme::BCCBilinearMid;
 }
 
-Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours)
+Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours, bool filteredImages)
 {
     const sh::RenderParams& P = detail::paramsOf(frame);
     Variant v;
@@ -75,6 +75,9 @@ Variant Variant::of(const Frame& frame, int bricks, int brickShift, bool packedN
     v.brickShift = brickShift;
     v.block = P.ownedMin.w > 0.0f || glm::ivec3(P.storageOrigin) != glm::ivec3(0) ||
               glm::ivec3(P.storage) != glm::ivec3(P.lattice);
+    v.filtered = filteredImages && schemeHasHardwareFiltering(frame.scheme()) && !v.preclass && !v.block;
+    if (v.filtered)
+        v.packed = false;
     return v;
 }
 
@@ -85,11 +88,27 @@ Result<void> Pipelines::init(const Device& d, const std::string& cacheDir)
     raycast.bindings = kRaycastBindings;
     raycast.texelBindings = 1u << kRaycastTransfer | 1u << kRaycastGradients | 1u << kRaycastPacked;
     raycast.uniformBindings = 1u << kRaycastParams;
-    raycast.spirv = &raycastSpirv;
+    raycast.spirv = [](int scheme, int featureSet, bool filtered) {
+        return filtered ? filteredRaycastSpirv(scheme, featureSet) : raycastSpirv(scheme, featureSet);
+    };
     probe.name = "probe";
     probe.bindings = kProbeBindings;
     probe.uniformBindings = 1u << kProbeParams;
-    probe.spirv = [](int scheme, int) { return probeSpirv(scheme); };
+    probe.spirv = [](int scheme, int, bool filtered) { return filtered ? filteredProbeSpirv(scheme) : probeSpirv(scheme); };
+    VkSamplerCreateInfo sci{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    sci.magFilter = VK_FILTER_LINEAR;
+    sci.minFilter = VK_FILTER_LINEAR;
+    sci.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+    sci.addressModeU = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    sci.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    sci.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    sci.minLod = 0.0f;
+    sci.maxLod = 0.0f;
+    if (VkResult e = d.vk.CreateSampler(d.device(), &sci, d.alloc, &filteredSampler); e != VK_SUCCESS) {
+        filteredSampler = VK_NULL_HANDLE;
+        return vk::error("vkCreateSampler", e);
+    }
+    d.name(VK_OBJECT_TYPE_SAMPLER, filteredSampler, "bccray.filtered.sampler");
     if (auto e = createKernel(raycast); !e)
         return e;
     if (auto e = createKernel(probe); !e)
@@ -144,6 +163,9 @@ void Pipelines::destroy()
         d.vk.DestroyDescriptorSetLayout(d.device(), targetSetLayout, d.alloc);
     if (cache_)
         d.vk.DestroyPipelineCache(d.device(), cache_, d.alloc);
+    if (filteredSampler)
+        d.vk.DestroySampler(d.device(), filteredSampler, d.alloc);
+    filteredSampler = VK_NULL_HANDLE;
     targetLayout = VK_NULL_HANDLE;
     targetSetLayout = VK_NULL_HANDLE;
     cache_ = VK_NULL_HANDLE;
@@ -165,15 +187,23 @@ VkDescriptorType Kernel::typeOf(std::uint32_t i) const
 Result<void> Pipelines::createKernel(Kernel& k)
 {
     const Device& d = *d_;
-    VkDescriptorSetLayoutBinding b[kMaxBindings]{};
+    VkDescriptorSetLayoutBinding b[kMaxBindings + BCC_FILTERED_IMAGES]{};
     for (std::uint32_t i = 0; i < k.totalBindings(); ++i) {
         b[i].binding = i;
         b[i].descriptorType = k.typeOf(i);
         b[i].descriptorCount = 1;
         b[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     }
+    for (std::uint32_t i = 0; i < BCC_FILTERED_IMAGES; ++i) {
+        VkDescriptorSetLayoutBinding& f = b[k.filteredBinding() + i];
+        f.binding = k.filteredBinding() + i;
+        f.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+        f.descriptorCount = 1;
+        f.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+        f.pImmutableSamplers = &filteredSampler;
+    }
     VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    dsl.bindingCount = k.totalBindings();
+    dsl.bindingCount = k.totalBindings() + BCC_FILTERED_IMAGES;
     dsl.pBindings = b;
     if (VkResult e = d.vk.CreateDescriptorSetLayout(d.device(), &dsl, d.alloc, &k.setLayout); e != VK_SUCCESS) {
         k.setLayout = VK_NULL_HANDLE;
@@ -216,9 +246,10 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
     if (auto it = k.pipelines.find(slotKey); it != k.pipelines.end())
         return it->second;
     // Created on first use: a run pays only for the schemes and features it uses.
-    const auto code = k.spirv(s, variant.featureSet());
+    const auto code = k.spirv(s, variant.featureSet(), variant.filtered);
     if (code.empty())
-        return fail(ErrorCode::unsupported, "no SPIR-V embedded for scheme " + std::to_string(s) + " with these features");
+        return fail(ErrorCode::unsupported, "no SPIR-V embedded for scheme " + std::to_string(s) + " with these features" +
+                                                (variant.filtered ? " and hardware filtering" : ""));
     const std::int32_t constants[kConstantCount] = {variant.adaptive ? 1 : 0, variant.stackAxis,
                                                     variant.fetchBound ? 1 : 0, variant.voxelType, variant.mode,
                                                     variant.shading ? 1 : 0, variant.preclass ? 1 : 0,
@@ -245,7 +276,7 @@ Result<VkPipeline> Pipelines::kernelPipeline(Kernel& k, Scheme scheme, const Var
                           std::string(interpName(scheme)) + "." + kVoxelNames[variant.voxelType] + "." +
                           kModeNames[variant.mode] + ".axis" + std::to_string(variant.stackAxis) +
                           (variant.adaptive ? ".adaptive" : "") + (variant.fetchBound ? ".fetchbound" : "") +
-                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") + (variant.packed ? ".packed" : "") + (variant.block ? ".block" : "") +
+                          (variant.shading ? ".shaded" : "") + (variant.latticeGradients ? ".lattice-gradients" : "") + (variant.packed ? ".packed" : "") + (variant.block ? ".block" : "") + (variant.filtered ? ".filtered" : "") +
                           (variant.preclass ? ".preclass" : "") +
                           (variant.jitter ? ".jitter" : "") + (variant.skip ? ".skip" : "") +
                           (variant.bricks > 1 ? ".bricks" + std::to_string(variant.bricks) : "");
@@ -324,17 +355,20 @@ Result<DescriptorSet> Pipelines::allocateKernelSet(Registry& reg, std::uint64_t 
 {
     const std::uint32_t texels = std::uint32_t(std::popcount(k.texelBindings));
     const std::uint32_t uniforms = std::uint32_t(std::popcount(k.uniformBindings));
-    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS + texels},
+    VkDescriptorPoolSize ps[4] = {{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, BCC_MAX_BRICKS + texels},
                                   {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, k.bindings - 1 - texels - uniforms},
+                                  {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, BCC_FILTERED_IMAGES},
                                   {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, uniforms}};
-    return allocateSet(reg, owner, k.setLayout, std::span(ps, uniforms > 0 ? 3 : 2), n);
+    return allocateSet(reg, owner, k.setLayout, std::span(ps, uniforms > 0 ? 4 : 3), n);
 }
 
 void Pipelines::writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuffer* buffers,
-                               const VkBufferView* views, std::span<const VkBufferView> bricks) const
+                               const VkBufferView* views, std::span<const VkBufferView> bricks,
+                               std::span<const VkImageView> filtered) const
 {
     VkDescriptorBufferInfo infos[kMaxBindings];
-    VkWriteDescriptorSet writes[kMaxBindings];
+    VkDescriptorImageInfo images[BCC_FILTERED_IMAGES];
+    VkWriteDescriptorSet writes[kMaxBindings + BCC_FILTERED_IMAGES];
     for (std::uint32_t i = 0; i < k.totalBindings(); ++i) {
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstSet = set;
@@ -354,7 +388,17 @@ void Pipelines::writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuf
             writes[i].pBufferInfo = &infos[i];
         }
     }
-    d_->vk.UpdateDescriptorSets(d_->device(), k.totalBindings(), writes, 0, nullptr);
+    std::uint32_t n = k.totalBindings();
+    for (std::uint32_t i = 0; i < filtered.size() && i < BCC_FILTERED_IMAGES; ++i, ++n) {
+        images[i] = {VK_NULL_HANDLE, filtered[i], VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+        writes[n] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[n].dstSet = set;
+        writes[n].dstBinding = k.filteredBinding() + i;
+        writes[n].descriptorCount = 1;
+        writes[n].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+        writes[n].pImageInfo = &images[i];
+    }
+    d_->vk.UpdateDescriptorSets(d_->device(), n, writes, 0, nullptr);
 }
 
 } // namespace bccray

@@ -81,11 +81,15 @@ struct Variant
     bool latticeGradients = false; // shading from the lattice gradients
     bool packed = false;           // the scheme reads the volume's packed neighbours (fetchQuad)
     bool block = false;            // a block of the lattice (distributed rendering)
+    bool filtered = false;         // hardware filtering: the scheme's filtered module (a module, not a constant)
 
     std::uint32_t key() const;
     int featureSet() const; // the compiled feature set (raycastSpirv), -1 if none has it
     // The variant that renders `frame` from a volume of `bricks` bricks of 2^brickShift samples.
-    static Variant of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours = false);
+    // A volume with hardware-filtering images renders the schemes that have a filtered path with
+    // it, except pre-classified and block frames (they read the samples).
+    static Variant of(const Frame& frame, int bricks, int brickShift, bool packedNeighbours = false,
+                      bool filteredImages = false);
 };
 
 // One compute shader compiled per scheme, all with the same bindings (0..n-1: storage buffers,
@@ -106,7 +110,10 @@ struct Kernel
     bool isUniform(std::uint32_t i) const { return i < bindings && ((uniformBindings >> i) & 1u) != 0; }
     VkDescriptorType typeOf(std::uint32_t i) const;
     std::uint32_t totalBindings() const { return bindings + BCC_MAX_BRICKS - 1; }
-    std::span<const std::uint32_t> (*spirv)(int scheme, int featureSet) = nullptr;
+    // The hardware-filtering images (combined image samplers with the renderer's immutable
+    // sampler) follow: totalBindings() .. totalBindings() + BCC_FILTERED_IMAGES - 1.
+    std::uint32_t filteredBinding() const { return totalBindings(); }
+    std::span<const std::uint32_t> (*spirv)(int scheme, int featureSet, bool filtered) = nullptr;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
     VkPipelineLayout layout = VK_NULL_HANDLE;
     std::map<std::pair<int, std::uint32_t>, VkPipeline> pipelines; // (scheme, variant key)
@@ -142,8 +149,13 @@ public:
     Result<DescriptorSet> allocateKernelSet(Registry& reg, std::uint64_t owner, const Kernel& k, const char* name) const;
     // Binding 1 and n.. are the volume's bricks (views; bricks it does not have repeat brick 0);
     // the other bindings below n are views[i] where k.isTexel(i), else buffers[i].
+    // filtered: the volume's hardware-filtering image views (none: those bindings stay unwritten;
+    // only the filtered modules read them).
     void writeKernelSet(const Kernel& k, VkDescriptorSet set, const VkBuffer* buffers, const VkBufferView* views,
-                        std::span<const VkBufferView> bricks) const;
+                        std::span<const VkBufferView> bricks, std::span<const VkImageView> filtered = {}) const;
+    // Linear filtering, clamp to edge, normalised coordinates, one level: the immutable sampler of
+    // the hardware-filtering bindings.
+    VkSampler filteredSampler = VK_NULL_HANDLE;
 
 private:
     Result<void> createKernel(Kernel& k);

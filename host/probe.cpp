@@ -28,6 +28,7 @@ Result<std::uint64_t> Renderer::Impl::createProbe(const VolumeData& vol, const s
     pv.voxelType = voxelCode(vol.type);
     pv.bricks = vol.brickCount;
     pv.brickShift = vol.brickShift;
+    pv.filtered = vol.hasFilteredImages() && schemeHasHardwareFiltering(scheme);
     auto pipe = pipes.kernelPipeline(pipes.probe, scheme, pv);
     if (!pipe)
         return pipe.failure();
@@ -68,8 +69,10 @@ Result<std::uint64_t> Renderer::Impl::createProbe(const VolumeData& vol, const s
     buffers[kProbeParams] = p.params.buffer;
     buffers[kProbePoints] = p.points.buffer;
     buffers[kProbeValues] = p.values.buffer;
+    const auto filtered = vol.filteredViews();
     pipes.writeKernelSet(pipes.probe, p.set.set, buffers, nullptr,
-                         std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)));
+                         std::span<const VkBufferView>(vol.views.data(), std::size_t(vol.brickCount)),
+                         std::span<const VkImageView>(filtered.data(), vol.hasFilteredImages() ? filtered.size() : 0));
     return p.id;
 }
 

@@ -138,7 +138,8 @@ Result<VolumeInfo> Renderer::volumeInfo(GpuVolume v) const
         info.bricks = d->brickCount;
         for (int b = 0; b < d->brickCount; ++b)
             info.bytes += d->bricks[b].size;
-        info.uploadPending = d->staging[0].buffer != VK_NULL_HANDLE;
+        info.uploadPending = d->staging[0].buffer != VK_NULL_HANDLE || d->filteredStaging.buffer != VK_NULL_HANDLE;
+        info.hardwareFiltering = d->hasFilteredImages();
         info.deviceBytes = impl_->bytesOf(*d);
         return info;
     });
@@ -151,7 +152,8 @@ Result<void> Renderer::preparePipeline(GpuVolume vol, const Frame& frame)
         if (!d)
             return notThis("volume");
         auto p = impl_->pipes.kernelPipeline(impl_->pipes.raycast, frame.scheme(),
-                                            Variant::of(frame, d->brickCount, d->brickShift, d->packedView != VK_NULL_HANDLE));
+                                            Variant::of(frame, d->brickCount, d->brickShift, d->packedView != VK_NULL_HANDLE,
+                                                        d->hasFilteredImages()));
         if (!p)
             return p.failure();
         return {};
@@ -226,6 +228,7 @@ Result<FrameInfo> Renderer::frameInfo(GpuFrame f) const
         info.volume = GpuVolume(fd->volume, impl_.get());
         info.volumeAlive = impl_->volumes.count(fd->volume) == 1;
         info.timestamps = fd->timestamps != VK_NULL_HANDLE;
+        info.hardwareFiltering = fd->filtered;
         info.target = fd->target.kind;
         info.deviceBytes = impl_->bytesOf(*fd);
         return info;

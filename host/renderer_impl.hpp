@@ -39,6 +39,17 @@ struct VolumeData
     // copy on CC, one per stack axis on BCC (upload.cpp: packNeighbourQuads).
     GpuBuffer packed, packedStaging;
     VkBufferView packedView = VK_NULL_HANDLE;
+    // Hardware filtering (VolumeUpload::hardwareFiltering): CC one image, BCC one per coset
+    // (shaders/filtered.glsl), and the staging buffer they are copied from until finishUpload.
+    std::array<GpuImage, BCC_FILTERED_IMAGES> filtered{};
+    GpuBuffer filteredStaging;
+    bool hasFilteredImages() const { return filtered[0].view != VK_NULL_HANDLE; }
+    // The views of both bindings (CC: its one image at both, so that every module's declarations
+    // are bound).
+    std::array<VkImageView, BCC_FILTERED_IMAGES> filteredViews() const
+    {
+        return {filtered[0].view, filtered[1].view ? filtered[1].view : filtered[0].view};
+    }
     Lattice lattice;
     VoxelType type = VoxelType::Float32;
 };
@@ -60,6 +71,7 @@ struct FrameData
     int width = 0, height = 0;
     Scheme scheme = Scheme::CCTrilinear;
     VkPipeline pipeline = VK_NULL_HANDLE;
+    bool filtered = false; // the pipeline reads the volume's filtered images
     RenderTarget target; // setTarget's
     DescriptorSet targetSet; // the image pass's
     VkPipeline targetPipeline = VK_NULL_HANDLE;

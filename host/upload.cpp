@@ -1,10 +1,13 @@
 // Volumes: bricks in device memory, written directly or through staging copies that are recorded
 // into the application's command buffer or submitted by the helper.
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <bccray/gradients.hpp>
 
@@ -124,7 +127,121 @@ void packNeighbourQuads(const Volume& vol, unsigned char* out)
     }
 }
 
+// Hardware filtering (shaders/filtered.glsl): the images' format for a voxel type (VK_FORMAT_UNDEFINED:
+// none; int16's SNORM would map -32768 onto -32767).
+VkFormat filteredFormat(VoxelType t)
+{
+    switch (t) {
+    case VoxelType::UInt8: return VK_FORMAT_R8_UNORM;
+    case VoxelType::UInt16: return VK_FORMAT_R16_UNORM;
+    case VoxelType::Float32: return VK_FORMAT_R32_SFLOAT;
+    default: return VK_FORMAT_UNDEFINED;
+    }
+}
+
+// The copies into the filtered images, one region per plane (BCC) or one for the whole volume
+// (CC), from a buffer holding the samples as stored: image i's regions are regions[i]. The layout
+// of the BCC cosets' images: filtered.glsl.
+struct FilteredLayout
+{
+    std::array<VkExtent3D, BCC_FILTERED_IMAGES> extents{};
+    std::array<std::vector<VkBufferImageCopy>, BCC_FILTERED_IMAGES> regions;
+    int images = 0;
+};
+
+FilteredLayout filteredLayout(const Lattice& l, std::uint64_t width)
+{
+    FilteredLayout f;
+    const auto nx = std::uint32_t(l.dims.x), ny = std::uint32_t(l.dims.y), nz = std::uint32_t(l.dims.z);
+    auto region = [&](std::uint32_t plane, std::uint32_t slice, std::uint32_t depth) {
+        VkBufferImageCopy r{};
+        r.bufferOffset = VkDeviceSize(plane) * nx * ny * width;
+        r.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        r.imageOffset = {0, 0, std::int32_t(slice)};
+        r.imageExtent = {nx, ny, depth};
+        return r;
+    };
+    if (l.grid == Grid::CC) {
+        f.images = 1;
+        f.extents[0] = {nx, ny, nz};
+        f.regions[0].push_back(region(0, 0, nz));
+        return f;
+    }
+    f.images = 2;
+    auto& primary = f.regions[0];
+    auto& secondary = f.regions[1];
+    secondary.push_back(region(0, 0, 1));
+    for (std::uint32_t k = 0; k < nz; ++k) {
+        if (k % 2 == 0)
+            primary.push_back(region(k, k / 2, 1));
+        else
+            secondary.push_back(region(k, k / 2 + 1, 1));
+    }
+    if (nz % 2 == 0)
+        primary.push_back(region(nz - 1, std::uint32_t(primary.size()), 1));
+    else
+        secondary.push_back(region(nz - 1, std::uint32_t(secondary.size()), 1));
+    f.extents[0] = {nx, ny, std::uint32_t(primary.size())};
+    f.extents[1] = {nx, ny, std::uint32_t(secondary.size())};
+    return f;
+}
+
+// The filtered images: UNDEFINED -> TRANSFER_DST_OPTIMAL, the copies from the staging buffer,
+// then -> SHADER_READ_ONLY_OPTIMAL for the compute shaders' reads.
+void recordFilteredCopies(const Device& dev, VkCommandBuffer cmd, const VolumeData& v, const FilteredLayout& layout)
+{
+    VkImageMemoryBarrier bars[BCC_FILTERED_IMAGES]{};
+    const auto count = std::uint32_t(layout.images);
+    for (std::uint32_t i = 0; i < count; ++i) {
+        bars[i] = {VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        bars[i].srcAccessMask = 0;
+        bars[i].dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        bars[i].oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+        bars[i].newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        bars[i].srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        bars[i].dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        bars[i].image = v.filtered[i].image;
+        bars[i].subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    }
+    dev.vk.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
+                              nullptr, count, bars);
+    for (std::uint32_t i = 0; i < count; ++i)
+        dev.vk.CmdCopyBufferToImage(cmd, v.filteredStaging.buffer, v.filtered[i].image,
+                                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, std::uint32_t(layout.regions[i].size()),
+                                    layout.regions[i].data());
+    for (std::uint32_t i = 0; i < count; ++i) {
+        bars[i].srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        bars[i].dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        bars[i].oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        bars[i].newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+    }
+    dev.vk.CmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
+                              0, nullptr, count, bars);
+}
+
 } // namespace
+
+bool schemeHasHardwareFiltering(Scheme s)
+{
+    return BCC_SCHEME_FILTERED(int(s));
+}
+
+double hardwareFilteringErrorBound(Scheme s, int subTexelBits, int maxDimension, VoxelType type, double range,
+                                   double magnitude)
+{
+    if (!schemeHasHardwareFiltering(s) || subTexelBits < 0 || maxDimension < 1 || !(range >= 0.0) ||
+        !(magnitude >= 0.0))
+        return 0.0;
+    // docs/design.md#hardware-filtering: the three fractions of the weights rounded to 2^-b, the
+    // three coordinates rounded in float, BCC's 2^-10 of a texel along the plane's axis; then the
+    // filter's arithmetic: each of its three levels of linear interpolation may round to the
+    // format's step (one sample unit of R8_UNORM and R16_UNORM), and float rounding.
+    const double weights = 3.0 * std::ldexp(1.0, -subTexelBits);
+    const double coordinates = 3.0 * 4.0 * (double(maxDimension) + 1.0) * std::ldexp(1.0, -24);
+    const double plane = schemeGrid(s) == Grid::BCC ? std::ldexp(1.0, -10) : 0.0;
+    const double step = type == VoxelType::UInt8 || type == VoxelType::UInt16 ? 1.0 : 0.0;
+    return (weights + coordinates + plane) * range + 3.0 * step + std::ldexp(1.0, -11) * magnitude;
+}
 
 Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const VolumeUpload& upload)
 {
@@ -184,6 +301,32 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
     if (upload.latticeGradients)
         if (auto e = secondBuffer(VK_FORMAT_R32_UINT, "lattice gradients", count); !e)
             return e.failure();
+    const VkFormat imageFormat = upload.hardwareFiltering ? filteredFormat(vol.type()) : VK_FORMAT_UNDEFINED;
+    const FilteredLayout images = upload.hardwareFiltering ? filteredLayout(vol.lattice, width) : FilteredLayout{};
+    if (upload.hardwareFiltering) {
+        if (imageFormat == VK_FORMAT_UNDEFINED)
+            return fail(ErrorCode::unsupported, std::string("hardware filtering takes uint8, uint16 or float32 samples, not ") +
+                                                    std::string(voxelTypeName(vol.type())));
+        if (!upload.commands && !upload.queue)
+            return fail("hardware filtering copies the samples into images on the device: createVolume needs a "
+                        "command buffer or a queue (VolumeUpload)");
+        VkFormatProperties ip{};
+        dev.vk.GetPhysicalDeviceFormatProperties(dev.h.physicalDevice, imageFormat, &ip);
+        const VkFormatFeatureFlags need = VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT | VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT |
+                                          VK_FORMAT_FEATURE_TRANSFER_DST_BIT;
+        if ((ip.optimalTilingFeatures & need) != need)
+            return fail(ErrorCode::unsupported, "the device cannot filter " + std::string(voxelTypeName(vol.type())) +
+                                                    " samples linearly in a 3D image (hardware filtering)");
+        const std::uint32_t most = dev.props.limits.maxImageDimension3D;
+        for (int i = 0; i < images.images; ++i) {
+            const VkExtent3D e = images.extents[std::size_t(i)];
+            if (e.width > most || e.height > most || e.depth > most)
+                return fail(ErrorCode::unsupported, "hardware filtering: an image of " + std::to_string(e.width) + "x" +
+                                                        std::to_string(e.height) + "x" + std::to_string(e.depth) +
+                                                        " texels exceeds this device's maxImageDimension3D (" +
+                                                        std::to_string(most) + ")");
+        }
+    }
     // From here on destroyVolume() releases whatever was made.
     VolumeData& v = volumes[++nextId];
     v.id = nextId;
@@ -255,10 +398,29 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
             !e)
             return fails(e.failure());
     }
-    if (!mem.staged())
+    if (upload.hardwareFiltering) {
+        for (int i = 0; i < images.images; ++i) {
+            const std::string label = "bccray.volume.filtered" + std::to_string(i);
+            auto im = mem.createImage3D(reg, v.id, imageFormat, images.extents[std::size_t(i)], label.c_str());
+            if (!im)
+                return fails(im.failure());
+            v.filtered[std::size_t(i)] = *im;
+        }
+        auto st = mem.createBuffer(reg, v.id, bytes, "bccray.volume.filtered.staging", VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                   Memory::Upload);
+        if (!st)
+            return fails(st.failure());
+        v.filteredStaging = *st;
+        std::memcpy(st->mapped, src, bytes);
+    }
+    if (!mem.staged() && !upload.hardwareFiltering)
         return v.id;
-    // Staging copies, then one barrier: transfer writes -> the shaders' reads.
+    // Staging copies, then barriers: transfer writes -> the shaders' reads.
     auto record = [&](VkCommandBuffer cmd) {
+        if (v.hasFilteredImages())
+            recordFilteredCopies(dev, cmd, v, images);
+        if (!mem.staged())
+            return;
         for (int b = 0; b < v.brickCount; ++b) {
             const VkBufferCopy region{0, 0, v.staging[b].size};
             dev.vk.CmdCopyBuffer(cmd, v.staging[b].buffer, v.bricks[b].buffer, 1, &region);
@@ -293,6 +455,7 @@ void Renderer::Impl::finishUpload(VolumeData& v)
         mem.destroyBuffer(reg, v.id, b);
     mem.destroyBuffer(reg, v.id, v.gradientStaging);
     mem.destroyBuffer(reg, v.id, v.packedStaging);
+    mem.destroyBuffer(reg, v.id, v.filteredStaging);
 }
 
 void Renderer::Impl::destroyVolume(VolumeData& v)
@@ -311,6 +474,9 @@ void Renderer::Impl::destroyVolume(VolumeData& v)
         dev.vk.DestroyBufferView(dev.device(), v.packedView, dev.alloc);
     mem.destroyBuffer(reg, v.id, v.packed);
     mem.destroyBuffer(reg, v.id, v.packedStaging);
+    for (auto& im : v.filtered)
+        mem.destroyImage(reg, v.id, im);
+    mem.destroyBuffer(reg, v.id, v.filteredStaging);
     volumes.erase(v.id); // v is gone
 }
 
@@ -320,6 +486,9 @@ VkDeviceSize Renderer::Impl::bytesOf(const VolumeData& v) const
     for (int b = 0; b < v.brickCount; ++b)
         n += v.bricks[b].allocated + v.staging[b].allocated;
     n += v.gradients.allocated + v.gradientStaging.allocated + v.packed.allocated + v.packedStaging.allocated;
+    for (const auto& im : v.filtered)
+        n += im.allocated;
+    n += v.filteredStaging.allocated;
     return n;
 }
 

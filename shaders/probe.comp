@@ -1,6 +1,7 @@
 #version 450
 // probe.comp - evaluates one scheme at a batch of world positions (`bccray probe`). Compiled once
-// per scheme with -DBCC_SCHEME=<BCC_SCHEME_*>; the same shared code as the CPU's probeCpu().
+// per scheme with -DBCC_SCHEME=<BCC_SCHEME_*>; the same shared code as the CPU's probeCpu(). With
+// -DBCC_FETCH_FILTERED: the scheme's hardware-filtered path (filtered.glsl).
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/interface.h"
@@ -35,6 +36,14 @@ vec4 fetchQuad(int index, int db, int dc)
 int stackAxis() { return P.shear.x; }
 bool storedBlock() { return false; } // probes read whole lattices (probeParams)
 
+#ifdef BCC_FETCH_FILTERED
+#define BCC_FILTERED_BINDING BCC_PROBE_BINDING_FILTERED
+#include "filtered.glsl"
+float probeAt(vec3 q) { return reconFiltered(q); }
+#else
+float probeAt(vec3 q) { return reconstructScheme(BCC_SCHEME, q); }
+#endif
+
 void main()
 {
     P = Pin;
@@ -43,5 +52,5 @@ void main()
     if (index >= uint(P.image.x))
         return;
     vec4 p = points[index];
-    values[index] = reconstructScheme(BCC_SCHEME, worldToLattice(vec3(p.x, p.y, p.z)));
+    values[index] = probeAt(worldToLattice(vec3(p.x, p.y, p.z)));
 }

@@ -143,8 +143,17 @@ bool jitterEnabled() { return kJitter; }
 bool skippingEnabled() { return kSkip; }
 bool latticeGradientsEnabled() { return kShading && kLatticeGradients; }
 bool schemeGradientEnabled() { return schemeHasGradient(BCC_SCHEME); }
+#ifdef BCC_FETCH_FILTERED
+// Hardware filtering (filtered.glsl): the value and its central differences (six filtered
+// fetches) through the images; the lattice gradients' channels stay exact (their texel buffer).
+#define BCC_FILTERED_BINDING BCC_RAYCAST_BINDING_FILTERED
+#include "filtered.glsl"
+bool schemeDifferencesEnabled() { return false; }
+float reconstructAt(vec3 q) { return gChannel < 0 ? reconFiltered(q) : reconstructScheme(BCC_SCHEME, q); }
+#else
 bool schemeDifferencesEnabled() { return schemeHasDifferences(BCC_SCHEME); }
 float reconstructAt(vec3 q) { return reconstructScheme(BCC_SCHEME, q); }
+#endif
 float sampleWorld(vec3 p) { return reconstructAt(worldToLattice(p)); }
 
 void main()

@@ -118,6 +118,8 @@ bccray_test(test_conformance vulkan test_conformance.cpp)
 bccray_test(test_features vulkan test_features.cpp test_gradients.cpp test_fetch.cpp)
 bccray_test(test_skipping vulkan test_skipping.cpp test_macrocells.cpp test_clipping.cpp)
 bccray_test(test_distributed vulkan test_distributed.cpp)
+# Hardware filtering (`--fetch hardware`): the derived error bound against the exact path.
+bccray_test(test_filtered vulkan test_filtered.cpp)
 # MPI runs of the command (issue 21): not under the sanitizers, whose leak checker reports
 # OpenMPI's own allocations at exit.
 if(BCCRAY_MPI AND NOT BCCRAY_SANITIZE)

@@ -180,6 +180,18 @@ std::string writeDiffImage(const std::string& name, const RenderOutput& a, const
 
 // d/dp of marschnerLobb (volume.cpp): f = (1 - sin(pi z/2) + alpha (1 + rho(r))) / (2 (1 + alpha)),
 // rho(r) = cos(2 pi fM cos(pi r/2)), r = |(x, y)|.
+TransferFunction rampFor(const Volume& v)
+{
+    const double lo = v.minValue, hi = v.maxValue;
+    TransferFunction tf;
+    tf.points = {{lo, {0.1, 0.2, 0.8, 0.0}},
+                 {lo + 0.45 * (hi - lo), {0.9, 0.6, 0.2, 0.05}},
+                 {lo + 0.6 * (hi - lo), {1.0, 0.9, 0.7, 0.4}},
+                 {hi, {1.0, 1.0, 1.0, 0.8}}};
+    REQUIRE(tf.validate().ok());
+    return tf;
+}
+
 glm::dvec3 mlGradient(glm::dvec3 p)
 {
     constexpr double alpha = 0.25, fM = 6.0;

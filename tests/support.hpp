@@ -37,6 +37,9 @@ struct ImageDiff
 
 ImageDiff compareImages(const RenderOutput& a, const RenderOutput& b);
 
+// A ramp over the volume's range, translucent and opaque enough to show structure.
+TransferFunction rampFor(const Volume& v);
+
 // d/dp of marschnerLobb (<bccray/volume.hpp>), analytic.
 glm::dvec3 mlGradient(glm::dvec3 p);
 

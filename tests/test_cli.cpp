@@ -123,6 +123,8 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "render --volume /etc/hostname --raw-type uint8",
         "render --backend cpu --device 0",
         "probe --backend cpu --device 0 --points /dev/null",
+        "render --backend cpu --fetch hardware",
+        "render --fetch trilinear",
         "render --tf /",
         "probe --backend cpu --points /",
     };
@@ -134,6 +136,37 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         CHECK(r.err.rfind("bccray: error: ", 0) == 0);
         CHECK(onlyExpectedFiles(dir));
     }
+}
+
+TEST_CASE("cli: --fetch hardware renders the schemes that have it through it, the others exactly with a note")
+{
+    const std::string dir = bccray::test::scratchDir("cli-fetch-hardware");
+    const std::string out = " -o '" + dir + "/out.png' --size 24x24 --res 12 --stats";
+    struct Case
+    {
+        const char* args;
+        const char* fetch;
+        bool note;
+    };
+    for (const Case& c : {Case{"--grid cc --interp trilinear", "hardware", false},
+                          Case{"--grid bcc --interp sheared", "hardware", false},
+                          Case{"--grid bcc --interp barycentric", "texel", true},
+                          Case{"--grid cc --interp trilinear --classification pre", "texel", true}}) {
+        CAPTURE(c.args);
+        Run r = runBccray(std::string("render --validate --fetch hardware ") + c.args + out, dir);
+        REQUIRE(r.code == 0);
+        CHECK(r.out.find(std::string("\"fetch\":\"") + c.fetch + "\"") != std::string::npos);
+        CHECK((r.err.find("--fetch hardware:") != std::string::npos) == c.note);
+        CHECK(lines(r.err) == (c.note ? 1 : 0));
+    }
+    // probe: the same values within the bound is test_filtered's; here the note.
+    writeFile(dir + "/points.txt", "0.5 0.5 0.5\n");
+    Run p = runBccray("probe --validate --fetch hardware --synth ml --res 8 --grid bcc --interp barycentric --points '" +
+                          dir + "/points.txt'",
+                      dir);
+    CHECK(p.code == 0);
+    CHECK(lines(p.out) == 1);
+    CHECK(p.err.find("is evaluated exactly") != std::string::npos);
 }
 
 TEST_CASE("cli: a directory as output is refused before rendering")

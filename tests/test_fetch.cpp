@@ -41,19 +41,6 @@ Volume mlOfType(Grid grid, int N, VoxelType t)
     return v;
 }
 
-// A ramp over the volume's range, opaque enough to show structure.
-TransferFunction rampFor(const Volume& v)
-{
-    const double lo = v.minValue, hi = v.maxValue;
-    TransferFunction tf;
-    tf.points = {{lo, {0.1, 0.2, 0.8, 0.0}},
-                 {lo + 0.45 * (hi - lo), {0.9, 0.6, 0.2, 0.05}},
-                 {lo + 0.6 * (hi - lo), {1.0, 0.9, 0.7, 0.4}},
-                 {hi, {1.0, 1.0, 1.0, 0.8}}};
-    REQUIRE(tf.validate().ok());
-    return tf;
-}
-
 } // namespace
 
 TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly as the CPU")
@@ -109,7 +96,7 @@ TEST_CASE("fetch: packed neighbours render every scheme that reads quads exactly
             // plane (ML's own box lies inside its lattice).
             vol.boxMin = vol.lattice.position(glm::ivec3(0)) - vol.lattice.spacing;
             vol.boxMax = vol.lattice.position(vol.lattice.dims - 1) + vol.lattice.spacing;
-            const TransferFunction tf = rampFor(vol);
+            const TransferFunction tf = test::rampFor(vol);
             for (const Setting& st : settings)
                 for (const View& v : views) {
                     const std::string view = v.name;

@@ -18,6 +18,7 @@ Result<std::unique_ptr<VulkanSession>> BackendOptions::open() const
         return s.failure();
     s->packedNeighbours = fetch == "packed";
     s->packedAuto = fetch == "auto";
+    s->hardwareFiltering = fetch == "hardware";
     return std::make_unique<VulkanSession>(std::move(*s));
 }
 

@@ -179,9 +179,12 @@ void BackendOptions::add(CLI::App& cmd)
     cmd.add_option("--fetch", fetch,
                    "Vulkan volume reads: texel (one texel per sample), packed (each sample's 2x2 in-plane "
                    "neighbours in one texel, 4x the memory on CC, 12x on BCC (a copy per stack axis); CC "
-                   "trilinear and BCC sheared read 2 texels instead of 8, the same image), or auto (packed "
-                   "where the scheme reads them and the copies take at most 1 GiB)")
-        ->check(CLI::IsMember({"auto", "texel", "packed"}))
+                   "trilinear and BCC sheared read 2 texels instead of 8, the same image), auto (packed "
+                   "where the scheme reads them and the copies take at most 1 GiB), or hardware (CC trilinear "
+                   "and BCC sheared through the device's linear filtering of 3D images: 1 and 2 fetches, not "
+                   "the exact values but within a derived bound, docs/design.md#hardware-filtering; other "
+                   "schemes render exactly)")
+        ->check(CLI::IsMember({"auto", "texel", "packed", "hardware"}))
         ->capture_default_str();
     cmd.add_flag("--no-cache", noCache,
                  "Neither read nor write the Vulkan pipeline cache ($XDG_CACHE_HOME/bccray, else ~/.cache/bccray)");
@@ -193,8 +196,8 @@ Result<void> BackendOptions::check() const
         return fail("--validate applies to the Vulkan backend only");
     if (!device.empty() && !vulkan())
         return fail("--device applies to the Vulkan backend only");
-    if (fetch == "packed" && !vulkan())
-        return fail("--fetch packed applies to the Vulkan backend only");
+    if ((fetch == "packed" || fetch == "hardware") && !vulkan())
+        return fail("--fetch " + fetch + " applies to the Vulkan backend only");
     return {};
 }
 

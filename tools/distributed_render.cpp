@@ -289,6 +289,10 @@ int runDistributedRender(const RenderOptions& cli, const CLI::App& cmd, const Di
         if (auto s = eff->backend.open(); s) {
             session = std::move(*s);
             deviceName = session->context->deviceName();
+            // Blocks render from their samples (renderer.hpp: VolumeUpload::hardwareFiltering).
+            if (session->hardwareFiltering && rank == 0)
+                std::fprintf(stderr, "bccray: note: --fetch hardware: the blocks of a distributed render render exactly\n");
+            session->hardwareFiltering = false;
         } else {
             rendered = s.failure();
         }

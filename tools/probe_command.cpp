@@ -80,6 +80,10 @@ int runProbe(const ProbeOptions& o)
     if (!opened)
         return error(kExitFailure, opened.error());
     std::unique_ptr<VulkanSession> session = std::move(*opened);
+    if (session && session->hardwareFiltering && !schemeHasHardwareFiltering(*scheme))
+        std::fprintf(stderr, "bccray: note: --fetch hardware: %s %s is evaluated exactly (hardware filtering covers "
+                             "CC trilinear and BCC sheared)\n",
+                     std::string(gridName(schemeGrid(*scheme))).c_str(), std::string(interpName(*scheme)).c_str());
     auto probed = probeValues(session.get(), *vol, at, *scheme, *pts, o.backend.threads);
     if (!probed)
         return error(kExitFailure, probed.error());

@@ -81,7 +81,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
     double uploadMs = 0.0, pipelineMs = 0.0;
     std::vector<double> renderMs;
     bool timestamped = false;
-    bool packed = false;
+    bool packed = false, filtered = false;
     std::unique_ptr<VulkanSession> session;
     if (o.backend.vulkan()) {
         auto s = o.backend.open();
@@ -98,6 +98,11 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         renderMs = r->renderMs;
         timestamped = r->timestamped;
         packed = r->packed;
+        filtered = r->filtered;
+        if (session->hardwareFiltering && !filtered)
+            std::fprintf(stderr, "bccray: note: --fetch hardware: %s renders exactly (hardware filtering covers CC "
+                                 "trilinear and BCC sheared, without pre-classification)\n",
+                         (std::string(gridName(grid)) + " " + std::string(interpName(scheme))).c_str());
     } else {
         deviceName = "cpu";
         for (int i = 0; i < o.repeat; ++i) {
@@ -136,7 +141,7 @@ int runRender(const RenderOptions& cli, const CLI::App& cmd)
         j["mode"] = modeName(rs.mode);
         j["shading"] = rs.shading.enabled && rs.mode != RenderMode::MIP;
         j["gradients"] = gradientsName(rs.shading.gradients);
-        j["fetch"] = packed ? "packed" : "texel";
+        j["fetch"] = filtered ? "hardware" : packed ? "packed" : "texel";
         j["classification"] = rs.preclassify ? "pre" : "post";
         j["dims"] = {vol->lattice.dims.x, vol->lattice.dims.y, vol->lattice.dims.z};
         j["lattice_samples"] = vol->lattice.sampleCount();

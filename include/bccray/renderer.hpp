@@ -141,7 +141,32 @@ struct VolumeUpload
     // memory, packedNeighbourBytes), read by sheared trilinear (2 texels instead of 8) and the
     // plane schemes. All in one texel buffer, which must hold them (maxTexelBufferElements).
     bool packedNeighbours = false;
+    // Also copy the samples into 3D images that the device filters (hardware filtering): frames
+    // and probes of CC trilinear and BCC sheared then reconstruct the value with linearly filtered
+    // fetches (CC: one; BCC: one from each coset's image, and a linear interpolation between them)
+    // instead of eight texel reads and the interpolation arithmetic. Not the CPU's values bit for
+    // bit: the device's filter weights are fixed point (subTexelPrecisionBits); the difference is
+    // bounded by hardwareFilteringErrorBound (docs/design.md#hardware-filtering). Other schemes,
+    // pre-classified frames and blocks of a lattice render exactly from the texel buffers, and so
+    // do the lattice gradients' channels. Samples of uint8, uint16 (R8_UNORM, R16_UNORM) or
+    // float32 (R32_SFLOAT, where the device filters it linearly), each image within
+    // maxImageDimension3D; the copy needs `commands` or `queue` whatever the memory (images are
+    // written by the device). Adds the samples' memory once more (BCC: and up to three planes).
+    bool hardwareFiltering = false;
 };
+
+// Whether frames and probes of scheme s use a volume's hardware-filtering images (CC trilinear
+// and BCC sheared).
+bool schemeHasHardwareFiltering(Scheme s);
+
+// The most a hardware-filtered value may differ from the exact path's at the same point, for a
+// device whose filter weights have `subTexelBits` fractional bits
+// (VkPhysicalDeviceLimits::subTexelPrecisionBits), a volume of samples of `type` whose largest
+// dimension is `maxDimension`, where the samples that the scheme reads there span `range`
+// (largest less smallest) and are at most `magnitude` in absolute value. Derived in
+// docs/design.md#hardware-filtering; tests/test_filtered.cpp checks it.
+double hardwareFilteringErrorBound(Scheme s, int subTexelBits, int maxDimension, VoxelType type, double range,
+                                   double magnitude);
 
 // The device memory that VolumeUpload::packedNeighbours adds for `vol`, in bytes: 4 times the
 // samples' bytes on CC; on BCC 12 times, and a plane more per copy. What an application weighs
@@ -216,6 +241,7 @@ struct VolumeInfo
     int bricks = 0;              // texel buffers the samples are split into
     VkDeviceSize bytes = 0;      // the samples' bytes on the device (the bricks' sizes)
     bool uploadPending = false;  // staging buffers of a recorded upload not yet released (finishUpload)
+    bool hardwareFiltering = false; // it has the images of VolumeUpload::hardwareFiltering
     VkDeviceSize deviceBytes = 0; // device memory allocated for it (staging included)
 };
 
@@ -226,6 +252,7 @@ struct FrameInfo
     GpuVolume volume;             // the volume it renders
     bool volumeAlive = false;     // false once that volume was destroyed (recordRender refuses)
     bool timestamps = false;      // it has a query pool (renderMilliseconds)
+    bool hardwareFiltering = false; // it renders through the volume's filtered images
     RenderTarget::Kind target = RenderTarget::Kind::None;
     VkDeviceSize deviceBytes = 0; // device memory allocated for it
 };

@@ -127,9 +127,18 @@ BCC_SCHEME_LIST(BCC_SCHEME_X_CONSTANT)
 #define BCC_PROBE_BINDING_POINTS 2  // vec4 per point (world xyz)
 #define BCC_PROBE_BINDING_VALUES 3  // float per point
 #define BCC_PROBE_BINDING_BRICKS 4  // bricks 1..BCC_MAX_BRICKS-1
+// Hardware filtering (shaders/filtered.glsl): two sampler3D bindings after the bricks, read only by
+// the filtered modules (a volume without the images leaves them unwritten).
+#define BCC_RAYCAST_BINDING_FILTERED (BCC_RAYCAST_BINDING_BRICKS + BCC_MAX_BRICKS - 1)
+#define BCC_PROBE_BINDING_FILTERED (BCC_PROBE_BINDING_BRICKS + BCC_MAX_BRICKS - 1)
+#define BCC_FILTERED_IMAGES 2
 // shaders/target.comp
 #define BCC_TARGET_BINDING_PIXELS 0  // the render's pixels, vec4 each
 #define BCC_TARGET_BINDING_IMAGE 1   // the application's storage image
+
+// The schemes with a hardware-filtered path (shaders/filtered.glsl; CMakeLists.txt compiles their
+// modules with -DBCC_FETCH_FILTERED for the feature sets without pre-classification).
+#define BCC_SCHEME_FILTERED(s) ((s) == BCC_SCHEME_CC_TRILINEAR || (s) == BCC_SCHEME_BCC_SHEARED)
 
 // Most texel buffers a volume may be split into (bricks.glsl declares this many bindings).
 #define BCC_MAX_BRICKS 8

@@ -328,6 +328,8 @@ int runWindow(const ViewOptions& vo, const RenderOptions& o, RenderJob job, std:
         up.latticeGradients = gradients;
         up.packedNeighbours = o.backend.fetch == "packed" ||
                               (o.backend.fetch == "auto" && packedNeighbourBytes(vol) <= (std::uint64_t(1) << 30));
+        // The images serve CC trilinear and BCC sheared; the other schemes render exactly.
+        up.hardwareFiltering = o.backend.fetch == "hardware";
         auto v = r.createVolume(vol, up);
         if (!v && up.packedNeighbours && o.backend.fetch == "auto" && v.failure().code == ErrorCode::unsupported) {
             up.packedNeighbours = false; // auto: the device cannot hold the packed copies

@@ -55,7 +55,8 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     VolumeUpload upload{.queue = s.context->queue(),
                         .maxBrickSamples = s.maxBrickSamples,
                         .latticeGradients = frame.latticeGradients(),
-                        .packedNeighbours = s.packs(vol, frame.scheme())};
+                        .packedNeighbours = s.packs(vol, frame.scheme()),
+                        .hardwareFiltering = s.hardwareFiltering && schemeHasHardwareFiltering(frame.scheme())};
     auto gv = r.createVolume(vol, upload);
     if (!gv && upload.packedNeighbours && !s.packedNeighbours && gv.failure().code == ErrorCode::unsupported) {
         upload.packedNeighbours = false; // auto: the device cannot hold the packed copy
@@ -91,6 +92,7 @@ Result<VulkanRender> renderVulkan(VulkanSession& s, const Volume& vol, const Fra
     if (!info)
         return done(info.failure());
     const bool timestamped = info->timestamps;
+    out.filtered = info->hardwareFiltering;
     for (int i = 0; i < std::max(1, repeats); ++i) {
         auto t1 = std::chrono::steady_clock::now();
         if (auto e = s.submitter->run([&](VkCommandBuffer cmd) { return r.recordRender(cmd, *gf); }); !e)
@@ -124,7 +126,9 @@ Result<std::vector<float>> probeVulkan(VulkanSession& s, const Volume& vol, cons
     if (worldPoints.empty())
         return values;
     Renderer& r = *s.renderer;
-    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(), .maxBrickSamples = s.maxBrickSamples});
+    auto gv = r.createVolume(vol, VolumeUpload{.queue = s.context->queue(),
+                                               .maxBrickSamples = s.maxBrickSamples,
+                                               .hardwareFiltering = s.hardwareFiltering && schemeHasHardwareFiltering(scheme)});
     if (!gv)
         return gv.failure();
     const std::size_t batch = std::min(worldPoints.size(), r.maxProbeBatch());

@@ -20,6 +20,7 @@ struct VulkanSession
     bool packedNeighbours = false;     // VolumeUpload::packedNeighbours for the volumes it renders
     bool packedAuto = false;           // ... for volumes whose packed copies take at most 1 GiB,
                                        // rendered by a scheme that reads them
+    bool hardwareFiltering = false;    // VolumeUpload::hardwareFiltering where the scheme has the path
 
     // Whether `vol` is uploaded with packed neighbours for a render with scheme s.
     bool packs(const Volume& vol, Scheme s) const
@@ -45,6 +46,7 @@ struct VulkanRender
     std::vector<double> wallMs; // the same renders, submit to fence, on the host clock
     bool timestamped = false;
     bool packed = false; // the volume was uploaded with packed neighbours
+    bool filtered = false; // the frame rendered through the hardware-filtering images
 };
 
 // Evaluates `scheme` at world positions on the device, in batches of at most maxProbeBatch().
