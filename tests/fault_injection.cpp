@@ -12,7 +12,8 @@ const char* const kFnNames[FnCount] = {
     "vkCreateQueryPool",        "vkCreateCommandPool",    "vkCreateFence",        "vkQueueSubmit",
     "vkWaitForFences",          "vkGetQueryPoolResults",  "vkCreateDescriptorSetLayout",
     "vkCreatePipelineLayout",   "vkCreatePipelineCache",  "vkBindBufferMemory",   "vkAllocateCommandBuffers",
-    "vkBeginCommandBuffer",     "vkEndCommandBuffer",     "vkResetFences",        "vkResetCommandBuffer"};
+    "vkBeginCommandBuffer",     "vkEndCommandBuffer",     "vkResetFences",        "vkResetCommandBuffer",
+    "vkCreateImage",            "vkCreateImageView",      "vkBindImageMemory",    "vkCreateSampler"};
 
 // What a failing call returns: out of device memory for allocations, out of host memory for
 // the other objects, device lost for the queue, the fence and the queries.
@@ -22,6 +23,7 @@ VkResult failureOf(Fn f)
     case AllocateMemory:
     case MapMemory:
     case BindBufferMemory:
+    case BindImageMemory:
         return VK_ERROR_OUT_OF_DEVICE_MEMORY;
     case QueueSubmit:
     case WaitForFences:
@@ -148,6 +150,13 @@ VKAPI_ATTR VkResult VKAPI_CALL iResetFences(VkDevice d, std::uint32_t n, const V
         return failureOf(ResetFences);
     return g_inj.next<PFN_vkResetFences>("vkResetFences")(d, n, f);
 }
+VKAPI_ATTR VkResult VKAPI_CALL iBindImageMemory(VkDevice d, VkImage im, VkDeviceMemory m, VkDeviceSize o)
+{
+    if (g_inj.fails(BindImageMemory))
+        return failureOf(BindImageMemory);
+    return g_inj.next<PFN_vkBindImageMemory>("vkBindImageMemory")(d, im, m, o);
+}
+
 VKAPI_ATTR VkResult VKAPI_CALL iResetCommandBuffer(VkCommandBuffer c, VkCommandBufferResetFlags f)
 {
     if (g_inj.fails(ResetCommandBuffer))
@@ -181,6 +190,10 @@ PFN_vkVoidFunction interposed(const char* name)
         {"vkEndCommandBuffer", reinterpret_cast<PFN_vkVoidFunction>(&iEndCommandBuffer)},
         {"vkResetFences", reinterpret_cast<PFN_vkVoidFunction>(&iResetFences)},
         {"vkResetCommandBuffer", reinterpret_cast<PFN_vkVoidFunction>(&iResetCommandBuffer)},
+        {"vkCreateImage", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateImage, VkImageCreateInfo, VkImage>)},
+        {"vkCreateImageView", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateImageView, VkImageViewCreateInfo, VkImageView>)},
+        {"vkBindImageMemory", reinterpret_cast<PFN_vkVoidFunction>(&iBindImageMemory)},
+        {"vkCreateSampler", reinterpret_cast<PFN_vkVoidFunction>(&iCreate<CreateSampler, VkSamplerCreateInfo, VkSampler>)},
     };
     auto it = table.find(name);
     return it == table.end() ? nullptr : it->second;

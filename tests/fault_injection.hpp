@@ -42,6 +42,10 @@ enum Fn
     EndCommandBuffer,
     ResetFences,
     ResetCommandBuffer,
+    CreateImage,
+    CreateImageView,
+    BindImageMemory,
+    CreateSampler,
     FnCount
 };
 

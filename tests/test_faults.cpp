@@ -306,7 +306,7 @@ TEST_CASE("failing pipeline creation, probes and renderer creation return errors
     int counted[FnCount];
     std::memcpy(counted, g_inj.calls, sizeof(counted));
     int injected = 0;
-    for (Fn f : {CreateDescriptorSetLayout, CreatePipelineLayout, CreatePipelineCache}) {
+    for (Fn f : {CreateDescriptorSetLayout, CreatePipelineLayout, CreatePipelineCache, CreateSampler}) {
         CHECK(counted[f] >= 1);
         for (int n = 0; n < counted[f]; ++n) {
             CAPTURE(kFnNames[f]);
@@ -318,7 +318,52 @@ TEST_CASE("failing pipeline creation, probes and renderer creation return errors
             ++injected;
         }
     }
-    CHECK(injected >= 5);
+    CHECK(injected >= 6);
     g_inj.disarm();
     fs.close();
+}
+
+TEST_CASE("every failing call of a hardware-filtered render returns its error and leaks nothing")
+{
+    if (!test::vulkan())
+        return;
+    const Volume vol = faultVolume(); // BCC: two coset images
+    const Frame frame = faultFrame(vol);
+    for (bool staged : {false, true}) {
+        CAPTURE(staged);
+        FaultSession fs(staged);
+        fs.s->hardwareFiltering = true;
+        g_inj.disarm();
+        auto first = renderVulkan(*fs.s, vol, frame);
+        REQUIRE_MESSAGE(first.ok(), first.error());
+        REQUIRE(first->filtered);
+        g_inj.disarm();
+        REQUIRE(renderVulkan(*fs.s, vol, frame).ok());
+        int counted[FnCount];
+        std::memcpy(counted, g_inj.calls, sizeof(counted));
+        CHECK(counted[CreateImage] == 2);
+        CHECK(counted[CreateImageView] == 2);
+        CHECK(counted[BindImageMemory] == 2);
+        int injected = 0;
+        for (int f = 0; f < FnCount; ++f) {
+            for (int n = 0; n < counted[f]; ++n) {
+                CAPTURE(kFnNames[f]);
+                CAPTURE(n);
+                g_inj.arm(Fn(f), n);
+                auto r = renderVulkan(*fs.s, vol, frame);
+                g_inj.disarm();
+                REQUIRE_FALSE(r.ok());
+                ++injected;
+                CHECK(r.vkResult() == failureOf(Fn(f)));
+                CHECK(test::liveObjects(*fs.s->renderer) == 0);
+                CHECK(fs.s->renderer->stats().ownedHandles == 0);
+                CHECK(fs.s->renderer->stats().allocations == 0);
+                auto again = renderVulkan(*fs.s, vol, frame);
+                REQUIRE_MESSAGE(again.ok(), again.error());
+                CHECK(test::compareImages(first->output, again->output).maxFloat == 0.0f);
+            }
+        }
+        MESSAGE("staged " << staged << ": " << injected << " injected failures, each an error");
+        fs.close();
+    }
 }
