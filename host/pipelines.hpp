@@ -33,6 +33,10 @@ constexpr std::uint32_t kProbeBindings = BCC_PROBE_BINDING_BRICKS;
 constexpr std::uint32_t kProbeParams = BCC_BINDING_PARAMS, kProbePoints = BCC_PROBE_BINDING_POINTS,
                         kProbeValues = BCC_PROBE_BINDING_VALUES;
 constexpr std::uint32_t kMaxBindings = kRaycastBindings + BCC_MAX_BRICKS - 1;
+// The hardware-filtering images follow the bricks in both kernels (Kernel::filteredBinding).
+static_assert(BCC_RAYCAST_BINDING_FILTERED == kRaycastBindings + BCC_MAX_BRICKS - 1 &&
+                  BCC_PROBE_BINDING_FILTERED == kProbeBindings + BCC_MAX_BRICKS - 1,
+              "shaders/shared/interface.h: the filtered bindings follow the bricks");
 // The volume is uniform texel buffers (R8/R16/R32_UINT) in both kernels: texelFetch is faster than
 // a storage-buffer load on lavapipe, and maxTexelBufferElements (2^27 there) exceeds
 // maxStorageBufferRange (128 MiB).

@@ -142,26 +142,35 @@ VkFormat filteredFormat(VoxelType t)
 // The copies into the filtered images, one region per plane (BCC) or one for the whole volume
 // (CC), from a buffer holding the samples as stored: image i's regions are regions[i]. The layout
 // of the BCC cosets' images: filtered.glsl.
+// The staging buffer holds the stored planes one after the other, each starting at a multiple of
+// 4 bytes (a queue family without graphics copies only from such offsets).
 struct FilteredLayout
 {
     std::array<VkExtent3D, BCC_FILTERED_IMAGES> extents{};
     std::array<std::vector<VkBufferImageCopy>, BCC_FILTERED_IMAGES> regions;
     int images = 0;
+    VkDeviceSize planeBytes = 0, planeStride = 0, stagingBytes = 0;
 };
 
 FilteredLayout filteredLayout(const Lattice& l, std::uint64_t width)
 {
     FilteredLayout f;
     const auto nx = std::uint32_t(l.dims.x), ny = std::uint32_t(l.dims.y), nz = std::uint32_t(l.dims.z);
+    f.planeBytes = VkDeviceSize(nx) * ny * width;
+    f.planeStride = (f.planeBytes + 3) / 4 * 4;
+    f.stagingBytes = f.planeStride * nz;
     auto region = [&](std::uint32_t plane, std::uint32_t slice, std::uint32_t depth) {
         VkBufferImageCopy r{};
-        r.bufferOffset = VkDeviceSize(plane) * nx * ny * width;
+        r.bufferOffset = VkDeviceSize(plane) * f.planeStride;
         r.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
         r.imageOffset = {0, 0, std::int32_t(slice)};
         r.imageExtent = {nx, ny, depth};
         return r;
     };
     if (l.grid == Grid::CC) {
+        // One region of the whole lattice, its planes packed.
+        f.planeStride = f.planeBytes;
+        f.stagingBytes = f.planeBytes * nz;
         f.images = 1;
         f.extents[0] = {nx, ny, nz};
         f.regions[0].push_back(region(0, 0, nz));
@@ -406,12 +415,18 @@ Result<std::uint64_t> Renderer::Impl::createVolume(const Volume& vol, const Volu
                 return fails(im.failure());
             v.filtered[std::size_t(i)] = *im;
         }
-        auto st = mem.createBuffer(reg, v.id, bytes, "bccray.volume.filtered.staging", VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-                                   Memory::Upload);
+        auto st = mem.createBuffer(reg, v.id, images.stagingBytes, "bccray.volume.filtered.staging",
+                                   VK_BUFFER_USAGE_TRANSFER_SRC_BIT, Memory::Upload);
         if (!st)
             return fails(st.failure());
         v.filteredStaging = *st;
-        std::memcpy(st->mapped, src, bytes);
+        auto* dst = static_cast<unsigned char*>(st->mapped);
+        if (images.planeStride == images.planeBytes)
+            std::memcpy(dst, src, bytes);
+        else
+            for (int k = 0; k < vol.lattice.dims.z; ++k)
+                std::memcpy(dst + VkDeviceSize(k) * images.planeStride, src + VkDeviceSize(k) * images.planeBytes,
+                            images.planeBytes);
     }
     if (!mem.staged() && !upload.hardwareFiltering)
         return v.id;
