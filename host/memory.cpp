@@ -59,6 +59,24 @@ std::uint32_t DeviceMemory::typeFor(std::uint32_t allowed, std::uint32_t preferr
     return ~0u;
 }
 
+Result<VkDeviceMemory> DeviceMemory::allocate(Registry& reg, std::uint64_t owner, const VkMemoryRequirements& req,
+                                              std::uint32_t type, const char* n)
+{
+    if (type == ~0u)
+        return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
+    const Device& d = *d_;
+    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    mai.allocationSize = req.size;
+    mai.memoryTypeIndex = type;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    if (VkResult e = d.vk.AllocateMemory(d.device(), &mai, d.alloc, &memory); e != VK_SUCCESS)
+        return vk::error(std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n, e);
+    reg.own(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, memory);
+    ++allocations_;
+    bytes_ += req.size;
+    return memory;
+}
+
 Result<GpuBuffer> DeviceMemory::createBuffer(Registry& reg, std::uint64_t owner, VkDeviceSize size, const char* n,
                                              VkBufferUsageFlags usage, Memory memory)
 {
@@ -80,22 +98,13 @@ Result<GpuBuffer> DeviceMemory::createBuffer(Registry& reg, std::uint64_t owner,
     const VkMemoryPropertyFlags need =
         memory != Memory::Device ? kHost : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | (staged_ ? 0 : kHost);
     type = typeFor(req.memoryTypeBits, type, need);
-    if (type == ~0u) {
+    auto mem = allocate(reg, owner, req, type, n);
+    if (!mem) {
         destroyBuffer(reg, owner, b);
-        return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
+        return mem.failure();
     }
-    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    mai.allocationSize = req.size;
-    mai.memoryTypeIndex = type;
-    if (VkResult e = d.vk.AllocateMemory(d.device(), &mai, d.alloc, &b.memory); e != VK_SUCCESS) {
-        b.memory = VK_NULL_HANDLE;
-        destroyBuffer(reg, owner, b);
-        return vk::error(std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n, e);
-    }
-    reg.own(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory);
+    b.memory = *mem;
     b.allocated = req.size;
-    ++allocations_;
-    bytes_ += req.size;
     VkResult e = d.vk.BindBufferMemory(d.device(), b.buffer, b.memory, 0);
     if (e == VK_SUCCESS && (mem_.memoryTypes[type].propertyFlags & kHost) == kHost)
         e = d.vk.MapMemory(d.device(), b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
@@ -142,23 +151,13 @@ Result<GpuImage> DeviceMemory::createImage3D(Registry& reg, std::uint64_t owner,
     reg.own(owner, VK_OBJECT_TYPE_IMAGE, im.image);
     VkMemoryRequirements req;
     d.vk.GetImageMemoryRequirements(d.device(), im.image, &req);
-    const std::uint32_t type = typeFor(req.memoryTypeBits, deviceType_, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    if (type == ~0u) {
+    auto memory = allocate(reg, owner, req, typeFor(req.memoryTypeBits, deviceType_, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT), n);
+    if (!memory) {
         destroyImage(reg, owner, im);
-        return fail(ErrorCode::out_of_device_memory, std::string("no memory type on this device can hold ") + n);
+        return memory.failure();
     }
-    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    mai.allocationSize = req.size;
-    mai.memoryTypeIndex = type;
-    if (VkResult e = d.vk.AllocateMemory(d.device(), &mai, d.alloc, &im.memory); e != VK_SUCCESS) {
-        im.memory = VK_NULL_HANDLE;
-        destroyImage(reg, owner, im);
-        return vk::error(std::string("allocating ") + std::to_string(req.size >> 20) + " MiB for " + n, e);
-    }
-    reg.own(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, im.memory);
+    im.memory = *memory;
     im.allocated = req.size;
-    ++allocations_;
-    bytes_ += req.size;
     if (VkResult e = d.vk.BindImageMemory(d.device(), im.image, im.memory, 0); e != VK_SUCCESS) {
         destroyImage(reg, owner, im);
         return vk::error("binding image memory", e);

@@ -19,6 +19,41 @@
 using namespace bccray;
 using namespace bccray::test::faults;
 
+namespace {
+
+// Fails each of the calls `counted` (those of one render of `frame`) in turn: each render is an
+// error with the call's code and name, leaves no object, handle or allocation, and the renderer
+// renders `reference` again afterwards. Returns how many failures were injected.
+int failEachCall(FaultSession& fs, const Volume& vol, const Frame& frame, const int (&counted)[FnCount],
+                 const RenderOutput& reference)
+{
+    int injected = 0;
+    for (int f = 0; f < FnCount; ++f) {
+        for (int n = 0; n < counted[f]; ++n) {
+            CAPTURE(kFnNames[f]);
+            CAPTURE(n);
+            g_inj.arm(Fn(f), n);
+            auto r = renderVulkan(*fs.s, vol, frame);
+            g_inj.disarm();
+            REQUIRE_FALSE(r.ok());
+            ++injected;
+            CHECK_MESSAGE(r.error().find(vk::resultName(failureOf(Fn(f)))) != std::string::npos, r.error());
+            CHECK(r.code() == vk::errorCode(failureOf(Fn(f))));
+            CHECK(r.vkResult() == failureOf(Fn(f)));
+            CHECK(test::liveObjects(*fs.s->renderer) == 0);
+            CHECK(fs.s->renderer->stats().ownedHandles == 0);
+            CHECK(fs.s->renderer->stats().allocations == 0);
+            // Still usable, and still right.
+            auto again = renderVulkan(*fs.s, vol, frame);
+            REQUIRE_MESSAGE(again.ok(), again.error());
+            CHECK(test::compareImages(reference, again->output).maxFloat == 0.0f);
+        }
+    }
+    return injected;
+}
+
+} // namespace
+
 TEST_CASE("every failing call of a render, one at a time, returns its error and leaks nothing")
 {
     if (!test::vulkan())
@@ -40,28 +75,7 @@ TEST_CASE("every failing call of a render, one at a time, returns its error and 
         std::memcpy(counted, g_inj.calls, sizeof(counted));
         CHECK(counted[AllocateMemory] >= 6);
         CHECK(counted[QueueSubmit] >= 2);
-        int injected = 0;
-        for (int f = 0; f < FnCount; ++f) {
-            for (int n = 0; n < counted[f]; ++n) {
-                CAPTURE(kFnNames[f]);
-                CAPTURE(n);
-                g_inj.arm(Fn(f), n);
-                auto r = renderVulkan(*fs.s, vol, frame);
-                g_inj.disarm();
-                REQUIRE_FALSE(r.ok());
-                ++injected;
-                CHECK_MESSAGE(r.error().find(vk::resultName(failureOf(Fn(f)))) != std::string::npos, r.error());
-                CHECK(r.code() == vk::errorCode(failureOf(Fn(f))));
-                CHECK(r.vkResult() == failureOf(Fn(f)));
-                CHECK(test::liveObjects(*fs.s->renderer) == 0);
-                CHECK(fs.s->renderer->stats().ownedHandles == 0);
-                CHECK(fs.s->renderer->stats().allocations == 0);
-                // Still usable, and still right.
-                auto again = renderVulkan(*fs.s, vol, frame);
-                REQUIRE_MESSAGE(again.ok(), again.error());
-                CHECK(test::compareImages(cpu, again->output).maxFloat == 0.0f);
-            }
-        }
+        const int injected = failEachCall(fs, vol, frame, counted, cpu);
         MESSAGE("staged " << staged << ": " << injected << " injected failures, each an error");
         CHECK(injected >= 15);
         fs.close();
@@ -344,25 +358,7 @@ TEST_CASE("every failing call of a hardware-filtered render returns its error an
         CHECK(counted[CreateImage] == 2);
         CHECK(counted[CreateImageView] == 2);
         CHECK(counted[BindImageMemory] == 2);
-        int injected = 0;
-        for (int f = 0; f < FnCount; ++f) {
-            for (int n = 0; n < counted[f]; ++n) {
-                CAPTURE(kFnNames[f]);
-                CAPTURE(n);
-                g_inj.arm(Fn(f), n);
-                auto r = renderVulkan(*fs.s, vol, frame);
-                g_inj.disarm();
-                REQUIRE_FALSE(r.ok());
-                ++injected;
-                CHECK(r.vkResult() == failureOf(Fn(f)));
-                CHECK(test::liveObjects(*fs.s->renderer) == 0);
-                CHECK(fs.s->renderer->stats().ownedHandles == 0);
-                CHECK(fs.s->renderer->stats().allocations == 0);
-                auto again = renderVulkan(*fs.s, vol, frame);
-                REQUIRE_MESSAGE(again.ok(), again.error());
-                CHECK(test::compareImages(first->output, again->output).maxFloat == 0.0f);
-            }
-        }
+        const int injected = failEachCall(fs, vol, frame, counted, first->output);
         MESSAGE("staged " << staged << ": " << injected << " injected failures, each an error");
         fs.close();
     }
