@@ -205,54 +205,62 @@ TEST_CASE("filtered: mip images stay within the bound, dvr images close to the e
     for (Scheme s : {Scheme::CCTrilinear, Scheme::BCCSheared}) {
         CAPTURE(std::string(interpName(s)));
         const Volume vol = testVolume(schemeGrid(s), 24, VoxelType::UInt8, false);
+        // mip from views along each axis (BCC: each stack axis, a specialisation constant of the
+        // render pipeline, where the probe takes it at run time); dvr from the orbit.
+        const OrbitView views[] = {OrbitView{}, OrbitView{5.0, 10.0}, OrbitView{95.0, 10.0}, OrbitView{20.0, 80.0}};
+        int axesSeen = 0;
         for (RenderMode mode : {RenderMode::MIP, RenderMode::DVR})
-            for (bool shading : {false, true}) {
-                if (mode == RenderMode::MIP && shading)
-                    continue;
-                CAPTURE(int(mode));
-                CAPTURE(shading);
-                RenderSettings rs;
-                rs.width = 64;
-                rs.height = 48;
-                rs.camera = orbitCamera(vol, OrbitView{});
-                rs.mode = mode;
-                rs.shading.enabled = shading;
-                const TransferFunction tf = mode == RenderMode::MIP ? greyRamp(vol) : test::rampFor(vol);
-                auto frame = prepareFrame(vol, tf, rs, s);
-                REQUIRE_MESSAGE(frame.ok(), frame.error());
-                auto exact = renderVulkan(*vk, vol, *frame);
-                REQUIRE(exact.ok());
-                CHECK_FALSE(exact->filtered);
-                Result<VulkanRender> filtered = fail("not rendered");
-                {
-                    FilteredOn on(*vk);
-                    filtered = renderVulkan(*vk, vol, *frame);
+            for (bool shading : {false, true})
+                for (int view = 0; view < 4; ++view) {
+                    if ((mode == RenderMode::MIP && shading) || (mode == RenderMode::DVR && view > 0))
+                        continue;
+                    CAPTURE(int(mode));
+                    CAPTURE(shading);
+                    CAPTURE(view);
+                    RenderSettings rs;
+                    rs.width = 64;
+                    rs.height = 48;
+                    rs.camera = orbitCamera(vol, views[view]);
+                    rs.mode = mode;
+                    rs.shading.enabled = shading;
+                    const TransferFunction tf = mode == RenderMode::MIP ? greyRamp(vol) : test::rampFor(vol);
+                    auto frame = prepareFrame(vol, tf, rs, s);
+                    REQUIRE_MESSAGE(frame.ok(), frame.error());
+                    axesSeen |= 1 << frame->shear.axis;
+                    auto exact = renderVulkan(*vk, vol, *frame);
+                    REQUIRE(exact.ok());
+                    CHECK_FALSE(exact->filtered);
+                    Result<VulkanRender> filtered = fail("not rendered");
+                    {
+                        FilteredOn on(*vk);
+                        filtered = renderVulkan(*vk, vol, *frame);
+                    }
+                    REQUIRE_MESSAGE(filtered.ok(), filtered.error());
+                    CHECK(filtered->filtered);
+                    test::checkValidationClean();
+                    const test::ImageDiff d = test::compareImages(filtered->output, exact->output);
+                    MESSAGE(std::string(interpName(s)) << std::string(mode == RenderMode::MIP ? " mip" : shading ? " dvr shaded" : " dvr")
+                                          << ": largest difference " << d.maxFloat << " (8 bit: " << d.max8 << ", "
+                                          << d.pixels8 << " pixels)");
+                    if (mode == RenderMode::MIP) {
+                        // A pixel is its ray's maximum on the ramp; each sample moves by at most the
+                        // bound over the whole volume's range, and so does the maximum. The table adds
+                        // its float rounding.
+                        const double range = double(vol.maxValue) - double(vol.minValue);
+                        const double bound = hardwareFilteringErrorBound(s, bits, largestImageDimension(vol), vol.type(), range,
+                                                                         std::max(std::abs(double(vol.minValue)),
+                                                                                  std::abs(double(vol.maxValue))));
+                        CHECK(double(d.maxFloat) <= bound / range + 1e-5);
+                    } else {
+                        // No bound is derived through compositing: the record, and a check that the
+                        // image is the same picture. Unshaded, a few 8-bit levels (1-2 measured on
+                        // lavapipe); shaded, the central differences of six filtered values amplify
+                        // their rounding (lavapipe's filter rounds 8-bit texels to their step: 11-14
+                        // levels measured where ML's gradients are small).
+                        CHECK(d.max8 <= (shading ? 32 : 4));
+                    }
                 }
-                REQUIRE_MESSAGE(filtered.ok(), filtered.error());
-                CHECK(filtered->filtered);
-                test::checkValidationClean();
-                const test::ImageDiff d = test::compareImages(filtered->output, exact->output);
-                MESSAGE(std::string(interpName(s)) << std::string(mode == RenderMode::MIP ? " mip" : shading ? " dvr shaded" : " dvr")
-                                      << ": largest difference " << d.maxFloat << " (8 bit: " << d.max8 << ", "
-                                      << d.pixels8 << " pixels)");
-                if (mode == RenderMode::MIP) {
-                    // A pixel is its ray's maximum on the ramp; each sample moves by at most the
-                    // bound over the whole volume's range, and so does the maximum. The table adds
-                    // its float rounding.
-                    const double range = double(vol.maxValue) - double(vol.minValue);
-                    const double bound = hardwareFilteringErrorBound(s, bits, largestImageDimension(vol), vol.type(), range,
-                                                                     std::max(std::abs(double(vol.minValue)),
-                                                                              std::abs(double(vol.maxValue))));
-                    CHECK(double(d.maxFloat) <= bound / range + 1e-5);
-                } else {
-                    // No bound is derived through compositing: the record, and a check that the
-                    // image is the same picture. Unshaded, a few 8-bit levels (1-2 measured on
-                    // lavapipe); shaded, the central differences of six filtered values amplify
-                    // their rounding (lavapipe's filter rounds 8-bit texels to their step: 11-14
-                    // levels measured where ML's gradients are small).
-                    CHECK(d.max8 <= (shading ? 32 : 4));
-                }
-            }
+        CHECK(axesSeen == 7);
     }
 }
 
