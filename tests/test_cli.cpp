@@ -124,6 +124,8 @@ TEST_CASE("cli: bad input gives one line on stderr, exit 2, no output file")
         "render --backend cpu --device 0",
         "probe --backend cpu --device 0 --points /dev/null",
         "render --backend cpu --fetch hardware",
+        "bench --backend both --fetch hardware",
+        "bench --skipping --fetch hardware",
         "render --fetch trilinear",
         "render --tf /",
         "probe --backend cpu --points /",

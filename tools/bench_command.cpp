@@ -34,6 +34,7 @@ struct BenchOptions
     std::string backend = "both";
     std::string device;
     bool validate = false;
+    std::string fetch = "auto"; // the Vulkan rows' volume reads (BackendOptions::fetch)
     int threads = 0;
     std::vector<int> res{40, 64};
     std::string size = "512x512";
@@ -119,6 +120,7 @@ Result<std::unique_ptr<VulkanSession>> openBenchSession(const BenchOptions& o)
     BackendOptions bo;
     bo.device = o.device;
     bo.validate = o.validate;
+    bo.fetch = o.fetch;
     return bo.open();
 }
 
@@ -183,7 +185,9 @@ int runVolumeBench(const BenchOptions& o, glm::ivec2 size)
     if (!opened)
         return error(kExitFailure, opened.error());
     std::unique_ptr<VulkanSession> session = std::move(*opened);
-    const std::string deviceName = session ? session->context->deviceName() : "cpu";
+    // Rows rendered with --fetch hardware say so with the device (their times and errors are the
+    // filtered path's for CC trilinear and BCC sheared).
+    const std::string deviceName = session ? session->context->deviceName() + (o.fetch == "hardware" ? " (--fetch hardware)" : "") : "cpu";
     const bool useCpu = o.backend != "vulkan";
     const glm::dvec3 eq = cc->lattice.ccEquivalentSpacing();
     RenderSettings base;
@@ -344,7 +348,9 @@ int runBench(const BenchOptions& o)
     if (!opened)
         return error(kExitFailure, opened.error());
     std::unique_ptr<VulkanSession> session = std::move(*opened);
-    const std::string deviceName = session ? session->context->deviceName() : "cpu";
+    // Rows rendered with --fetch hardware say so with the device (their times and errors are the
+    // filtered path's for CC trilinear and BCC sheared).
+    const std::string deviceName = session ? session->context->deviceName() + (o.fetch == "hardware" ? " (--fetch hardware)" : "") : "cpu";
 
     const TransferFunction tf = TransferFunction::defaultPreset();
     const auto pts = randomDomainPoints(o.points, o.seed);
@@ -559,6 +565,11 @@ void addBenchCommand(CLI::App& app, int* exitCode)
                    ->capture_default_str();
     cmd->add_option("--device", o->device, "Vulkan device: index or name substring");
     cmd->add_flag("--validate", o->validate, "Enable the Khronos validation layer; exit 3 on any message");
+    cmd->add_option("--fetch", o->fetch,
+                    "Vulkan volume reads, as for render (hardware: CC trilinear and BCC sheared through the device's "
+                    "linear filtering; the sweep only, with --backend vulkan)")
+        ->check(CLI::IsMember({"auto", "texel", "packed", "hardware"}))
+        ->capture_default_str();
     cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str();
     cmd->add_option("--res", o->res, "Resolutions N")->delimiter(',')->capture_default_str();
     cmd->add_option("--size", o->size, "Image size")->capture_default_str();
@@ -583,6 +594,10 @@ void addBenchCommand(CLI::App& app, int* exitCode)
                 o->backend = "vulkan";
             if (ts->count() == 0)
                 o->truthStep = 0.1;
+        }
+        if (o->fetch == "hardware" && (o->backend != "vulkan" || o->skipping)) {
+            *exitCode = error(kExitUsage, "--fetch hardware: the sweep with --backend vulkan only (the CPU renders exactly)");
+            return;
         }
         if (o->skipping) {
             if (!o->reportFrom.empty() || o->quick) {

@@ -9,7 +9,8 @@
 #    filtering), and the ratio of the two;
 #  - filtered-bound.txt: tests/test_filtered on that device (hardware filtering against its
 #    derived error bound, docs/design.md#hardware-filtering), with the largest differences found;
-#  - bench/: `bccray bench --quick` on that device (run time against error);
+#  - bench/: `bccray bench --quick` on that device (run time against error), and bench-hardware/:
+#    the same with --fetch hardware (CC trilinear and BCC sheared filtered by the device);
 #  - peer/: tools/peer_vtk.py (VTK's CPU and, on a GPU, its GPU raycaster) where python3-vtk9 is
 #    installed.
 # Run it as root on a machine with a GPU (the Vulkan loader finds its ICD); nothing here needs a
@@ -67,6 +68,7 @@ with open(f"{out}/frames.md", "w") as f:
 PY
 build/tests/test_filtered --success=false >"$out/filtered-bound.txt" 2>&1 || echo "gpu-bench: hardware filtering left its bound (filtered-bound.txt)" >&2
 $B bench --quick --out "$out/bench" >/dev/null
+$B bench --quick --fetch hardware --out "$out/bench-hardware" >/dev/null
 if python3 -c 'import vtk' 2>/dev/null && [ -x tools/peer_vtk.py ]; then
   xvfb-run -a python3 tools/peer_vtk.py --bccray "$B" --out "$out/peer" || echo "gpu-bench: peer comparison failed" >&2
 fi
