@@ -51,7 +51,8 @@ ivec2 filteredCosetSlices()
 // of parity p; the other two anywhere in the plane). Along the plane's own axis the coordinate is
 // a texel centre plus 2^-10 of a texel: rounding then cannot carry it below the centre, where the
 // filter would take the neighbouring plane nearly whole, and the weight it gives that plane's
-// neighbour is at most 2^-10 (0 wherever the weights have fewer than 10 bits).
+// neighbour is at most 2^-10 and a step of the weights (0 where they have at most 8 bits: it is
+// under half a step).
 vec3 filteredCosetCoord(vec3 h, int a, int p, int slices)
 {
     float fp = float(p);
