@@ -209,10 +209,10 @@ TEST_CASE("filtered: mip images stay within the bound, dvr images close to the e
         // render pipeline, where the probe takes it at run time); dvr from the orbit.
         const OrbitView views[] = {OrbitView{}, OrbitView{5.0, 10.0}, OrbitView{95.0, 10.0}, OrbitView{20.0, 80.0}};
         int axesSeen = 0;
-        for (RenderMode mode : {RenderMode::MIP, RenderMode::DVR})
+        for (RenderMode mode : {RenderMode::MIP, RenderMode::DVR, RenderMode::ISO})
             for (bool shading : {false, true})
                 for (int view = 0; view < 4; ++view) {
-                    if ((mode == RenderMode::MIP && shading) || (mode == RenderMode::DVR && view > 0))
+                    if ((mode == RenderMode::MIP && shading) || (mode != RenderMode::MIP && view > 0))
                         continue;
                     CAPTURE(int(mode));
                     CAPTURE(shading);
@@ -223,6 +223,7 @@ TEST_CASE("filtered: mip images stay within the bound, dvr images close to the e
                     rs.camera = orbitCamera(vol, views[view]);
                     rs.mode = mode;
                     rs.shading.enabled = shading;
+                    rs.isoValue = 0.5 * (double(vol.minValue) + double(vol.maxValue));
                     const TransferFunction tf = mode == RenderMode::MIP ? greyRamp(vol) : test::rampFor(vol);
                     auto frame = prepareFrame(vol, tf, rs, s);
                     REQUIRE_MESSAGE(frame.ok(), frame.error());
@@ -239,7 +240,10 @@ TEST_CASE("filtered: mip images stay within the bound, dvr images close to the e
                     CHECK(filtered->filtered);
                     test::checkValidationClean();
                     const test::ImageDiff d = test::compareImages(filtered->output, exact->output);
-                    MESSAGE(std::string(interpName(s)) << std::string(mode == RenderMode::MIP ? " mip" : shading ? " dvr shaded" : " dvr")
+                    const char* what = mode == RenderMode::MIP ? " mip"
+                                       : mode == RenderMode::ISO ? (shading ? " iso shaded" : " iso")
+                                                                 : (shading ? " dvr shaded" : " dvr");
+                    MESSAGE(std::string(interpName(s)) << std::string(what)
                                           << ": largest difference " << d.maxFloat << " (8 bit: " << d.max8 << ", "
                                           << d.pixels8 << " pixels)");
                     if (mode == RenderMode::MIP) {
@@ -251,6 +255,11 @@ TEST_CASE("filtered: mip images stay within the bound, dvr images close to the e
                                                                          std::max(std::abs(double(vol.minValue)),
                                                                                   std::abs(double(vol.maxValue))));
                         CHECK(double(d.maxFloat) <= bound / range + 1e-5);
+                    } else if (mode == RenderMode::ISO) {
+                        // The crossing moves with the values: the same surface, hit by the same rays
+                        // but for a few at its silhouette (the record: pixels8 counts them with the
+                        // shading's changes).
+                        CHECK(d.pixels8 <= std::size_t(rs.width * rs.height) / (shading ? 2 : 20));
                     } else {
                         // No bound is derived through compositing: the record, and a check that the
                         // image is the same picture. Unshaded, a few 8-bit levels (1-2 measured on
