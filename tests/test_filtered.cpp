@@ -5,7 +5,7 @@
 // range and magnitude of the samples around the point: every voxel type the images take, every
 // stack axis and sign pair of the shear, points beyond every border (the images' clamp must be the
 // exact path's constant extension, the cosets' padding planes included), smooth and random data.
-// The bound carries over to mip images with a linear grey ramp; dvr images are compared for the
+// The bound carries over to mip images with a linear grey ramp; dvr and iso images are compared for the
 // record. What has no filtered path (other schemes, pre-classification, the lattice gradients'
 // channels) renders exactly; what the images cannot take is refused with nothing left behind.
 #include <doctest/doctest.h>
