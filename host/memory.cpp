@@ -77,6 +77,15 @@ Result<VkDeviceMemory> DeviceMemory::allocate(Registry& reg, std::uint64_t owner
     return memory;
 }
 
+void DeviceMemory::release(Registry& reg, std::uint64_t owner, VkDeviceMemory memory, VkDeviceSize allocated)
+{
+    if (!reg.disown(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, memory))
+        return;
+    d_->vk.FreeMemory(d_->device(), memory, d_->alloc);
+    --allocations_;
+    bytes_ -= allocated;
+}
+
 Result<GpuBuffer> DeviceMemory::createBuffer(Registry& reg, std::uint64_t owner, VkDeviceSize size, const char* n,
                                              VkBufferUsageFlags usage, Memory memory)
 {
@@ -122,11 +131,7 @@ void DeviceMemory::destroyBuffer(Registry& reg, std::uint64_t owner, GpuBuffer& 
     const Device& d = *d_;
     if (reg.disown(owner, VK_OBJECT_TYPE_BUFFER, b.buffer))
         d.vk.DestroyBuffer(d.device(), b.buffer, d.alloc);
-    if (reg.disown(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, b.memory)) {
-        d.vk.FreeMemory(d.device(), b.memory, d.alloc); // unmaps
-        --allocations_;
-        bytes_ -= b.allocated;
-    }
+    release(reg, owner, b.memory, b.allocated); // unmaps
     b = GpuBuffer{};
 }
 
@@ -186,11 +191,7 @@ void DeviceMemory::destroyImage(Registry& reg, std::uint64_t owner, GpuImage& im
         d.vk.DestroyImageView(d.device(), im.view, d.alloc);
     if (reg.disown(owner, VK_OBJECT_TYPE_IMAGE, im.image))
         d.vk.DestroyImage(d.device(), im.image, d.alloc);
-    if (reg.disown(owner, VK_OBJECT_TYPE_DEVICE_MEMORY, im.memory)) {
-        d.vk.FreeMemory(d.device(), im.memory, d.alloc);
-        --allocations_;
-        bytes_ -= im.allocated;
-    }
+    release(reg, owner, im.memory, im.allocated);
     im = GpuImage{};
 }
 

@@ -71,6 +71,8 @@ private:
     // Memory of `type` for `req` (~0u: none fits), owned by `owner` and counted.
     Result<VkDeviceMemory> allocate(Registry& reg, std::uint64_t owner, const VkMemoryRequirements& req,
                                     std::uint32_t type, const char* name);
+    // Frees memory that allocate() made for `owner` and takes it off the counts (nothing if it is not the owner's).
+    void release(Registry& reg, std::uint64_t owner, VkDeviceMemory memory, VkDeviceSize allocated);
     // `preferred` where the resource allows it, else the first allowed type with `need` (~0u: none).
     std::uint32_t typeFor(std::uint32_t allowed, std::uint32_t preferred, VkMemoryPropertyFlags need) const;
 
